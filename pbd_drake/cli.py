@@ -1,0 +1,55 @@
+"""pbd-drake: robot Programming by Demonstration that copes with suboptimal demonstrations.
+
+Each subcommand is one stage of the system (thesis chapter in brackets):
+
+  task       the spindle-assembly task: labelled geometry, goal formation [Ch. 2, §3.3]
+  models     regenerate the Drake models under models/ from the geometry file
+
+Every command that reads the task takes --geometry FILE (default: the bundled
+models/spindle_task.yaml). Add --json for machine-readable output on stdout.
+Bad input gives one line `pbd-drake: error: FILE: FIELD: what is wrong` and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+from .commands import models as models_cmd
+from .commands import task as task_cmd
+from .errors import InputError
+
+COMMANDS = (task_cmd, models_cmd)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="pbd-drake", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress and details to stderr")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module in COMMANDS:
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+    try:
+        return int(args.run(args) or 0)
+    except InputError as exc:
+        print(f"pbd-drake: error: {exc.one_line()}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:  # e.g. `pbd-drake task --json | head`
+        sys.stderr.close()
+        return 0
+    except KeyboardInterrupt:
+        print("pbd-drake: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

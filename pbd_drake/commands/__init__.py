@@ -1,0 +1,22 @@
+"""One module per ``pbd-drake`` subcommand: ``add_parser(subparsers)`` and ``run(args)``."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+#: Version of every JSON document the CLI prints.
+JSON_SCHEMA_VERSION = 1
+
+
+def add_geometry_option(parser) -> None:
+    parser.add_argument("--geometry", metavar="FILE", type=Path, default=None,
+                        help="task geometry file (default: the bundled models/spindle_task.yaml)")
+
+
+def print_json(document: dict) -> None:
+    """Print ``document`` (with ``schema_version``) as JSON on stdout."""
+    out = {"schema_version": JSON_SCHEMA_VERSION, **document}
+    json.dump(out, sys.stdout, indent=2, allow_nan=False)
+    sys.stdout.write("\n")

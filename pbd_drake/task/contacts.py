@@ -1,0 +1,244 @@
+"""Vertex–edge contacts, their thesis types, and true C-surface equations (thesis §3.3, §3.5.1).
+
+A contact pairs a vertex of one body with an edge of another, one of them a moving body
+(head or spindle body) and the other a support. The thesis's four constraint types are
+
+=======  =====================================  ==========================
+type     vertex / edge                          regression model (thesis)
+=======  =====================================  ==========================
+``hev``  left-support vertex on a head edge     eq. 3.6
+``hve``  head vertex on a left-support edge     eq. 3.7
+``bev``  right-support vertex on a body edge    eq. 3.4
+``bve``  body vertex on a right-support edge    eq. 3.3
+=======  =====================================  ==========================
+
+Head/right-support and body/left-support contacts, which the thesis's demonstrator never
+made, are typed ``hev_right``, ``hve_right``, ``bev_left`` and ``bve_left``.
+
+C-surface parameters ``(b, c, d, e, f)`` (our reading of eqs. 3.3–3.8; the thesis's
+figures that fix the convention are not in its text). ``M`` is the moving body's frame
+(``B`` for the body, ``H`` for the head, where ``H`` is ``B`` shifted by ``s(δ) = (0, -δ)``):
+
+- ``*ve`` (moving vertex on a support edge): ``(c, d)`` is the vertex in ``M``; ``(e, f)``
+  the edge's unit outward normal in ``T``; ``b`` its offset, ``(e, f)·q = b`` on the edge line.
+  ``φ = (e, f) · (p + R(θ) ((c, d) + s(δ))) − b``.
+- ``*ev`` (support vertex on a moving edge): ``(c, d)`` is the vertex in ``T``; ``(e, f)``
+  the edge's unit outward normal in ``M``; ``b`` its offset in ``M``.
+  ``φ = (e, f) · (R(θ)ᵀ ((c, d) − p) − s(δ)) − b``.
+
+``s(δ) = 0`` for the body. ``φ`` is the signed distance [m] of the vertex from the edge's
+line, positive on the free side, so ``φ = 0`` on the C-surface.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import polygon as pg
+from .geometry import BODY_NAMES, MOVING_BODIES, SUPPORTS, TaskGeometry
+
+#: The thesis's four constraint types, in the order it lists them.
+THESIS_TYPES = ("hev", "hve", "bev", "bve")
+NOMINAL_SUPPORT = {"head": "left_support", "body": "right_support"}
+
+
+@dataclass(frozen=True)
+class ContactPair:
+    """A vertex of one body against an edge of another (not yet "active")."""
+
+    vertex: str
+    edge: int
+    vertex_body: str
+    edge_body: str
+
+    @property
+    def label(self) -> str:
+        """Thesis-style name, ``vertex-edge`` (``"a-11"``)."""
+        return f"{self.vertex}-{self.edge}"
+
+    @property
+    def moving_body(self) -> str:
+        return self.vertex_body if self.vertex_body in MOVING_BODIES else self.edge_body
+
+    @property
+    def support(self) -> str:
+        return self.edge_body if self.vertex_body in MOVING_BODIES else self.vertex_body
+
+    @property
+    def kind(self) -> str:
+        """``"ve"``: moving vertex on support edge; ``"ev"``: support vertex on moving edge."""
+        return "ve" if self.vertex_body in MOVING_BODIES else "ev"
+
+    @property
+    def nominal(self) -> bool:
+        """Head with left support or body with right support (the thesis's four types)."""
+        return NOMINAL_SUPPORT[self.moving_body] == self.support
+
+    @property
+    def type(self) -> str:
+        """``hev``, ``hve``, ``bev``, ``bve``, or one of those with ``_left``/``_right``."""
+        base = self.moving_body[0] + self.kind
+        return base if self.nominal else f"{base}_{self.support.split('_')[0]}"
+
+
+@dataclass(frozen=True)
+class CSurfaceParams:
+    """Parameters of one primitive C-surface (see the module docstring).
+
+    Attributes
+    ----------
+    type : str
+        Contact type (``"hve"`` …); fixes the model.
+    b : float, [m]
+    c, d : float, [m]
+    e, f : float, unit vector components
+    """
+
+    type: str
+    b: float
+    c: float
+    d: float
+    e: float
+    f: float
+
+    def as_dict(self) -> dict[str, float]:
+        return {"b": self.b, "c": self.c, "d": self.d, "e": self.e, "f": self.f}
+
+
+def _hidden_head_features(g: TaskGeometry) -> tuple[set[int], set[int]]:
+    """Head vertex/edge indices that stay inside the body for every δ (they can never touch)."""
+    head = g.polygons["head"].vertices
+    body = g.polygons["body"].vertices
+    deltas = np.linspace(0.0, g.max_compression, 9)
+    hidden_v = {i for i in range(len(head))
+                if all(pg.points_inside(head[i:i + 1] - [0.0, dl], body)[0] for dl in deltas)}
+    hidden_e = set()
+    for i in range(len(head)):
+        j = (i + 1) % len(head)
+        mid = 0.5 * (head[i] + head[j])
+        if i in hidden_v and j in hidden_v and all(
+            pg.points_inside(mid[None] - [0.0, dl], body)[0] for dl in deltas
+        ):
+            hidden_e.add(i)
+    return hidden_v, hidden_e
+
+
+def candidate_contacts(g: TaskGeometry) -> tuple[ContactPair, ...]:
+    """Every vertex–edge pair that can ever be in contact, in canonical order.
+
+    Canonical order: the thesis's four types first, then the others; within each, by
+    vertex (labelling order) then edge number. State ids are built on this order.
+    Head vertices and edges hidden inside the body for every δ are left out.
+    """
+    hidden_v, hidden_e = _hidden_head_features(g)
+    vertex_rank = {v: i for i, v in enumerate(g.vertex_labels)}
+    pairs = []
+    for moving in MOVING_BODIES:
+        mpoly = g.polygons[moving]
+        for support in SUPPORTS:
+            spoly = g.polygons[support]
+            for i, v in enumerate(mpoly.vertex_labels):
+                if moving == "head" and i in hidden_v:
+                    continue
+                for e in spoly.edge_labels:
+                    pairs.append(ContactPair(v, e, moving, support))
+            for v in spoly.vertex_labels:
+                for i, e in enumerate(mpoly.edge_labels):
+                    if moving == "head" and i in hidden_e:
+                        continue
+                    pairs.append(ContactPair(v, e, support, moving))
+    pairs.sort(key=lambda c: (not c.nominal, vertex_rank[c.vertex], c.edge))
+    return tuple(pairs)
+
+
+def pair_from_label(g: TaskGeometry, label: str) -> ContactPair:
+    """The :class:`ContactPair` named ``label`` (``"a-11"``). ``ValueError`` if none."""
+    try:
+        v, e = label.rsplit("-", 1)
+        edge = int(e)
+        vbody, _ = g.vertex_owner(v)
+        ebody, _ = g.edge_owner(edge)
+    except (ValueError, KeyError):
+        raise ValueError(f"{label!r} does not name a vertex-edge pair of this task") from None
+    pair = ContactPair(v, edge, vbody, ebody)
+    if (vbody in MOVING_BODIES) == (ebody in MOVING_BODIES):
+        raise ValueError(f"{label!r} pairs two {'moving bodies' if vbody in MOVING_BODIES else 'supports'}")
+    return pair
+
+
+def true_parameters(g: TaskGeometry, pair: ContactPair) -> CSurfaceParams:
+    """Ground-truth ``(b, c, d, e, f)`` of ``pair``'s C-surface, from the geometry file."""
+    vbody, vi = g.vertex_owner(pair.vertex)
+    ebody, ei = g.edge_owner(pair.edge)
+    vpoly, epoly = g.polygons[vbody], g.polygons[ebody]
+    c, d = vpoly.vertices[vi]
+    n = epoly.outward_normals[ei]
+    b = float(n @ epoly.vertices[ei])
+    return CSurfaceParams(pair.type, b, float(c), float(d), float(n[0]), float(n[1]))
+
+
+def _unpack(X):
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    return X[:, 0], X[:, 1], X[:, 2], X[:, 3]
+
+
+def phi(params: CSurfaceParams, X) -> np.ndarray:
+    """C-surface function ``φ(x)`` [m] at configurations ``X``, shape ``(N, 4)`` → ``(N,)``."""
+    y, z, th, dl = _unpack(X)
+    head = params.type.startswith("h")
+    s_z = -dl if head else np.zeros_like(dl)
+    ct, st = np.cos(th), np.sin(th)
+    c, d, e, f, b = params.c, params.d, params.e, params.f, params.b
+    if params.type[1:3] == "ve":
+        qz = d + s_z
+        wy = y + ct * c - st * qz
+        wz = z + st * c + ct * qz
+        return e * wy + f * wz - b
+    ry, rz = c - y, d - z
+    my = ct * ry + st * rz
+    mz = -st * ry + ct * rz - s_z
+    return e * my + f * mz - b
+
+
+def phi_gradient(params: CSurfaceParams, X) -> np.ndarray:
+    """``∇φ = ∂φ/∂[y, z, θ, δ]`` at ``X``, shape ``(N, 4)`` → ``(N, 4)`` [1, 1, m, 1]."""
+    y, z, th, dl = _unpack(X)
+    head = params.type.startswith("h")
+    ct, st = np.cos(th), np.sin(th)
+    c, d, e, f = params.c, params.d, params.e, params.f
+    out = np.zeros((len(y), 4))
+    if params.type[1:3] == "ve":
+        qz = d - dl if head else d + 0 * dl
+        out[:, 0] = e
+        out[:, 1] = f
+        out[:, 2] = e * (-st * c - ct * qz) + f * (ct * c - st * qz)
+        if head:
+            out[:, 3] = e * st - f * ct
+        return out
+    ry, rz = c - y, d - z
+    out[:, 0] = -(e * ct - f * st)
+    out[:, 1] = -(e * st + f * ct)
+    out[:, 2] = e * (-st * ry + ct * rz) + f * (-ct * ry - st * rz)
+    if head:
+        out[:, 3] = f
+    return out
+
+
+def signed_distance(g: TaskGeometry, pair: ContactPair, x) -> float:
+    """``φ`` evaluated directly on the placed polygons (independent of the parameters)."""
+    vbody, vi = g.vertex_owner(pair.vertex)
+    ebody, ei = g.edge_owner(pair.edge)
+    v = g.placed(vbody, x)[vi]
+    epoly = g.placed(ebody, x)
+    p, q = epoly[ei], epoly[(ei + 1) % len(epoly)]
+    t = (q - p) / np.linalg.norm(q - p)
+    n = np.array([t[1], -t[0]])
+    return float(n @ (v - p))
+
+
+__all__ = [
+    "THESIS_TYPES", "ContactPair", "CSurfaceParams", "candidate_contacts", "pair_from_label",
+    "true_parameters", "phi", "phi_gradient", "signed_distance", "BODY_NAMES",
+]
