@@ -21,6 +21,7 @@ vertex to the next. A contact is named ``vertex-edge`` (``a-11``), as in the the
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import re
 import string
@@ -228,13 +229,14 @@ class _Reader:
     def mapping(self, data, field_path: str, keys: tuple[str, ...], optional: tuple[str, ...] = ()):
         if not isinstance(data, dict):
             self.fail(field_path or "(top level)", f"expected a mapping, got {type(data).__name__}")
+        unknown = sorted(map(str, set(data) - set(keys) - set(optional)))
+        if unknown:
+            close = difflib.get_close_matches(unknown[0], keys + optional, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"expected one of: {', '.join(keys + optional)}"
+            self.fail(_join(field_path, unknown[0]), f"unknown field ({hint})")
         for key in keys:
             if key not in data:
                 self.fail(_join(field_path, key), "missing required field")
-        unknown = sorted(set(data) - set(keys) - set(optional))
-        if unknown:
-            self.fail(_join(field_path, str(unknown[0])),
-                      f"unknown field (expected one of: {', '.join(keys + optional)})")
         return data
 
     def number(self, data, field_path: str, *, positive: bool = False, nonnegative: bool = False) -> float:

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .contacts import candidate_contacts
 from .geometry import TaskGeometry, read_geometry
 from .goal import GoalFormation, solve_goal
 from .oracle import ContactOracle
@@ -56,8 +57,10 @@ def load_task(path: str | Path | None = None) -> Task:
             f"the uncompressed spindle ({length * 1e3:.1f} mm) must be longer than the gap between "
             f"the supports ({gap * 1e3:.1f} mm), so that insertion needs compression",
             source=path, field="spindle")
-    try:
-        oracle = ContactOracle(geometry)
-    except ValueError as exc:
-        raise InputError(str(exc), source=path, field="goal.contacts") from None
+    candidates = {p.label for p in candidate_contacts(geometry)}
+    for i, label in enumerate(geometry.goal_contacts):
+        if label not in candidates:
+            raise InputError(f"{label!r} is not a vertex-edge pair between a moving body and a support "
+                             "(see `pbd-drake task` for the labels)", source=path, field=f"goal.contacts[{i}]")
+    oracle = ContactOracle(geometry)
     return Task(geometry=geometry, oracle=oracle, goal=solve_goal(geometry, oracle))

@@ -1,0 +1,67 @@
+"""True C-surface equations agree with the placed polygons; gradients with finite differences."""
+
+import numpy as np
+import pytest
+
+from pbd_drake.task.contacts import pair_from_label, phi, phi_gradient, signed_distance, true_parameters
+
+
+def _random_configs(n, seed):
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(-0.05, 0.08, n), rng.uniform(-0.05, 0.05, n),
+                            rng.uniform(-0.6, 0.6, n), rng.uniform(0.0, 0.036, n)])
+
+
+def test_phi_equals_signed_distance_for_every_pair(task):
+    g = task.geometry
+    X = _random_configs(5, seed=2)
+    for pair in task.oracle.pairs:
+        params = true_parameters(g, pair)
+        values = phi(params, X)
+        direct = [signed_distance(g, pair, x) for x in X]
+        np.testing.assert_allclose(values, direct, atol=1e-12, err_msg=pair.label)
+
+
+def test_gradient_matches_finite_differences(task):
+    g = task.geometry
+    X = _random_configs(4, seed=3)
+    h = 1e-7
+    for label in ("a-11", "j-2", "h-22", "g-23", "q-7", "b-9", "a-20", "q-2"):
+        params = true_parameters(g, pair_from_label(g, label))
+        grad = phi_gradient(params, X)
+        for k in range(4):
+            step = np.zeros(4)
+            step[k] = h
+            fd = (phi(params, X + step) - phi(params, X - step)) / (2 * h)
+            np.testing.assert_allclose(grad[:, k], fd, atol=1e-6, err_msg=f"{label} d/dx{k}")
+
+
+def test_types_and_parameter_meaning(task):
+    g = task.geometry
+    a11 = pair_from_label(g, "a-11")
+    assert (a11.type, a11.kind, a11.nominal) == ("hve", "ve", True)
+    p = true_parameters(g, a11)
+    assert (p.c, p.d) == pytest.approx((0.009, 0.1125))           # vertex a in the head frame
+    assert np.hypot(p.e, p.f) == pytest.approx(1.0)                # unit normal of edge 11
+    assert pair_from_label(g, "j-2").type == "hev"
+    assert pair_from_label(g, "q-7").type == "bev"
+    assert pair_from_label(g, "g-23").type == "bve"
+    assert pair_from_label(g, "a-20").type == "hve_right"
+    assert pair_from_label(g, "q-2").type == "hev_right"
+    assert pair_from_label(g, "e-9").type == "bve_left"
+    assert pair_from_label(g, "i-6").type == "bev_left"
+
+
+def test_bad_labels_are_rejected(task):
+    g = task.geometry
+    for bad in ("a-3", "i-9", "zz-1", "a", "a-x"):
+        with pytest.raises(ValueError):
+            pair_from_label(g, bad)
+
+
+def test_hidden_head_features_are_not_candidates(task):
+    labels = {p.label for p in task.oracle.pairs}
+    # c, d are the head's inner corners and 3 its inner end: always inside the body
+    assert not any(lab.startswith(("c-", "d-")) for lab in labels)
+    assert not any(lab.endswith("-3") for lab in labels)
+    assert "a-11" in labels and "b-9" in labels
