@@ -75,3 +75,4 @@ drake:
   friction: 0.3                 # Coulomb, spindle on supports
   point_contact_stiffness: 2.0e5  # N/m
   hunt_crossley_dissipation: 20.0 # s/m
+  head_damping: 10.0            # N s/m, the head sliding in its bore

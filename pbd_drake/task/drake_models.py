@@ -134,6 +134,7 @@ def model_files(g: TaskGeometry) -> dict[str, str]:
         "      <parent>body</parent><child>head</child>",
         "      <axis><xyz>0 -1 0</xyz>",
         f"        <limit><lower>0</lower><upper>{_f(g.max_compression)}</upper></limit>",
+        f"        <dynamics><damping>{_f(d.head_damping)}</damping></dynamics>",
         "      </axis>",
         "    </joint>",
     ]) + "\n  </model>\n</sdf>\n"

@@ -109,6 +109,7 @@ class DrakeProperties:
     friction: float  # Coulomb coefficient, spindle on supports
     point_contact_stiffness: float  # N/m
     hunt_crossley_dissipation: float  # s/m
+    head_damping: float  # N s/m, viscous friction of the head sliding in the body
 
 
 @dataclass(frozen=True)
@@ -357,7 +358,8 @@ def read_geometry(path: str | Path) -> TaskGeometry:
     metric = r.mapping(top["metric"], "metric", ("characteristic_length",))
     oracle = r.mapping(top["oracle"], "oracle", ("contact_tolerance",))
     dk = r.mapping(top["drake"], "drake", ("body_mass", "head_mass", "spindle_height", "support_height",
-                                           "friction", "point_contact_stiffness", "hunt_crossley_dissipation"))
+                                           "friction", "point_contact_stiffness", "hunt_crossley_dissipation",
+                                           "head_damping"))
     drake = DrakeProperties(
         body_mass=r.number(dk["body_mass"], "drake.body_mass", positive=True),
         head_mass=r.number(dk["head_mass"], "drake.head_mass", positive=True),
@@ -367,6 +369,7 @@ def read_geometry(path: str | Path) -> TaskGeometry:
         point_contact_stiffness=r.number(dk["point_contact_stiffness"], "drake.point_contact_stiffness", positive=True),
         hunt_crossley_dissipation=r.number(dk["hunt_crossley_dissipation"], "drake.hunt_crossley_dissipation",
                                            nonnegative=True),
+        head_damping=r.number(dk["head_damping"], "drake.head_damping", nonnegative=True),
     )
     geometry = TaskGeometry(
         source=path,

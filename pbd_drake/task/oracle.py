@@ -231,43 +231,101 @@ class ContactOracle:
         return 4 - len(frozenset(contacts))
 
     # ----- paths --------------------------------------------------------------------
-    def label_path(self, X) -> tuple[list[frozenset[str]], list[Triple]]:
+    def label_path(self, X, debounce: int = 1) -> tuple[list[frozenset[str]], list[Triple]]:
         """Contact sets along a sampled path and the PM triples of its state changes.
 
         Parameters
         ----------
         X : array, shape (N, 4), [m, m, rad, m]
             Configurations in time order.
+        debounce : int
+            A new contact set is reported only once it has held for this many consecutive
+            samples (1: every change); it is then dated from its first sample.
 
         Returns
         -------
         sets : list of frozenset, length N
-            The active contacts at each sample.
+            The reported contacts at each sample.
         triples : list of Triple
             One per single-constraint change. When several contacts change between two
-            samples, the losses come first, then the gains, each in canonical contact
+            reported sets, the losses come first, then the gains, each in canonical contact
             order, through the intermediate states.
         """
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        sets = [self.active_contacts(x) for x in X]
+        raw = [self.active_contacts(x) for x in X]
+        sets = debounced(raw, debounce)
+        return sets, self.triples_of(sets)
+
+    def triples_of(self, sets) -> list[Triple]:
+        """PM triples of the changes along a sequence of reported contact sets."""
         triples: list[Triple] = []
         for i in range(1, len(sets)):
-            prev, cur = sets[i - 1], sets[i]
-            if prev == cur:
-                continue
-            state = set(prev)
-            for label in sorted(prev - cur, key=self.index.__getitem__):
-                state.discard(label)
-                triples.append(Triple(i, self.state_id(state), -1, self.type_of(label), label))
-            for label in sorted(cur - prev, key=self.index.__getitem__):
-                state.add(label)
-                triples.append(Triple(i, self.state_id(state), +1, self.type_of(label), label))
-        return sets, triples
+            triples.extend(self.change(sets[i - 1], sets[i], i))
+        return triples
+
+    def change(self, prev, cur, sample: int) -> list[Triple]:
+        """The single-constraint triples that take contact set ``prev`` to ``cur``."""
+        prev, cur = frozenset(prev), frozenset(cur)
+        out: list[Triple] = []
+        state = set(prev)
+        for label in sorted(prev - cur, key=self.index.__getitem__):
+            state.discard(label)
+            out.append(Triple(sample, self.state_id(state), -1, self.type_of(label), label))
+        for label in sorted(cur - prev, key=self.index.__getitem__):
+            state.add(label)
+            out.append(Triple(sample, self.state_id(state), +1, self.type_of(label), label))
+        return out
 
     def state_sequence(self, X) -> list[int]:
         """The visited state ids along ``X``, starting with the first sample's state."""
         sets, triples = self.label_path(X)
         return [self.state_id(sets[0])] + [t.state for t in triples]
+
+
+class Debouncer:
+    """Incremental debouncing of contact sets: a new set counts once it has held ``hold`` samples.
+
+    :meth:`push` takes one sample's raw set and returns the reported set, plus the index of
+    the sample the new set began at when the report has just changed (else ``None``).
+    """
+
+    def __init__(self, first: frozenset[str], hold: int):
+        self.hold = max(1, int(hold))
+        self.reported = frozenset(first)
+        self._candidate: frozenset[str] | None = None
+        self._start = 0
+        self._run = 0
+        self._index = 0
+
+    def push(self, raw: frozenset[str]) -> tuple[frozenset[str], int | None]:
+        self._index += 1
+        raw = frozenset(raw)
+        if raw == self.reported:
+            self._candidate, self._run = None, 0
+            return self.reported, None
+        if raw == self._candidate:
+            self._run += 1
+        else:
+            self._candidate, self._start, self._run = raw, self._index, 1
+        if self._run >= self.hold:
+            self.reported, self._candidate, self._run = self._candidate, None, 0
+            return self.reported, self._start
+        return self.reported, None
+
+
+def debounced(raw, hold: int) -> list[frozenset[str]]:
+    """Per-sample reported sets from raw ones (see :class:`Debouncer`), changes back-dated."""
+    raw = list(raw)
+    if not raw:
+        return []
+    d = Debouncer(raw[0], hold)
+    out = [d.reported]
+    for i in range(1, len(raw)):
+        reported, start = d.push(raw[i])
+        if start is not None:
+            out[start:] = [reported] * (i - start)
+        out.append(reported)
+    return out
 
 
 def _outlines_cross_properly(A: np.ndarray, B: np.ndarray) -> bool:

@@ -1,0 +1,12 @@
+"""Demonstrations of the spindle-assembly task (thesis §2.5).
+
+- :mod:`.features`     named features of the geometry and spindle kinematics;
+- :mod:`.strategies`   the Table 5.1 strategies as phases of feature-relative sub-goals;
+- :mod:`.person`       the simulated blindfolded, non-expert demonstrator (a LeafSystem);
+- :mod:`.hand`         the hand's impedance and the base-board's friction (LeafSystems);
+- :mod:`.sensors`      pose sensor (the Polhemus), support force/torque sensors (the JR3s),
+  the wrench applied to the spindle, and the live contact-state oracle (LeafSystems);
+- :mod:`.rig`          ``MakeDemonstrationDiagram``: the rig of thesis Fig. 2.5 as a diagram;
+- :mod:`.recording`    the recording format: write, read and validate, CSV import;
+- :mod:`.session`      one demonstration run end to end, and the bundled set of six.
+"""

@@ -1,0 +1,183 @@
+"""The demonstration rig (thesis Fig. 2.5) as one Drake diagram.
+
+``MakeDemonstrationDiagram(task, config, meshcat=None)`` builds:
+
+- a ``MultibodyPlant`` with the supports welded to the base-board and the spindle free in
+  the plane on it (planar joint; body and spring-loaded head), discrete SAP contact;
+- ``base_board_friction``: the block sliding on the base-board;
+- ``demonstrator`` (the simulated person) driving ``hand`` (an impedance on the block);
+- ``pose_sensor`` (the Polhemus, 120 Hz, with noise);
+- ``left_jr3`` and ``right_jr3`` under the supports, and ``spindle_wrench`` computing the
+  wrench the demonstrator applies to the spindle from them;
+- ``pm`` (the contact-state oracle as the rig's perfect process monitor);
+- loggers of everything at 120 Hz, and optionally a Meshcat visualizer.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.common import RandomDistribution
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, LogVectorOutput, RandomSource
+
+from ..task.load import Task
+from ..task.drake_models import AddSpindleTask
+from .features import TaskFeatures
+from .hand import BaseBoardFriction, Hand, HandConfig
+from .person import Demonstrator, DemonstratorConfig, Person
+from .sensors import LiveContactMonitor, PoseSensor, SpindleWrench, SupportForceSensor
+from .strategies import start_configuration
+
+GRAVITY = 9.81
+
+
+def plant_config(time_step: float) -> MultibodyPlantConfig:
+    """The plant settings every diagram of the project uses.
+
+    Point contact with SAP; ``sap_near_rigid_threshold = 0.1`` keeps the light head's
+    contacts near their nominal stiffness (the default of 1 lets them sink ~0.3 mm).
+    """
+    return MultibodyPlantConfig(time_step=time_step, contact_model="point",
+                                discrete_contact_approximation="sap", sap_near_rigid_threshold=0.1)
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    """The apparatus.
+
+    Attributes
+    ----------
+    time_step : float [s]
+        Plant step.
+    sample_rate : float [Hz]
+        Sensor and logging rate (the Polhemus ran at 120 Hz).
+    pose_sigma : (4,) [m, m, rad, m]
+        Pose sensor noise (Polhemus-like: 0.25 mm, 0.15°).
+    wrench_sigma : (3,) [N, N, N m]
+        High-frequency noise of each support's force/torque sensor.
+    board_friction : float
+        Coulomb coefficient of the block on the base-board.
+    block_radius : float [m]
+        Friction radius of the block's footprint (turning friction).
+    pm_debounce : int
+        Samples a new contact set must hold before the PM reports it.
+    hand : HandConfig
+    max_duration_s : float [s]
+        A run still going then is recorded as incomplete.
+    """
+
+    time_step: float = 1e-3
+    sample_rate: float = 120.0
+    pose_sigma: tuple[float, float, float, float] = (2.5e-4, 2.5e-4, 2.6e-3, 2.5e-4)
+    wrench_sigma: tuple[float, float, float] = (0.05, 0.05, 0.002)
+    board_friction: float = 0.3
+    block_radius: float = 0.02
+    pm_debounce: int = 3
+    hand: HandConfig = field(default_factory=HandConfig)
+    max_duration_s: float = 150.0
+
+
+@dataclass(frozen=True)
+class DemonstrationConfig:
+    """One demonstration: who does what, on which rig, with which seed."""
+
+    demonstrator: DemonstratorConfig
+    seed: int
+    rig: RigConfig = field(default_factory=RigConfig)
+
+
+@dataclass
+class DemonstrationDiagram:
+    """What :func:`MakeDemonstrationDiagram` returns: the diagram and handles into it."""
+
+    diagram: object
+    plant: object
+    models: object
+    demonstrator: Demonstrator
+    loggers: dict[str, object]
+    x0: np.ndarray
+    meshcat_visualizer: object | None = None
+
+
+def _weld_joint_index(plant, body) -> int:
+    for index in plant.GetJointIndices():
+        joint = plant.get_joint(index)
+        if joint.child_body().index() == body.index():
+            return int(index)
+    raise RuntimeError(f"no joint holds {body.name()}")
+
+
+def MakeDemonstrationDiagram(task: Task, config: DemonstrationConfig, meshcat=None) -> DemonstrationDiagram:
+    """Build the rig for one demonstration (see the module docstring)."""
+    rig = config.rig
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(plant_config(rig.time_step), builder)
+    plant.set_name("plant")
+    models = AddSpindleTask(plant, task)
+    plant.Finalize()
+
+    g = task.geometry
+    mass = g.drake.body_mass + g.drake.head_mass
+    inertia = mass * g.uncompressed_length() ** 2 / 12.0
+    features = TaskFeatures.from_geometry(g)
+    x0 = start_configuration(features, np.random.default_rng([config.seed, 0]), tilt=-0.25)
+    person = Person(features, config.demonstrator, seed=int(np.random.default_rng([config.seed, 1]).integers(2**31)),
+                    x0=x0, stiffness=np.asarray(rig.hand.stiffness))
+
+    def add(system, name):
+        system.set_name(name)
+        return builder.AddSystem(system)
+
+    demonstrator = add(Demonstrator(person), "demonstrator")
+    hand = add(Hand(rig.hand, mass, inertia, seed=int(np.random.default_rng([config.seed, 2]).integers(2**31))),
+               "hand")
+    friction = add(BaseBoardFriction(rig.board_friction, mass * GRAVITY, rig.block_radius), "base_board_friction")
+    forces = add(Adder(2, 4), "applied_forces")
+    period = 1.0 / rig.sample_rate
+    pose_noise = add(RandomSource(RandomDistribution.kGaussian, 4, period), "polhemus_noise")
+    pose = add(PoseSensor(rig.sample_rate, rig.pose_sigma), "pose_sensor")
+    jr3 = {}
+    for side, body in (("left", models.left_support), ("right", models.right_support)):
+        noise = add(RandomSource(RandomDistribution.kGaussian, 3, period), f"{side}_jr3_noise")
+        jr3[side] = add(SupportForceSensor(_weld_joint_index(plant, body), rig.wrench_sigma), f"{side}_jr3")
+        builder.Connect(plant.get_reaction_forces_output_port(), jr3[side].GetInputPort("reaction_forces"))
+        builder.Connect(noise.get_output_port(0), jr3[side].GetInputPort("noise"))
+    wrench = add(SpindleWrench(), "spindle_wrench")
+    pm = add(LiveContactMonitor(task.oracle, rig.sample_rate, rig.pm_debounce), "pm")
+
+    state = plant.get_state_output_port(models.spindle)
+    for sink in (demonstrator, hand, friction, pose, pm):
+        builder.Connect(state, sink.GetInputPort("spindle_state"))
+    builder.Connect(demonstrator.GetOutputPort("hand_command"), hand.GetInputPort("hand_command"))
+    builder.Connect(hand.GetOutputPort("generalized_force"), forces.get_input_port(0))
+    builder.Connect(friction.GetOutputPort("generalized_force"), forces.get_input_port(1))
+    builder.Connect(forces.get_output_port(0), plant.get_applied_generalized_force_input_port())
+    builder.Connect(pose_noise.get_output_port(0), pose.GetInputPort("noise"))
+    builder.Connect(jr3["left"].GetOutputPort("wrench"), wrench.GetInputPort("left_wrench"))
+    builder.Connect(jr3["right"].GetOutputPort("wrench"), wrench.GetInputPort("right_wrench"))
+    builder.Connect(pose.GetOutputPort("measured_pose"), wrench.GetInputPort("measured_pose"))
+    builder.Connect(wrench.GetOutputPort("measured_wrench"), demonstrator.GetInputPort("felt_wrench"))
+    builder.Connect(pm.GetOutputPort("contact_state"), demonstrator.GetInputPort("pm_state"))
+
+    loggers = {}
+    for name, port in (("state", state), ("measured_pose", pose.GetOutputPort("measured_pose")),
+                       ("measured_wrench", wrench.GetOutputPort("measured_wrench")),
+                       ("left_wrench", jr3["left"].GetOutputPort("wrench")),
+                       ("right_wrench", jr3["right"].GetOutputPort("wrench")),
+                       ("hand_force", hand.GetOutputPort("generalized_force")),
+                       ("pm_state", pm.GetOutputPort("contact_state"))):
+        loggers[name] = LogVectorOutput(port, builder, period)
+        loggers[name].set_name(f"log_{name}")
+
+    visualizer = None
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+
+        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
+                                                    MeshcatVisualizerParams(role=Role.kIllustration))
+    diagram = builder.Build()
+    diagram.set_name("demonstration_rig")
+    return DemonstrationDiagram(diagram, plant, models, demonstrator, loggers, x0, visualizer)
