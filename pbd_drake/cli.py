@@ -2,8 +2,11 @@
 
 Each subcommand is one stage of the system (thesis chapter in brackets):
 
-  task       the spindle-assembly task: labelled geometry, goal formation [Ch. 2, §3.3]
-  models     regenerate the Drake models under models/ from the geometry file
+  task         the spindle-assembly task: labelled geometry, goal formation [Ch. 2, §3.3]
+  demonstrate  the simulated demonstrator on the rig; writes recordings [§2.5, Table 5.1]
+  import-csv   a recording of your own, from CSV to the .npz format
+  diagrams     graphviz of the Drake diagrams into diagrams/
+  models       regenerate the Drake models under models/ from the geometry file
 
 Every command that reads the task takes --geometry FILE (default: the bundled
 models/spindle_task.yaml). Add --json for machine-readable output on stdout.
@@ -16,11 +19,14 @@ import argparse
 import logging
 import sys
 
+from .commands import demonstrate as demonstrate_cmd
+from .commands import diagrams as diagrams_cmd
+from .commands import import_csv as import_csv_cmd
 from .commands import models as models_cmd
 from .commands import task as task_cmd
 from .errors import InputError
 
-COMMANDS = (task_cmd, models_cmd)
+COMMANDS = (task_cmd, demonstrate_cmd, import_csv_cmd, diagrams_cmd, models_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:

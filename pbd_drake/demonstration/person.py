@@ -133,6 +133,7 @@ class Person:
         self._queue: list[Waypoint] = []
         self._looped: set[str] = set()
         self._pending: list = []
+        self._regrabs = 0
         q = self._target_of(self.x0)
         self._segment = _Segment(0.0, 0.0, q, q, 1.0, 1.0, None, "start")
         self.finished = False
@@ -188,7 +189,10 @@ class Person:
 
     def _start_phase(self, t: float, x: np.ndarray, retry: bool) -> None:
         gen = self._phases[self._phase_index]
-        self._phase = gen(self.known, self.rng, x)
+        attempt = self.history[-1].tries if retry else 0
+        if self._keys[self._phase_index] == "seat":
+            attempt += self._regrabs
+        self._phase = gen(self.known, self.rng, x, attempt=attempt)
         if retry:
             self.history[-1].tries += 1
             self._queue = list(self._phase_retreat) + list(self._phase.waypoints)
@@ -222,6 +226,7 @@ class Person:
     def regrab(self, t: float, x: np.ndarray) -> None:
         """Let go short of the goal: take hold where the spindle is and seat it again."""
         q = self._target_of(np.r_[x[:3], 0.0])
+        self._regrabs += 1
         self._segment = _Segment(t, 0.3, q, q, 0.0, 1.0, None, "take hold again")
         self._phases.append(seat)
         self._keys.append("seat")

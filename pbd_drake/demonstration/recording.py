@@ -346,3 +346,21 @@ def _is_float(v: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+def bundled_recordings_dir() -> Path:
+    """The bundled six demonstrations (``pbd_drake/data/demonstrations``)."""
+    from importlib import resources
+
+    return Path(str(resources.files("pbd_drake") / "data" / "demonstrations"))
+
+
+def load_recordings(folder: str | Path | None = None) -> list[Recording]:
+    """Every ``*.npz`` recording in ``folder`` (default: the bundled set), in name order."""
+    folder = Path(folder) if folder is not None else bundled_recordings_dir()
+    if not folder.is_dir():
+        raise InputError("not a folder of recordings", source=folder)
+    files = sorted(folder.glob("*.npz"))
+    if not files:
+        raise InputError("no .npz recordings in this folder", source=folder)
+    return [load_recording(f) for f in files]

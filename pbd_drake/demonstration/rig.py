@@ -138,7 +138,7 @@ def MakeDemonstrationDiagram(task: Task, config: DemonstrationConfig, meshcat=No
     forces = add(Adder(2, 4), "applied_forces")
     period = 1.0 / rig.sample_rate
     pose_noise = add(RandomSource(RandomDistribution.kGaussian, 4, period), "polhemus_noise")
-    pose = add(PoseSensor(rig.sample_rate, rig.pose_sigma), "pose_sensor")
+    pose = add(PoseSensor(rig.pose_sigma), "pose_sensor")
     jr3 = {}
     for side, body in (("left", models.left_support), ("right", models.right_support)):
         noise = add(RandomSource(RandomDistribution.kGaussian, 3, period), f"{side}_jr3_noise")

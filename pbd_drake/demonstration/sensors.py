@@ -22,24 +22,25 @@ from ..task.oracle import ContactOracle, Debouncer
 
 
 class PoseSensor(LeafSystem):
-    """Samples the true configuration at ``rate`` Hz and adds Gaussian noise.
+    """The true configuration plus Gaussian noise; the noise input changes at the sensor's rate.
 
-    Input ports: ``spindle_state`` (8, true), ``noise`` (4, standard normal).
+    The rig's loggers sample this output at the sensor rate (120 Hz), at the same instants
+    as the true state, so a recorded pose is the configuration of its own sample plus noise.
+
+    Input ports: ``spindle_state`` (8, true), ``noise`` (4, standard normal, sampled at 120 Hz).
     Output ports: ``measured_pose`` (4) ``[y, z, θ, δ]`` [m, m, rad, m].
     """
 
-    def __init__(self, rate: float, sigma):
+    def __init__(self, sigma):
         super().__init__()
         self._sigma = np.asarray(sigma, dtype=float)
         self._state_port = self.DeclareVectorInputPort(name="spindle_state", size=8)
         self._noise_port = self.DeclareVectorInputPort(name="noise", size=4)
-        self._pose = self.DeclareDiscreteState(4)
-        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._sample)
-        self.DeclareStateOutputPort("measured_pose", self._pose)
+        self.DeclareVectorOutputPort(name="measured_pose", size=4, calc=self._calc)
 
-    def _sample(self, context, discrete_state):
+    def _calc(self, context, output):
         x = self._state_port.Eval(context)[:4]
-        discrete_state.set_value(self._pose, x + self._sigma * self._noise_port.Eval(context))
+        output.SetFromVector(x + self._sigma * self._noise_port.Eval(context))
 
 
 def planar(force: SpatialForce) -> np.ndarray:

@@ -118,7 +118,7 @@ def start_configuration(F: TaskFeatures, rng: np.random.Generator, tilt: float) 
     return F.from_tip(tip, tilt + rng.normal(0, 0.02), 0.0)
 
 
-def direct_head(F: TaskFeatures, rng, x_now) -> Phase:
+def direct_head(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     th = -0.28 + rng.normal(0, 0.015)
     mid = F.left.mouth_mid + rng.normal(0, 0.0008)
     outside = F.from_tip([mid, F.left.inner_z - F.left.inward * 0.008], th, 0.0)
@@ -142,7 +142,7 @@ def _backside_through(F: TaskFeatures, tip, point, press: float) -> float:
     return brentq(side, -0.6, 0.3)
 
 
-def guided(F: TaskFeatures, rng, x_now) -> Phase:
+def guided(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     corner = np.array([F.right.front_y, F.right.inner_z])  # the right support's front-inner corner
     mid = F.left.mouth_mid + rng.normal(0, 0.0008)
     th0 = -0.22 + rng.normal(0, 0.015)
@@ -165,7 +165,7 @@ def guided(F: TaskFeatures, rng, x_now) -> Phase:
     ], done=lambda x: head_in_rebate(F, x), retreat=[Waypoint(touching(0.010, th0), 1.2, note="back out")])
 
 
-def delayed_hold(F: TaskFeatures, rng, x_now) -> Phase:
+def delayed_hold(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     th = -0.20 + rng.normal(0, 0.015)
     y_lip = F.left.mouth[0] - F.head_half_width - 0.003 + rng.normal(0, 0.0007)
     front = F.from_tip([y_lip, F.left.inner_z - F.left.inward * 0.010], th, 0.0)
@@ -177,20 +177,36 @@ def delayed_hold(F: TaskFeatures, rng, x_now) -> Phase:
     ], done=lambda x: x[3] > 0.025, retreat=[Waypoint(front, 1.0, note="back off")])
 
 
-def delayed_body(F: TaskFeatures, rng, x_now) -> Phase:
+def end_over_rebate(F: TaskFeatures, x) -> bool:
+    """The body end's centre is over the right rebate with both corners clear of its mouth."""
+    end = F.end_of(x)
+    r = F.right
+    return r.mouth[0] + F.body_half_width + 0.0005 < end[0] < r.mouth[1] - F.body_half_width + 0.002
+
+
+def delayed_swing(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     tip = F.tip_of(x_now)
     tip = np.array([tip[0], F.left.inner_z + F.left.inward * 0.001])
-    mid = F.right.mouth_mid + rng.normal(0, 0.0008)
+    # each retry aims further back: the person pushes harder when the end fell short
+    mid = F.right.mouth_mid + 0.002 + 0.003 * attempt + rng.normal(0, 0.0008)
     above = np.array([mid, F.right.inner_z - F.right.inward * 0.004])
-    down = np.array([mid, F.right.bottom_z(mid) + F.right.inward * 0.001])
-    return Phase("body insertion, head held (delayed)", [
+    return Phase("swing the body end over its rebate, head held (delayed)", [
         Waypoint(F.from_tip_and_end(tip, above), 2.0, note="swing the body end over its rebate"),
+    ], done=lambda x: end_over_rebate(F, x))
+
+
+def delayed_body(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
+    tip = F.tip_of(x_now)
+    tip = np.array([tip[0], F.left.inner_z + F.left.inward * 0.001])
+    end = F.end_of(x_now)
+    down = np.array([end[0], F.right.bottom_z(end[0]) + F.right.inward * 0.001])
+    above = np.array([end[0], F.right.inner_z - F.right.inward * 0.004])
+    return Phase("body end into its rebate, head held (delayed)", [
         Waypoint(F.from_tip_and_end(tip, down), 1.2, note="let the body end into its rebate"),
-    ], done=lambda x: body_in_rebate(F, x),
-        retreat=[Waypoint(F.from_tip_and_end(tip, above + [0.0, -F.right.inward * 0.002]), 1.0)])
+    ], done=lambda x: body_in_rebate(F, x), retreat=[Waypoint(F.from_tip_and_end(tip, above), 1.0)])
 
 
-def delayed_head(F: TaskFeatures, rng, x_now) -> Phase:
+def delayed_head(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     end = F.end_of(x_now)
     end = np.array([end[0], F.right.bottom_z(end[0]) + F.right.inward * 0.001])
     mid = F.left.mouth_mid + rng.normal(0, 0.0008)
@@ -212,7 +228,7 @@ def _compress(F: TaskFeatures, x_now, rng) -> tuple[np.ndarray, Waypoint]:
                          note="compress the head")
 
 
-def direct_body(F: TaskFeatures, rng, x_now) -> Phase:
+def direct_body(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     tip, squeeze = _compress(F, x_now, rng)
     mid = F.right.mouth_mid + rng.normal(0, 0.0008)
     above = np.array([mid, F.right.inner_z - F.right.inward * 0.004])
@@ -226,7 +242,7 @@ def direct_body(F: TaskFeatures, rng, x_now) -> Phase:
     ], done=lambda x: body_in_rebate(F, x), retreat=[Waypoint(swing, 1.2, note="lift the body end out")])
 
 
-def push_forward(F: TaskFeatures, rng, x_now) -> Phase:
+def push_forward(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     tip, squeeze = _compress(F, x_now, rng)
     behind_y = F.right.mouth[1] + F.body_half_width + 0.004 + rng.normal(0, 0.001)
     lifted = np.array([behind_y, F.right.inner_z - F.right.inward * 0.006])
@@ -243,7 +259,7 @@ def push_forward(F: TaskFeatures, rng, x_now) -> Phase:
     ], done=lambda x: body_in_rebate(F, x), retreat=[Waypoint(F.from_tip_and_end(tip, lifted), 1.2)])
 
 
-def creep_over(F: TaskFeatures, rng, x_now) -> Phase:
+def creep_over(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     tip, squeeze = _compress(F, x_now, rng)
     lip_y = F.right.mouth[0] - 0.004 + rng.normal(0, 0.0008)
     lifted = np.array([lip_y, F.right.inner_z - F.right.inward * 0.004])
@@ -264,9 +280,9 @@ def creep_over(F: TaskFeatures, rng, x_now) -> Phase:
 # seating: both ends against the rebates' inside front edges, then let go
 # ---------------------------------------------------------------------------------------
 
-def seat(F: TaskFeatures, rng, x_now) -> Phase:
+def seat(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     tip_now, end_now = F.tip_of(x_now), F.end_of(x_now)
-    pull = rng.uniform(0.005, 0.009)
+    pull = rng.uniform(0.005, 0.009) + 0.003 * min(attempt, 3)  # pull harder after each failed seating
     end_y = F.right.mouth[0] + F.body_half_width - pull
     tip_y = F.left.mouth[0] + F.head_half_width - pull
     end = [end_y, F.right.bottom_z(end_y) + F.right.inward * 0.0005]
@@ -285,7 +301,7 @@ def seat(F: TaskFeatures, rng, x_now) -> Phase:
 HEAD_PHASES = {
     "direct-head": (direct_head,),
     "guided": (guided,),
-    "delayed": (delayed_hold, delayed_body, delayed_head),
+    "delayed": (delayed_hold, delayed_swing, delayed_body, delayed_head),
 }
 BODY_PHASES = {"direct-body": (direct_body,), "push-forward": (push_forward,), "creep-over": (creep_over,)}
 
@@ -294,7 +310,8 @@ def phase_plan(head: str, body: str) -> list[tuple[str, Callable]]:
     """The phases of a demonstration, in order, as ``(part, generator)``.
 
     ``part`` is ``"head"``, ``"body"`` or ``"seat"``; a generator takes
-    ``(features, rng, x_now)`` and returns a :class:`Phase`. ``delayed`` inserts the body
+    ``(features, rng, x_now, attempt)`` and returns a :class:`Phase` (``attempt`` counts
+    the retries, so a person can push further after falling short). ``delayed`` inserts the body
     while the head waits on the lip, and the body end then goes straight into its rebate,
     so it pairs only with ``direct-body``.
     """
@@ -305,6 +322,6 @@ def phase_plan(head: str, body: str) -> list[tuple[str, Callable]]:
     if head == "delayed":
         if body != "direct-body":
             raise ValueError("the delayed strategy inserts the body directly; pair it with direct-body")
-        hold, body_in, head_in = HEAD_PHASES[head]
-        return [("head", hold), ("body", body_in), ("head", head_in), ("seat", seat)]
+        hold, swing, body_in, head_in = HEAD_PHASES[head]
+        return [("head", hold), ("body", swing), ("body", body_in), ("head", head_in), ("seat", seat)]
     return [*(("head", g) for g in HEAD_PHASES[head]), *(("body", g) for g in BODY_PHASES[body]), ("seat", seat)]

@@ -1,0 +1,133 @@
+"""``pbd-drake demonstrate``: run the demonstration rig and write recordings."""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+from ..errors import InputError
+from . import add_geometry_option, print_json
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "demonstrate", help="run the simulated demonstrator on the rig and write the recordings",
+        description="Simulate a blindfolded, non-expert person demonstrating the spindle assembly on the "
+                    "rig of thesis Fig. 2.5 (pose sensor at 120 Hz, force/torque sensors under the supports, "
+                    "the contact-state oracle as the process monitor) and write one .npz recording per "
+                    "demonstration. Without --strategy it runs the bundled set of six (D1-D6); with the "
+                    "default seed it reproduces the bundled recordings exactly.")
+    add_geometry_option(p)
+    p.add_argument("--out", metavar="DIR", type=Path, default=Path("out/demonstrations"),
+                   help="folder for the recordings (default: out/demonstrations); written only when every run "
+                        "has finished")
+    p.add_argument("--seed", metavar="N", type=int, default=None,
+                   help="seed of the set (default: 2001, the bundled one); the i-th run gets its own seed from it")
+    p.add_argument("--strategy", metavar="NAME", nargs="+", default=None,
+                   help="demonstrations to run: HEAD+BODY pairs (e.g. guided+push-forward), bundled names "
+                        "(D1..D6), or one strategy name for every bundled demonstration that uses it. "
+                        "Head strategies: direct-head, guided, delayed; body: direct-body, push-forward, "
+                        "creep-over (delayed pairs with direct-body)")
+    p.add_argument("--html", metavar="FILE", type=Path, default=None,
+                   help="write a self-contained Meshcat replay (one file per demonstration: FILE, or "
+                        "FILE_<name>.html when several run)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    p.set_defaults(run=run)
+
+
+def select(names) -> list:
+    """The demonstration specs named on the command line (see ``--strategy``)."""
+    from ..demonstration.session import BUNDLED_SET, DemonstrationSpec
+    from ..demonstration.strategies import BODY_STRATEGIES, HEAD_STRATEGIES, phase_plan
+
+    if not names:
+        return list(BUNDLED_SET)
+    out = []
+    for name in names:
+        bundled = [s for s in BUNDLED_SET if s.name == name or name in s.strategy]
+        if "+" in name:
+            head, _, body = name.partition("+")
+            try:
+                phase_plan(head, body)
+            except ValueError as exc:
+                raise InputError(str(exc), source="--strategy", field=name) from None
+            out.append(DemonstrationSpec(f"S{len(out) + 1}", head, body))
+        elif bundled:
+            out.extend(s for s in bundled if s not in out)
+        else:
+            raise InputError(f"unknown demonstration or strategy (head: {', '.join(HEAD_STRATEGIES)}; body: "
+                             f"{', '.join(BODY_STRATEGIES)}; or D1..D6, or HEAD+BODY)", source="--strategy",
+                             field=name)
+    return out
+
+
+def _table(rows: list[dict]) -> str:
+    lines = [f"{'name':<5} {'strategy':<27} {'duration':>9} {'samples':>8} {'events':>7} {'C-length':>9}  goal  "
+             "state sequence"]
+    for r in rows:
+        seq = "-".join(str(s) for s in r["state_sequence"])
+        lines.append(f"{r['name']:<5} {'+'.join(r['strategy']):<27} {r['duration_s']:8.1f}s {r['samples']:8d} "
+                     f"{r['events']:7d} {r['path_length']:8.3f}m  {'yes' if r['reached_goal'] else 'NO ':<4}  {seq}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from ..demonstration.session import DEFAULT_SEED, demonstration_seed, run_demonstration, summary
+    from ..task import load_task
+
+    if args.seed is not None and args.seed < 0:
+        raise InputError("the seed must not be negative", source="--seed", field=str(args.seed))
+    task = load_task(args.geometry)
+    specs = select(args.strategy)
+    seed = DEFAULT_SEED if args.seed is None else args.seed
+    meshcat = None
+    if args.html is not None:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+    staging = Path(tempfile.mkdtemp(prefix=".demonstrate-", dir=_existing_parent(args.out)))
+    rows, html_files = [], []
+    try:
+        for i, spec in enumerate(specs):
+            print(f"[{i + 1}/{len(specs)}] {spec.name} {'+'.join(spec.strategy)} ...", file=sys.stderr, flush=True)
+            if meshcat is not None:
+                meshcat.Delete()
+            recording, info = run_demonstration(task, spec, demonstration_seed(seed, i), meshcat=meshcat)
+            recording.save(staging / f"{spec.name}.npz")
+            row = summary(task, recording)
+            row["wall_time_s"] = info.wall_time_s
+            rows.append(row)
+            print(f"      {row['duration_s']:.1f} s simulated in {info.wall_time_s:.1f} s, {row['events']} events, "
+                  f"{'goal' if row['reached_goal'] else 'INCOMPLETE'}", file=sys.stderr, flush=True)
+            if meshcat is not None:
+                target = args.html if len(specs) == 1 else args.html.with_name(
+                    f"{args.html.stem}_{spec.name}{args.html.suffix or '.html'}")
+                (staging / "html").mkdir(exist_ok=True)
+                (staging / "html" / target.name).write_text(meshcat.StaticHtml())
+                html_files.append(target)
+        args.out.mkdir(parents=True, exist_ok=True)
+        for rec in staging.glob("*.npz"):
+            rec.replace(args.out / rec.name)
+        for target in html_files:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            (staging / "html" / target.name).replace(target)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    document = {"seed": seed, "out": str(args.out), "geometry_sha256": task.geometry.sha256,
+                "demonstrations": rows, "html": [str(h) for h in html_files]}
+    if args.json:
+        print_json(document)
+    else:
+        print(_table(rows))
+        print(f"\n{len(rows)} recordings in {args.out}" + (f"; replays: {', '.join(map(str, html_files))}"
+                                                         if html_files else ""))
+    return 0
+
+
+def _existing_parent(path: Path) -> Path:
+    path = path.resolve()
+    while not path.exists():
+        path = path.parent
+    return path

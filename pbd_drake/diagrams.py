@@ -1,0 +1,64 @@
+"""Graphviz of the project's diagrams, written to ``diagrams/`` by ``pbd-drake diagrams``.
+
+Drake numbers systems by a process-wide counter, so the raw graphviz of the same diagram
+differs from run to run; :func:`normalise_graphviz` renumbers the ids by first appearance,
+which makes the committed ``.dot`` files comparable (a test fails when they are stale).
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+from .errors import InputError
+
+_ID = re.compile(r"(digraph _|cluster|\bs)(\d+)")
+
+
+def normalise_graphviz(text: str) -> str:
+    """Renumber Drake's system ids in a graphviz string by order of first appearance."""
+    ids: dict[str, str] = {}
+
+    def repl(m):
+        return m.group(1) + ids.setdefault(m.group(2), str(len(ids)))
+
+    return _ID.sub(repl, text)
+
+
+def rig_graphviz(task) -> str:
+    """Graphviz of the demonstration rig (a direct-head + direct-body demonstration)."""
+    from .demonstration.person import DemonstratorConfig
+    from .demonstration.rig import DemonstrationConfig, MakeDemonstrationDiagram
+
+    config = DemonstrationConfig(DemonstratorConfig("direct-head", "direct-body"), seed=0)
+    diagram = MakeDemonstrationDiagram(task, config).diagram
+    return normalise_graphviz(diagram.GetGraphvizString(max_depth=1))
+
+
+def all_graphviz(task) -> dict[str, str]:
+    """Every diagram's graphviz, by file stem."""
+    return {"demonstration_rig": rig_graphviz(task)}
+
+
+def write_diagrams(task, out: str | Path, svg: bool = True) -> list[Path]:
+    """Write ``<name>.dot`` (and ``<name>.svg`` with graphviz's ``dot``) for every diagram."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    dot = shutil.which("dot")
+    if svg and dot is None:
+        raise InputError("graphviz's `dot` is not installed (apt-get install graphviz); "
+                         "use --no-svg for the .dot files alone", field="--svg")
+    written = []
+    for name, text in all_graphviz(task).items():
+        path = out / f"{name}.dot"
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(text)
+        tmp.replace(path)
+        written.append(path)
+        if svg:
+            svg_path = out / f"{name}.svg"
+            subprocess.run([dot, "-Tsvg", str(path), "-o", str(svg_path)], check=True)
+            written.append(svg_path)
+    return written
