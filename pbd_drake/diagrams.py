@@ -1,8 +1,9 @@
 """Graphviz of the project's diagrams, written to ``diagrams/`` by ``pbd-drake diagrams``.
 
-Drake numbers systems by a process-wide counter, so the raw graphviz of the same diagram
-differs from run to run; :func:`normalise_graphviz` renumbers the ids by first appearance,
-which makes the committed ``.dot`` files comparable (a test fails when they are stale).
+Drake numbers systems by a process-wide counter and lists connections in memory order, so
+the raw graphviz of the same diagram differs from run to run; :func:`normalise_graphviz`
+renumbers the ids by first appearance and sorts each block of connections, which makes the
+committed ``.dot`` files comparable (a test fails when they are stale).
 """
 
 from __future__ import annotations
@@ -15,16 +16,26 @@ from pathlib import Path
 from .errors import InputError
 
 _ID = re.compile(r"(digraph _|cluster|\bs)(\d+)")
+_EDGE = re.compile(r"^s\d+:y\d+:e -> s\d+:u\d+:w$")
 
 
 def normalise_graphviz(text: str) -> str:
-    """Renumber Drake's system ids in a graphviz string by order of first appearance."""
+    """Renumber Drake's system ids by first appearance; sort each run of connection lines."""
     ids: dict[str, str] = {}
 
     def repl(m):
         return m.group(1) + ids.setdefault(m.group(2), str(len(ids)))
 
-    return _ID.sub(repl, text)
+    lines = _ID.sub(repl, text).split("\n")
+    out, run = [], []
+    for line in lines + [""]:
+        if _EDGE.match(line):
+            run.append(line)
+            continue
+        out.extend(sorted(run))
+        run = []
+        out.append(line)
+    return "\n".join(out[:-1])
 
 
 def rig_graphviz(task) -> str:

@@ -37,13 +37,26 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
+def build_args(argv):
+    """Parse ``demonstrate`` arguments alone (for calling :func:`run` in-process)."""
+    import argparse
+
+    sub = argparse.ArgumentParser(prog="pbd-drake").add_subparsers()
+    add_parser(sub)
+    return sub.choices["demonstrate"].parse_args(argv)
+
+
 def select(names) -> list:
-    """The demonstration specs named on the command line (see ``--strategy``)."""
+    """``(index, spec)`` of the demonstrations named on the command line (see ``--strategy``).
+
+    A bundled demonstration keeps its index in the bundled set (and so its seed); others
+    are numbered after the bundled six.
+    """
     from ..demonstration.session import BUNDLED_SET, DemonstrationSpec
     from ..demonstration.strategies import BODY_STRATEGIES, HEAD_STRATEGIES, phase_plan
 
     if not names:
-        return list(BUNDLED_SET)
+        return list(enumerate(BUNDLED_SET))
     out = []
     for name in names:
         bundled = [s for s in BUNDLED_SET if s.name == name or name in s.strategy]
@@ -53,9 +66,9 @@ def select(names) -> list:
                 phase_plan(head, body)
             except ValueError as exc:
                 raise InputError(str(exc), source="--strategy", field=name) from None
-            out.append(DemonstrationSpec(f"S{len(out) + 1}", head, body))
+            out.append((len(BUNDLED_SET) + len(out), DemonstrationSpec(f"S{len(out) + 1}", head, body)))
         elif bundled:
-            out.extend(s for s in bundled if s not in out)
+            out.extend((BUNDLED_SET.index(s), s) for s in bundled if (BUNDLED_SET.index(s), s) not in out)
         else:
             raise InputError(f"unknown demonstration or strategy (head: {', '.join(HEAD_STRATEGIES)}; body: "
                              f"{', '.join(BODY_STRATEGIES)}; or D1..D6, or HEAD+BODY)", source="--strategy",
@@ -74,7 +87,8 @@ def _table(rows: list[dict]) -> str:
 
 
 def run(args) -> int:
-    from ..demonstration.session import DEFAULT_SEED, demonstration_seed, run_demonstration, summary
+    from ..demonstration import session
+    from ..demonstration.session import DEFAULT_SEED, demonstration_seed, summary
     from ..task import load_task
 
     if args.seed is not None and args.seed < 0:
@@ -90,11 +104,11 @@ def run(args) -> int:
     staging = Path(tempfile.mkdtemp(prefix=".demonstrate-", dir=_existing_parent(args.out)))
     rows, html_files = [], []
     try:
-        for i, spec in enumerate(specs):
-            print(f"[{i + 1}/{len(specs)}] {spec.name} {'+'.join(spec.strategy)} ...", file=sys.stderr, flush=True)
+        for n, (i, spec) in enumerate(specs):
+            print(f"[{n + 1}/{len(specs)}] {spec.name} {'+'.join(spec.strategy)} ...", file=sys.stderr, flush=True)
             if meshcat is not None:
-                meshcat.Delete()
-            recording, info = run_demonstration(task, spec, demonstration_seed(seed, i), meshcat=meshcat)
+                _frame_the_task(meshcat)
+            recording, info = session.run_demonstration(task, spec, demonstration_seed(seed, i), meshcat=meshcat)
             recording.save(staging / f"{spec.name}.npz")
             row = summary(task, recording)
             row["wall_time_s"] = info.wall_time_s
@@ -124,6 +138,13 @@ def run(args) -> int:
         print(f"\n{len(rows)} recordings in {args.out}" + (f"; replays: {', '.join(map(str, html_files))}"
                                                          if html_files else ""))
     return 0
+
+
+def _frame_the_task(meshcat) -> None:
+    """A fresh scene, looking down at the supports from in front and above."""
+    meshcat.Delete()
+    meshcat.SetProperty("/Axes", "visible", False)
+    meshcat.SetCameraPose(camera_in_world=[-0.22, 0.0, 0.30], target_in_world=[0.03, 0.0, 0.0])
 
 
 def _existing_parent(path: Path) -> Path:
