@@ -14,9 +14,10 @@ $(STAMP): pyproject.toml
 	$(VENV)/bin/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-## run: the main job on the bundled task
+## run: the main job on the bundled task and demonstrations
 run: $(STAMP)
 	$(VENV)/bin/pbd-drake task --plot $(OUT)/task.png
+	$(VENV)/bin/pbd-drake demonstrate --out $(OUT)/demonstrations --html $(OUT)/replay.html
 
 ## test: the whole test suite
 test: $(STAMP)
