@@ -247,7 +247,7 @@ def push_forward(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     behind_y = F.right.mouth[1] + F.body_half_width + 0.004 + rng.normal(0, 0.001)
     lifted = np.array([behind_y, F.right.inner_z - F.right.inward * 0.006])
     pressed = np.array([behind_y, F.right.inner_z + F.right.inward * 0.002])
-    forward = np.array([F.right.mouth_mid - 0.002, F.right.inner_z + F.right.inward * 0.004])
+    forward = np.array([F.right.mouth_mid - 0.002 - 0.003 * attempt, F.right.inner_z + F.right.inward * 0.004])
     mid = F.right.mouth_mid
     down = np.array([mid, F.right.bottom_z(mid) + F.right.inward * 0.001])
     return Phase("body insertion (push-forward)", [
@@ -264,7 +264,8 @@ def creep_over(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     lip_y = F.right.mouth[0] - 0.004 + rng.normal(0, 0.0008)
     lifted = np.array([lip_y, F.right.inner_z - F.right.inward * 0.004])
     on_lip = np.array([lip_y, F.right.inner_z + F.right.inward * 0.003])
-    over = np.array([F.right.mouth_mid + 0.002, F.right.inner_z + F.right.inward * 0.004])
+    # after a try that stuck on the lip, the person pushes further over it
+    over = np.array([F.right.mouth_mid + 0.002 + 0.003 * attempt, F.right.inner_z + F.right.inward * 0.004])
     mid = F.right.mouth_mid
     down = np.array([mid, F.right.bottom_z(mid) + F.right.inward * 0.001])
     return Phase("body insertion (creep-over)", [
