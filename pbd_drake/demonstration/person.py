@@ -50,6 +50,11 @@ class DemonstratorConfig:
         Chance that a free move overshoots its target by this fraction, then corrects.
     detour_probability, detour_m : float, float [m]
         Chance that a free move bends through a via point this far off the straight line.
+    wander_m, wander_rad : float [m, rad]
+        Amplitude of the slow wander of the hand about its aim (a person does not hold a
+        pose still); it is what spreads a demonstration over its C-surfaces.
+    wander_hz : (low, high) [Hz]
+        Frequencies of the wander (one per coordinate, drawn per demonstration).
     max_tries : int
         Attempts at a phase before the person moves on regardless.
     rate : float [Hz]
@@ -70,6 +75,9 @@ class DemonstratorConfig:
     overshoot_fraction: float = 0.3
     detour_probability: float = 0.35
     detour_m: float = 0.010
+    wander_m: float = 0.0008
+    wander_rad: float = 0.025
+    wander_hz: tuple[float, float] = (0.2, 0.6)
     max_tries: int = 3
     rate: float = 120.0
     goal_hold_s: float = 0.5
@@ -125,6 +133,10 @@ class Person:
     def __post_init__(self):
         self.rng = np.random.default_rng(self.seed)
         self.known = self.features.perturbed(self.rng, self.config.knowledge_sigma)
+        c = self.config
+        self._wander_amp = np.array([c.wander_m, c.wander_m, c.wander_rad])
+        self._wander_w = 2 * np.pi * self.rng.uniform(*c.wander_hz, size=3)
+        self._wander_phase = self.rng.uniform(0, 2 * np.pi, size=3)
         plan = phase_plan(self.config.head_strategy, self.config.body_strategy)
         self._keys = [key for key, _ in plan]
         self._phases = [gen for _, gen in plan]
@@ -148,16 +160,22 @@ class Person:
         q[:2] += self.known.axis(x[2]) * push
         return q
 
+    def wander(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Slow wander of the aim ``[y, z, θ]`` and its rate at time ``t``."""
+        arg = self._wander_w * t + self._wander_phase
+        return self._wander_amp * np.sin(arg), self._wander_amp * self._wander_w * np.cos(arg)
+
     def command(self, t: float) -> np.ndarray:
         """Hand command ``[q*(3), q̇*(3), grip]`` at time ``t``."""
         s = self._segment
+        dq, dv = self.wander(t)
         if s.duration <= 0:
-            return np.r_[s.q1, np.zeros(3), s.g1]
+            return np.r_[s.q1 + dq, dv, s.g1]
         u = float(np.clip((t - s.t0) / s.duration, 0.0, 1.0))
         b = 10 * u**3 - 15 * u**4 + 6 * u**5
         db = (30 * u**2 - 60 * u**3 + 30 * u**4) / s.duration if u < 1.0 else 0.0
         q = s.q0 + b * (s.q1 - s.q0)
-        return np.r_[q, db * (s.q1 - s.q0), s.g0 + u * (s.g1 - s.g0)]
+        return np.r_[q + dq, db * (s.q1 - s.q0) + dv, s.g0 + u * (s.g1 - s.g0)]
 
     # ----- planning -------------------------------------------------------------------
     def _expand(self, wp: Waypoint, q_from: np.ndarray) -> list[tuple[np.ndarray, float, float, float | None, str]]:
@@ -243,7 +261,7 @@ class Person:
         s = self._segment
         if (s.until_force is not None and felt_force > s.until_force and t > s.t0 + 0.1
                 and t < s.t0 + s.duration):
-            held = self.command(t)[:3]
+            held = self.command(t)[:3] - self.wander(t)[0]
             self._segment = s = _Segment(t, 0.0, held, held, s.g1, s.g1, None, s.note + " (felt)")
         if t < s.t0 + s.duration or self.finished:
             return

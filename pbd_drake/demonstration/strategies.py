@@ -230,7 +230,7 @@ def _compress(F: TaskFeatures, x_now, rng) -> tuple[np.ndarray, Waypoint]:
 
 def direct_body(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     tip, squeeze = _compress(F, x_now, rng)
-    mid = F.right.mouth_mid + rng.normal(0, 0.0008)
+    mid = F.right.mouth_mid + 0.003 * attempt + rng.normal(0, 0.0008)  # further back after landing short
     above = np.array([mid, F.right.inner_z - F.right.inward * 0.004])
     down = np.array([mid, F.right.bottom_z(mid) + F.right.inward * 0.001])
     swing = F.from_tip(tip, 0.0 + rng.normal(0, 0.01), squeeze.x[3])

@@ -1,0 +1,102 @@
+"""Chapter 3 scored against ground truth: the analogs of Fig. 3.1 and Tables 3.2 and 3.3.
+
+Uses the recordings' ``truth_contact`` and the task geometry's true C-surfaces; learning
+itself never sees either.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..learning.partial_cspace import CSpaceLearning, pose_noise
+from ..learning.regression import expected_noise
+from ..task.contacts import true_parameters
+from .truth import score
+
+#: Below this, the data's θ range does not separate a constraint's vertex from its offset.
+MIN_CONDITIONING = 1e-3
+
+
+def _truth_of(learning_ident, recordings) -> dict[str, list[str]]:
+    return score(learning_ident, recordings)["label_truths"]
+
+
+def cspace_report(learning: CSpaceLearning, recordings, task) -> dict:
+    """Identification and regression results beside the truth (JSON-ready)."""
+    thesis = score(learning.thesis, recordings)
+    refined = score(learning.refined, recordings)
+    truths = sorted(set(thesis["truth_labels"]) | set(refined["truth_labels"]))
+    table_3_2 = [{"true_constraint": t, "type": task.oracle.type_of(t),
+                  "thesis_labels": thesis["truth_labels"].get(t, []),
+                  "refined_labels": refined["truth_labels"].get(t, [])} for t in truths]
+    sigma = pose_noise(recordings)
+    label_truths = refined["label_truths"]
+    constraints = []
+    for label, fit in sorted(learning.fits.items()):
+        row = {"label": label, "type": fit.params.type, "params": fit.params.as_dict(), "rmse": fit.rmse,
+               "samples": fit.samples, "conditioning": fit.conditioning,
+               "states": sorted({f"{d}:{s}" for d, s in learning.data[label].states}),
+               "noise_rmse": expected_noise(fit.params, learning.data[label].X, sigma)}
+        truth = label_truths.get(label, [])
+        row["true_constraint"] = truth[0] if len(truth) == 1 else truth
+        if len(truth) == 1:
+            tp = true_parameters(task.geometry, task.oracle.by_label[truth[0]])
+            p = fit.params
+            row["true_params"] = tp.as_dict()
+            row["normal_error"] = float(np.hypot(p.e - tp.e, p.f - tp.f))
+            row["vertex_error"] = float(np.hypot(p.c - tp.c, p.d - tp.d))
+            row["offset_error"] = float(abs(p.b - tp.b))
+        enough_range = fit.conditioning >= MIN_CONDITIONING
+        row["enough_range"] = bool(enough_range)
+        notes = []
+        if not enough_range:
+            notes.append("too little range in θ to separate vertex from offset (thesis §3.5.3)")
+        if fit.rmse > 2 * row["noise_rmse"]:
+            notes.append("RMSE above twice the pose noise's effect on φ")
+        if learning.data[label].free_side.size == 0:
+            notes.append("no free-side samples: the normal's sign is the fit's guess")
+        row["note"] = "; ".join(notes)
+        constraints.append(row)
+    states = {int(s): [sorted(v) for v in sets] for s, sets in sorted(learning.refined.state_sets().items())}
+    return {
+        "identification": {
+            "sound": bool(thesis["sound"] and refined["sound"]),
+            "sound_thesis": bool(thesis["sound"]), "sound_refined": bool(refined["sound"]),
+            "true_constraints": refined["true_constraints"],
+            "consistent_thesis": thesis["consistent"], "consistent_refined": refined["consistent"],
+            "labels_thesis": len(learning.thesis.constraints()), "labels_refined": len(learning.refined.constraints()),
+            "table_3_2": table_3_2,
+            "refinements": [{"a": d.a, "b": d.b, "reason": d.reason, "normal_angle": d.normal_angle,
+                             "cross_rmse": d.cross_rmse, "noise": d.noise} for d in learning.decisions],
+        },
+        "states": {str(k): v for k, v in states.items()},
+        "constraints": constraints,
+    }
+
+
+def format_report(report: dict) -> str:
+    """The report as text: Fig. 3.1, Table 3.2 and Table 3.3 analogs."""
+    mm = 1e3
+    out = ["Fig. 3.1 analog: each demonstrated state's constraint set (refined labels)"]
+    for state, sets in report["states"].items():
+        out.append(f"  {state:>10}  " + " | ".join("{" + ", ".join(s) + "}" for s in sets))
+    i = report["identification"]
+    out += ["", f"Table 3.2 analog: {i['true_constraints']} true constraints; identified consistently: "
+                f"{i['consistent_thesis']} from the sequences alone (thesis), {i['consistent_refined']} refined "
+                f"with pose data; every label sound: {'yes' if i['sound'] else 'NO'}",
+            "  true      type   thesis labels                 refined labels"]
+    for row in i["table_3_2"]:
+        out.append(f"  {row['true_constraint']:<9} {row['type']:<6} {', '.join(row['thesis_labels']):<29} "
+                   f"{', '.join(row['refined_labels'])}")
+    out += ["", "Table 3.3 analog: estimated (upper) and true (lower) parameters [mm]; RMSE vs the pose noise's effect",
+            "  label    true       b        c        d        e       f      RMSE  noise  samples  note"]
+    for c in report["constraints"]:
+        p = c["params"]
+        out.append(f"  {c['label']:<8} {str(c['true_constraint']):<8} {p['b'] * mm:8.2f} {p['c'] * mm:8.2f} "
+                   f"{p['d'] * mm:8.2f} {p['e']:7.3f} {p['f']:7.3f} {c['rmse'] * mm:6.3f} {c['noise_rmse'] * mm:6.3f}"
+                   f" {c['samples']:7d}  {c['note']}")
+        if "true_params" in c:
+            t = c["true_params"]
+            out.append(f"  {'':<17} {t['b'] * mm:8.2f} {t['c'] * mm:8.2f} {t['d'] * mm:8.2f} {t['e']:7.3f} "
+                       f"{t['f']:7.3f}")
+    return "\n".join(out)

@@ -1,0 +1,174 @@
+"""The learned partial configuration space (thesis §3.2, eq. 3.1) that Chapter 4 uses.
+
+Per demonstrated state: its constraint labels; per constraint: its type and fitted
+C-surface parameters. A state's C-surface is the intersection of its constraints' primitive
+C-surfaces, ``φ_k(x) = 0`` for every ``k`` in the state. :meth:`CSpaceModel.project` finds
+the nearest configuration on it in the C-space metric (§4.3.3).
+
+Files are JSON with ``format = "pbd_drake.cspace"`` and a ``schema_version``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..task.contacts import CSurfaceParams, phi, phi_gradient
+
+FORMAT = "pbd_drake.cspace"
+SCHEMA_VERSION = 1
+
+
+@dataclass(frozen=True)
+class LearnedConstraint:
+    """One primitive C-surface learned from the demonstrations.
+
+    Attributes
+    ----------
+    label : str
+        ``hve-2`` and the like.
+    params : CSurfaceParams
+    rmse : float [m]
+    samples : int
+    conditioning : float
+        How well the data separate vertex from offset (see :class:`.regression.Fit`).
+    states : list of int
+        The states whose samples made the data set.
+    """
+
+    label: str
+    params: CSurfaceParams
+    rmse: float
+    samples: int
+    conditioning: float
+    states: list[int] = field(default_factory=list)
+
+
+@dataclass
+class CSpaceModel:
+    """States and their constraints, with C-surface equations.
+
+    Attributes
+    ----------
+    constraints : dict of str → LearnedConstraint
+    states : dict of int → list of str
+        Each demonstrated state's constraint labels (``Ω̂_i``).
+    free_state, goal_state : int
+    characteristic_length : float [m]
+        ``ρ`` weighting ``θ`` in the C-space metric of :meth:`project`.
+    """
+
+    constraints: dict[str, LearnedConstraint]
+    states: dict[int, list[str]]
+    free_state: int = 2
+    goal_state: int = 1
+    characteristic_length: float = 0.09
+
+    # ----- equations ------------------------------------------------------------------
+    def phi(self, state: int, X) -> np.ndarray:
+        """``φ_k`` of the state's constraints at ``X`` ``(N, 4)`` → ``(N, k)`` [m]."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        labels = self.states[state]
+        if not labels:
+            return np.zeros((len(X), 0))
+        return np.column_stack([phi(self.constraints[lab].params, X) for lab in labels])
+
+    def gradient(self, state: int, x) -> np.ndarray:
+        """``∇φ_k`` at one configuration ``x``, shape ``(k, 4)``."""
+        labels = self.states[state]
+        return np.vstack([phi_gradient(self.constraints[lab].params, np.atleast_2d(x))[0] for lab in labels]) \
+            if labels else np.zeros((0, 4))
+
+    def dof(self, state: int) -> int:
+        """``n − |Ω|`` (THESIS-NOTES)."""
+        return 4 - len(self.states[state])
+
+    def project(self, state: int, x, tol: float = 1e-10, max_iter: int = 50) -> np.ndarray:
+        """Nearest configuration to ``x`` on the state's C-surface (metric ``W = diag(1, 1, ρ², 1)``).
+
+        Sequential linearisation of ``min (x' − x)ᵀ W (x' − x)`` s.t. ``φ(x') = 0``: at each
+        iterate ``x_k``, ``x_{k+1} = x − W⁻¹ Jᵀ (J W⁻¹ Jᵀ)⁻¹ (φ(x_k) + J (x − x_k))``, which at
+        convergence satisfies ``W (x' − x) ∈ range(Jᵀ)``, the optimality condition.
+        """
+        x0 = np.asarray(x, dtype=float)
+        if not self.states[state]:
+            return x0.copy()
+        Winv = 1.0 / np.array([1.0, 1.0, self.characteristic_length ** 2, 1.0])
+        xk = x0.copy()
+        for _ in range(max_iter):
+            f = self.phi(state, xk)[0]
+            J = self.gradient(state, xk)
+            JW = J * Winv
+            lam = np.linalg.lstsq(JW @ J.T, f + J @ (x0 - xk), rcond=None)[0]
+            x_next = x0 - JW.T @ lam
+            done = np.max(np.abs(x_next - xk)) < tol and np.max(np.abs(f)) < tol
+            xk = x_next
+            if done:
+                break
+        return xk
+
+    # ----- files ----------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {
+            "format": FORMAT, "schema_version": SCHEMA_VERSION,
+            "free_state": self.free_state, "goal_state": self.goal_state,
+            "characteristic_length": self.characteristic_length,
+            "states": {str(k): v for k, v in sorted(self.states.items())},
+            "constraints": [{**{k: v for k, v in asdict(c).items() if k != "params"},
+                             "type": c.params.type, "params": c.params.as_dict()}
+                            for c in self.constraints.values()],
+        }
+
+    def save(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(json.dumps(self.to_dict(), indent=1))
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def from_dict(cls, d: dict, source="(model)") -> "CSpaceModel":
+        def need(key, where=d, prefix=""):
+            if key not in where:
+                raise InputError("missing field", source=source, field=prefix + key)
+            return where[key]
+
+        if need("format") != FORMAT:
+            raise InputError(f"expected {FORMAT!r}", source=source, field="format")
+        version = need("schema_version")
+        if not isinstance(version, int) or version > SCHEMA_VERSION:
+            raise InputError(f"schema version {version!r} is not one this pbd_drake reads ({SCHEMA_VERSION})",
+                             source=source, field="schema_version")
+        constraints = {}
+        for i, c in enumerate(need("constraints")):
+            p = need("params", c, f"constraints[{i}].")
+            try:
+                params = CSurfaceParams(c["type"], *(float(p[k]) for k in "bcdef"))
+                constraints[c["label"]] = LearnedConstraint(
+                    c["label"], params, float(c["rmse"]), int(c["samples"]), float(c["conditioning"]),
+                    [int(s) for s in c.get("states", [])])
+            except (KeyError, TypeError, ValueError) as exc:
+                raise InputError(f"malformed constraint ({exc})", source=source, field=f"constraints[{i}]") from None
+        states = {int(k): list(v) for k, v in need("states").items()}
+        for s, labels in states.items():
+            for lab in labels:
+                if lab not in constraints:
+                    raise InputError(f"state {s} names unknown constraint {lab!r}", source=source, field="states")
+        return cls(constraints, states, int(need("free_state")), int(need("goal_state")),
+                   float(need("characteristic_length")))
+
+    @classmethod
+    def load(cls, path: str | Path) -> "CSpaceModel":
+        path = Path(path)
+        try:
+            d = json.loads(path.read_text())
+        except OSError as exc:
+            raise InputError(f"cannot read ({exc.strerror})", source=path) from None
+        except json.JSONDecodeError as exc:
+            raise InputError(f"not valid JSON ({exc.msg}, line {exc.lineno})", source=path) from None
+        return cls.from_dict(d, source=path)

@@ -1,0 +1,80 @@
+"""Chapter 3 end to end: recordings → constraint labels → C-surface fits → a C-space model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import datasets
+from .cspace import CSpaceModel, LearnedConstraint
+from .identification import Identification, demo_triples_from_recording, label_type, merge, number
+from .refinement import Decision, RefinementConfig, refine
+from .regression import Fit, tls_fit
+
+#: Fewest samples a constraint needs for its own fit.
+MIN_FIT_SAMPLES = 5
+
+
+@dataclass
+class CSpaceLearning:
+    """Everything Chapter 3 learned, kept for reports.
+
+    Attributes
+    ----------
+    thesis : Identification
+        Labels from the sequences alone (§3.4).
+    refined : Identification
+        With correspondences settled from pose data (:mod:`.refinement`).
+    decisions : list of Decision
+    data : dict of str → DataSet
+        Of the refined labels.
+    fits : dict of str → Fit
+    model : CSpaceModel
+    """
+
+    thesis: Identification
+    refined: Identification
+    decisions: list[Decision]
+    data: dict
+    fits: dict[str, Fit]
+    model: CSpaceModel
+
+
+def pose_noise(recordings) -> np.ndarray:
+    """The pose sensor's stated noise ``[σy, σz, σθ, σδ]`` (largest over the recordings)."""
+    values = [r.metadata.pose_noise for r in recordings if r.metadata.pose_noise]
+    if not values:
+        return np.array([2.5e-4, 2.5e-4, 2.6e-3, 2.5e-4])
+    return np.max(np.array(values, dtype=float), axis=0)
+
+
+def learn_cspace(recordings, *, refine_with_poses: bool = True, trim: int = datasets.DEFAULT_TRIM,
+                 characteristic_length: float = 0.09,
+                 refinement: RefinementConfig = RefinementConfig()) -> CSpaceLearning:
+    """Learn the partial C-space of thesis Chapter 3 from ``recordings`` alone."""
+    recordings = list(recordings)
+    numbered = number([demo_triples_from_recording(r) for r in recordings])
+    thesis = merge(numbered)
+    if refine_with_poses:
+        refined, decisions = refine(numbered, recordings, pose_noise(recordings), refinement, trim)
+    else:
+        refined, decisions = thesis, []
+    data = datasets.build(refined, recordings, trim=trim)
+    fits = {lab: tls_fit(label_type(lab), d.X, d.free_side, d.W) for lab, d in data.items()
+            if len(d.X) >= MIN_FIT_SAMPLES}
+    states: dict[int, list[str]] = {}
+    for sets, ids in zip(refined.sets(), numbered.states):
+        for s, state in zip(sets, ids):
+            states.setdefault(state, sorted(s))
+    constraints = {
+        lab: LearnedConstraint(lab, f.params, f.rmse, f.samples, f.conditioning,
+                               sorted({s for _, s in data[lab].states}))
+        for lab, f in fits.items()
+    }
+    # states whose constraints could not all be fitted keep their labels; the model marks them
+    model = CSpaceModel(constraints, {s: labs for s, labs in states.items() if all(lab in constraints for lab in labs)},
+                        free_state=int(recordings[0].metadata.free_state),
+                        goal_state=int(recordings[0].metadata.goal_state),
+                        characteristic_length=characteristic_length)
+    return CSpaceLearning(thesis, refined, decisions, data, fits, model)

@@ -1,0 +1,196 @@
+"""Beyond the thesis: settle correspondences from pose data, and find repeat estimates.
+
+Merging from the sequences alone (§3.4.3) leaves two things open, and pose data can settle
+both, since labels that stand for one constraint have their samples on one C-surface:
+
+1. **Open pairings.** A state holding two constraints of one type recurs, and nothing says
+   which label of one occurrence is which of the other. When the data show one label
+   *compatible* (below) with exactly one label on the other side, and clearly not with the
+   others, that pair is merged; the sequences then pair the rest.
+2. **Repeat estimates** (the thesis's b-8 as ``hve-1`` and ``hve-3``): a constraint met in
+   states that never recur gets a label of its own each time. Two labels of one type that
+   are never present together are merged when compatible and both fits are reliable (a
+   blob of samples near where two surfaces meet fits either).
+
+Two labels are *compatible* when each has enough samples to fit, spread far enough along
+the surface to fix its normal (``min_spread``, a few times the pose noise; data that only
+pivot about the contact point do not), their fitted unit normals agree within ``normal_tol``, the better-determined fit's surface runs through the other's
+samples (RMSE at most ``cross_factor`` times the noise floor, the RMS of ``φ`` that the pose sensor's stated
+noise alone gives) and the pooled fit is about as good as the separate ones. Two short
+segments of different surfaces can share one hyperplane, so the cross-prediction, not the
+pooled fit, carries the decision. Still, two vertices on one edge, or one vertex on two
+collinear edges, give surfaces that differ only as ``θ`` turns, and the data may not tell
+them apart. So a label is merged only when its evidence is unambiguous: when none of the
+labels it is compatible with are known to be distinct (present together in some state).
+Where the data cannot tell, the labels stay apart (a label must never stand for two
+constraints).
+
+After every merge the sequence merging is rerun (a merge may settle more), the fits are
+redone, and the search starts again until nothing passes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import combinations
+
+import numpy as np
+
+from . import datasets
+from .identification import Identification, Numbered, label_type, merge
+from .regression import Fit, expected_noise, residual_rmse, tls_fit
+
+
+@dataclass(frozen=True)
+class RefinementConfig:
+    """Thresholds of the compatibility test (see the module docstring)."""
+
+    min_samples: int = 20
+    min_spread: float = 0.001
+    normal_tol: float = 0.05
+    cross_factor: float = 2.0
+    pooled_factor: float = 1.3
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One pair judged to be one constraint, and why."""
+
+    a: str
+    b: str
+    reason: str  # "pairing" or "repeat"
+    normal_angle: float
+    cross_rmse: float
+    pooled_rmse: float
+    noise: float
+
+
+class _Evidence:
+    """Fits and compatibility tests over one identification's data sets."""
+
+    def __init__(self, ident: Identification, recordings, sigma, config: RefinementConfig, trim: int):
+        self.config = config
+        self.sigma = np.asarray(sigma, dtype=float)
+        self.data = datasets.build(ident, recordings, trim=trim)
+        self.fits: dict[str, Fit] = {}
+        self.reliable: set[str] = set()
+        for label, d in self.data.items():
+            if len(d.X) >= config.min_samples:
+                fit = tls_fit(label_type(label), d.X, d.free_side, d.W)
+                self.fits[label] = fit
+                if fit.spread >= config.min_spread:
+                    self.reliable.add(label)
+
+    def test(self, a: str, b: str) -> tuple[bool, float, dict]:
+        """Whether ``a`` and ``b`` are compatible, a score (lower is better), and the evidence.
+
+        At least one of the two needs a reliable fit (enough spread along its surface); that
+        fit (the better determined, if both are) must run through the other's samples.
+        """
+        if a not in self.fits or b not in self.fits or not ({a, b} & self.reliable):
+            return False, np.inf, {}
+        fa, fb = self.fits[a], self.fits[b]
+        angle = 0.0
+        if a in self.reliable and b in self.reliable:
+            na, nb = np.array([fa.params.e, fa.params.f]), np.array([fb.params.e, fb.params.f])
+            cos = na @ nb if (fa.sign_from and fb.sign_from) else abs(na @ nb)
+            angle = float(np.arccos(np.clip(cos, -1.0, 1.0)))
+        Xa, Xb = self.data[a].X, self.data[b].X
+        both = np.vstack([Xa, Xb])
+        pooled = tls_fit(label_type(a), both)
+        noise = expected_noise(pooled.params, both, self.sigma)
+
+        def information(label, fit):
+            return (label in self.reliable, fit.conditioning * fit.samples)
+
+        if information(a, fa) >= information(b, fb):
+            cross = residual_rmse(fa.params, Xb)
+        else:
+            cross = residual_rmse(fb.params, Xa)
+        floor = max(fa.rmse, fb.rmse, noise)
+        c = self.config
+        ok = angle <= c.normal_tol and cross <= c.cross_factor * noise and pooled.rmse <= c.pooled_factor * floor
+        evidence = dict(normal_angle=angle, cross_rmse=cross, pooled_rmse=pooled.rmse, noise=noise)
+        return ok, cross / noise, evidence
+
+
+def _open_pairings(ident: Identification) -> list[tuple[list[str], list[str]]]:
+    """Same-type label groups of recurring states that the sequences left unpaired."""
+    out = []
+    numbered = ident.numbered
+    sets = ident.sets()
+    for occ in numbered.occurrences().values():
+        for (p1, r1), (p2, r2) in combinations(occ, 2):
+            A, B = sets[p1][r1], sets[p2][r2]
+            for t in {label_type(x) for x in A | B}:
+                left = sorted(x for x in A - B if label_type(x) == t)
+                right = sorted(x for x in B - A if label_type(x) == t)
+                if len(left) >= 2 and len(left) == len(right):
+                    group = (left, right)
+                    if group not in out:
+                        out.append(group)
+    return out
+
+
+def _one_sure_pair(ev: _Evidence, left, right):
+    """A pair of an open group that the data make certain: a label compatible with exactly
+    one label on the other side, each of the others clearly not (the rest then follows
+    from the sequences)."""
+    for side, other in ((left, right), (right, left)):
+        for a in side:
+            results = {b: ev.test(a, b) for b in other}
+            good = [b for b, (ok, _, _) in results.items() if ok]
+            tested = all(ev_ok or score < np.inf for ev_ok, score, _ in results.values())
+            if len(good) == 1 and tested:
+                b = good[0]
+                return a, b, results[b][2]
+    return None
+
+
+def refine(numbered: Numbered, recordings, sigma, config: RefinementConfig = RefinementConfig(),
+           trim: int = datasets.DEFAULT_TRIM) -> tuple[Identification, list[Decision]]:
+    """The identification with correspondences settled by pose data (see the module docstring).
+
+    ``sigma``: the pose sensor's noise ``[σy, σz, σθ, σδ]`` (from the recordings' metadata).
+    """
+    decisions: list[Decision] = []
+    extra: list[tuple[str, str]] = []
+    while True:
+        ident = merge(numbered, extra)
+        ev = _Evidence(ident, recordings, sigma, config, trim)
+        step = None
+        for left, right in _open_pairings(ident):
+            sure = _one_sure_pair(ev, left, right)
+            if sure:
+                a, b, evidence = sure
+                step = [Decision(a, b, "pairing", **evidence)]
+                break
+        if step is None:
+            apart = ident.co_occurring()
+            labels = sorted(ev.fits)
+            compatible: dict[str, dict[str, tuple[float, dict]]] = {lab: {} for lab in labels}
+            for i, a in enumerate(labels):
+                for b in labels[i + 1:]:
+                    if label_type(a) != label_type(b) or frozenset((a, b)) in apart:
+                        continue
+                    if not {a, b} <= ev.reliable:  # an open merge needs both surfaces well determined
+                        continue
+                    ok, score, evidence = ev.test(a, b)
+                    if ok:
+                        compatible[a][b] = compatible[b][a] = (score, evidence)
+
+            def ambiguous(label: str) -> bool:  # compatible with two labels known to differ
+                partners = sorted(compatible[label])
+                return any(frozenset((p, q)) in apart for i, p in enumerate(partners) for q in partners[i + 1:])
+
+            best = None
+            for a in labels:
+                for b, (score, evidence) in compatible[a].items():
+                    if a < b and not ambiguous(a) and not ambiguous(b) and (best is None or score < best[0]):
+                        best = (score, Decision(a, b, "repeat", **evidence))
+            if best is not None:
+                step = [best[1]]
+        if step is None:
+            return ident, decisions
+        decisions.extend(step)
+        extra.extend((d.a, d.b) for d in step)

@@ -1,0 +1,80 @@
+"""Chapter 3 end to end on the bundled demonstrations, and the C-space model."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pbd_drake.demonstration.recording import load_recordings
+from pbd_drake.errors import InputError
+from pbd_drake.learning.cspace import CSpaceModel
+from pbd_drake.learning.partial_cspace import learn_cspace
+
+
+@pytest.fixture(scope="module")
+def learning():
+    return learn_cspace(load_recordings())
+
+
+def test_labels_are_sound_and_refinement_only_adds(task, learning):
+    from pbd_drake.evaluation.truth import score
+
+    recs = load_recordings()
+    thesis, refined = score(learning.thesis, recs), score(learning.refined, recs)
+    assert thesis["sound"] and refined["sound"]
+    assert refined["consistent"] >= thesis["consistent"]
+    assert len(learning.refined.constraints()) <= len(learning.thesis.constraints())
+    assert thesis["true_constraints"] == refined["true_constraints"] >= 12
+
+
+def test_fits_are_at_the_noise_floor(learning):
+    from pbd_drake.learning.partial_cspace import pose_noise
+    from pbd_drake.learning.regression import expected_noise
+
+    sigma = pose_noise(load_recordings())
+    for label, fit in learning.fits.items():
+        if fit.samples >= 50:
+            assert fit.rmse <= 2 * expected_noise(fit.params, learning.data[label].X, sigma), label
+
+
+def test_model_round_trip_and_projection(tmp_path, learning):
+    model = learning.model
+    path = model.save(tmp_path / "cspace.json")
+    back = CSpaceModel.load(path)
+    assert back.states == model.states and back.constraints.keys() == model.constraints.keys()
+    state = next(s for s, labels in model.states.items() if len(labels) == 2)
+    x = np.array([0.02, -0.01, 0.05, 0.01])
+    on = model.project(state, x)
+    assert np.abs(model.phi(state, on)).max() < 1e-9
+    # nothing nearer on the surface: the step is orthogonal to it (in the metric)
+    W = np.array([1, 1, model.characteristic_length ** 2, 1])
+    J = model.gradient(state, on)
+    residual = W * (on - x)
+    null = np.linalg.svd(J)[2][J.shape[0]:]
+    assert np.abs(null @ residual).max() < 1e-8
+
+
+def test_bad_model_files(tmp_path, learning):
+    d = learning.model.to_dict()
+    for edit, field in ((lambda d: d.update(schema_version=99), "schema_version"),
+                        (lambda d: d.pop("states"), "states"),
+                        (lambda d: d.update(format="other"), "format")):
+        bad = json.loads(json.dumps(d))
+        edit(bad)
+        path = tmp_path / "bad.json"
+        path.write_text(json.dumps(bad))
+        with pytest.raises(InputError, match=field):
+            CSpaceModel.load(path)
+
+
+def test_learn_command_json():
+    out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "learn", "--stage", "cspace", "--json"],
+                         capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    i = d["identification"]
+    assert {"sound", "consistent_thesis", "consistent_refined", "true_constraints"} <= set(i)
+    row = d["constraints"][0]
+    assert {"label", "type", "true_constraint", "params", "true_params", "rmse", "states"} <= set(row)
