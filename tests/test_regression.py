@@ -26,10 +26,12 @@ def test_each_model_recovers_known_parameters(task, label):
     assert np.abs(phi(truth, X)).max() < 1e-10
     sigma = np.array([2.5e-4, 2.5e-4, 2.6e-3, 2.5e-4])
     noisy = X + rng.normal(0, sigma, X.shape)
-    # free-side samples: 2 mm off the surface along the gradient
-    g = phi_gradient(truth, X[:20])
-    free = X[:20] + 0.002 * g / np.linalg.norm(g, axis=1, keepdims=True) ** 2
-    fit = tls_fit(truth.type, noisy, free_side=free)
+    # ten gains: the configuration moved 1 mm toward the surface across each
+    g = phi_gradient(truth, X[:10])
+    toward = -0.001 * g / np.linalg.norm(g, axis=1, keepdims=True)
+    motions = np.stack([X[:10], toward, np.tile([1.0, 0, 0, 0], (10, 1))], axis=1)
+    fit = tls_fit(truth.type, noisy, motions)
+    assert fit.sign_from == 10
     p = fit.params
     assert np.hypot(p.e - truth.e, p.f - truth.f) < 0.02
     assert abs(p.c - truth.c) < 0.002 and abs(p.d - truth.d) < 0.002 and abs(p.b - truth.b) < 0.002

@@ -53,8 +53,8 @@ def cspace_report(learning: CSpaceLearning, recordings, task) -> dict:
             notes.append("too little range in θ to separate vertex from offset (thesis §3.5.3)")
         if fit.rmse > 2 * row["noise_rmse"]:
             notes.append("RMSE above twice the pose noise's effect on φ")
-        if learning.data[label].free_side.size == 0:
-            notes.append("no free-side samples: the normal's sign is the fit's guess")
+        if fit.sign_from == 0:
+            notes.append("no gain or loss to fix the normal's sign: the fit's guess")
         row["note"] = "; ".join(notes)
         constraints.append(row)
     states = {int(s): [sorted(v) for v in sets] for s, sets in sorted(learning.refined.state_sets().items())}

@@ -3,10 +3,10 @@
 A demonstration's ``r``-th state spans the samples from its triple's sample up to the next
 triple's. A constraint's data set concatenates those spans for every state where its label
 is present, less ``trim`` samples at each end of each span (near a state change the
-contact is only just made or broken). The measured wrench comes along: pressed into a
-contact, the spindle pushes against the surface's gradient, which fixes the sign of the
-fitted normal. Samples just before each gain of the constraint lie on its free side and
-serve when too little force was measured.
+contact is only just made or broken). Around every gain and decidable loss of the
+constraint, the mean motion across the state change (from a window before it to a window
+after) is kept: approaching a contact decreases ``φ``, leaving it increases ``φ``, which
+fixes the sign of the fitted normal.
 """
 
 from __future__ import annotations
@@ -19,9 +19,8 @@ from .identification import Identification
 
 #: Samples dropped at each end of a state's span.
 DEFAULT_TRIM = 3
-#: Free-side samples: from this many to ``FREE_SIDE_GAP`` samples before a gain.
-FREE_SIDE_REACH = 15
-FREE_SIDE_GAP = 3
+#: Samples in each window before and after a state change, for its motion.
+MOTION_WINDOW = 6
 
 
 @dataclass
@@ -36,8 +35,9 @@ class DataSet:
     W : ndarray, shape (N, 3)
         The measured wrench ``[Fy, Fz, T]`` at the same samples (what the spindle presses
         into the supports).
-    free_side : ndarray, shape (M, 4)
-        Measured configurations just before the constraint was gained.
+    motions : ndarray, shape (M, 3, 4)
+        Per gain or loss: the configuration at the change, the mean motion across it
+        (after minus before), and ``[+1 (gain) or −1 (loss), 0, 0, 0]``.
     states : list of (str, int)
         ``(demonstration, state id)`` of every span that contributed, in order.
     """
@@ -45,7 +45,7 @@ class DataSet:
     label: str
     X: np.ndarray
     W: np.ndarray
-    free_side: np.ndarray
+    motions: np.ndarray
     states: list[tuple[str, int]]
 
 
@@ -63,7 +63,7 @@ def build(identification: Identification, recordings, trim: int = DEFAULT_TRIM) 
     canonical = identification.canonical
     chunks: dict[str, list[np.ndarray]] = {}
     wrenches: dict[str, list[np.ndarray]] = {}
-    free: dict[str, list[np.ndarray]] = {}
+    motions: dict[str, list[np.ndarray]] = {}
     where: dict[str, list[tuple[str, int]]] = {}
     for p, rec in enumerate(recordings):
         name = numbered.demos[p].name
@@ -75,16 +75,21 @@ def build(identification: Identification, recordings, trim: int = DEFAULT_TRIM) 
                 if hi > lo:
                     chunks.setdefault(label, []).append(pose[lo:hi])
                     wrenches.setdefault(label, []).append(rec.wrench[lo:hi])
-            gained = numbered.gained.get((p, r))
-            if gained is not None and r > 0:
-                prev_start = spans(rec)[r - 1][0]
-                a, b = max(prev_start, start - FREE_SIDE_REACH), start - FREE_SIDE_GAP
-                if b > a:
-                    free.setdefault(canonical[gained], []).append(pose[a:b])
+            for events, sign in ((numbered.gained, 1.0), (numbered.lost, -1.0)):
+                label = events.get((p, r))
+                if label is None or r == 0:
+                    continue
+                a, b = start - 2 * MOTION_WINDOW, start + MOTION_WINDOW
+                if a < 0 or b > len(pose):
+                    continue
+                before = pose[a:start - MOTION_WINDOW].mean(axis=0)
+                after = pose[start:b].mean(axis=0)
+                motions.setdefault(canonical[label], []).append(
+                    np.array([pose[start], after - before, [sign, 0.0, 0.0, 0.0]]))
     out = {}
     for label in identification.constraints():
         X = np.vstack(chunks[label]) if label in chunks else np.zeros((0, 4))
         W = np.vstack(wrenches[label]) if label in wrenches else np.zeros((0, 3))
-        F = np.vstack(free[label]) if label in free else np.zeros((0, 4))
-        out[label] = DataSet(label, X, W, F, where.get(label, []))
+        M = np.array(motions[label]) if label in motions else np.zeros((0, 3, 4))
+        out[label] = DataSet(label, X, W, M, where.get(label, []))
     return out

@@ -80,6 +80,8 @@ class Numbered:
         ``states[p][r]``: the state id.
     gained : dict
         ``(p, r) → label`` created by the gain at step ``r``.
+    lost : dict
+        ``(p, r) → label`` removed by a decidable loss at step ``r``.
     renumberings : list of Renumbering
     """
 
@@ -87,6 +89,7 @@ class Numbered:
     sets: list[list[frozenset[str]]]
     states: list[list[int]]
     gained: dict[tuple[int, int], str] = field(default_factory=dict)
+    lost: dict[tuple[int, int], str] = field(default_factory=dict)
     renumberings: list[Renumbering] = field(default_factory=list)
 
     def occurrences(self) -> dict[int, list[tuple[int, int]]]:
@@ -143,6 +146,8 @@ def number(demos) -> Numbered:
                     raise InputError(f"loses a {ct} constraint but state {states[-1]} holds none "
                                      f"(it holds {sorted(current) or 'nothing'})", **where)
                 current = current - set(same)
+                if len(same) == 1:
+                    result.lost[(p, i + 1)] = same[0]
                 if len(same) > 1:  # undecidable: the remaining ones get fresh labels
                     new = []
                     for _ in range(len(same) - 1):

@@ -61,7 +61,7 @@ def learn_cspace(recordings, *, refine_with_poses: bool = True, trim: int = data
     else:
         refined, decisions = thesis, []
     data = datasets.build(refined, recordings, trim=trim)
-    fits = {lab: tls_fit(label_type(lab), d.X, d.free_side, d.W) for lab, d in data.items()
+    fits = {lab: tls_fit(label_type(lab), d.X, d.motions) for lab, d in data.items()
             if len(d.X) >= MIN_FIT_SAMPLES}
     states: dict[int, list[str]] = {}
     for sets, ids in zip(refined.sets(), numbered.states):

@@ -76,7 +76,7 @@ class _Evidence:
         self.reliable: set[str] = set()
         for label, d in self.data.items():
             if len(d.X) >= config.min_samples:
-                fit = tls_fit(label_type(label), d.X, d.free_side, d.W)
+                fit = tls_fit(label_type(label), d.X, d.motions)
                 self.fits[label] = fit
                 if fit.spread >= config.min_spread:
                     self.reliable.add(label)

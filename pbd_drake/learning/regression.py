@@ -21,10 +21,9 @@ of all five columns (the thesis's normalisation) collapses when ``θ`` hardly va
 ``cos θ``, ``sin θ`` and ``1`` are then nearly collinear; the partial form keeps the normal
 well determined and leaves only the vertex/offset split to the data's range, which
 :attr:`Fit.conditioning` reports. The physical parameters follow in closed form. The sign of ``(e, f, b)`` (which side of the surface is free) is not in the
-contact data. Where forces were measured it comes from them: the spindle presses into its
-contacts, so the measured wrench ``w = [Fy, Fz, T]`` (what it pushes into the supports)
-opposes the gradient, ``w · ∇φ < 0`` summed over the samples. Otherwise it comes from
-samples just before each gain of the constraint, which lie on the free side (``φ > 0``).
+contact data; it comes from the motion across the constraint's gains and losses: making a
+contact decreases ``φ`` and breaking one increases it, so with the right sign
+``∇φ · Δx < 0`` at a gain and ``> 0`` at a loss (votes weighted by their size).
 """
 
 from __future__ import annotations
@@ -107,8 +106,7 @@ class Fit:
         columns ``A2`` (their smallest relative to their largest says how well the data
         separate vertex from offset: small means too little range in ``θ``).
     sign_from : int
-        Samples (wrench votes, or else free-side samples) that fixed the normal's sign
-        (0: the SVD's sign was kept).
+        Gains and losses whose motion fixed the normal's sign (0: the SVD's sign was kept).
     """
 
     params: CSurfaceParams
@@ -133,18 +131,12 @@ class Fit:
         return float(s.min() / max(s.max(), 1e-300))
 
 
-#: Wrench magnitude [N] above which a sample votes on the normal's sign.
-FORCE_VOTE_MIN = 0.3
-#: Votes needed before the force decides the sign.
-FORCE_VOTES = 20
-
-
-def tls_fit(ctype: str, X: np.ndarray, free_side: np.ndarray | None = None, W: np.ndarray | None = None) -> Fit:
+def tls_fit(ctype: str, X: np.ndarray, motions: np.ndarray | None = None) -> Fit:
     """Fit the model of ``ctype`` to configurations ``X`` ``(N, 4)`` on its C-surface.
 
-    ``W`` ``(N, 3)``: the measured wrench at those samples; ``free_side`` ``(M, 4)``:
-    configurations just off the surface on its free side. Either fixes the normal's sign
-    (the wrench first, see the module docstring).
+    ``motions`` ``(M, 3, 4)``: per gain or loss of the constraint, the configuration there,
+    the motion across it and ``[±1, 0, 0, 0]`` (see :mod:`.datasets`); they fix the normal's
+    sign.
     """
     X = np.atleast_2d(np.asarray(X, dtype=float))
     if len(X) < 5:
@@ -163,20 +155,15 @@ def tls_fit(ctype: str, X: np.ndarray, free_side: np.ndarray | None = None, W: n
     w[other_cols] = -coef @ n
     s = np.r_[s1, np.linalg.svd(A2, compute_uv=False)]
     params = params_from_coefficients(ctype, w)
-    used, flip = 0, False
-    if W is not None and len(W) == len(X):
-        strong = np.linalg.norm(W[:, :2], axis=1) > FORCE_VOTE_MIN
-        if strong.sum() >= FORCE_VOTES:
-            from ..task.contacts import phi_gradient
+    used = 0
+    if motions is not None and len(motions):
+        from ..task.contacts import phi_gradient
 
-            g = phi_gradient(params, X[strong])[:, :3]
-            used = int(strong.sum())
-            flip = float(np.sum(W[strong] * g)) > 0
-    if not used and free_side is not None and len(free_side):
-        used = len(free_side)
-        flip = float(np.mean(phi(params, free_side))) < 0
-    if flip:
-        params = CSurfaceParams(ctype, -params.b, params.c, params.d, -params.e, -params.f)
+        at, moved, kind = motions[:, 0], motions[:, 1], motions[:, 2, 0]
+        votes = kind * -np.einsum("ij,ij->i", phi_gradient(params, at), moved)  # > 0: sign right
+        used = len(votes)
+        if votes.sum() < 0:
+            params = CSurfaceParams(ctype, -params.b, params.c, params.d, -params.e, -params.f)
     rmse = float(np.sqrt(np.mean(phi(params, X) ** 2)))
     return Fit(params, rmse, len(X), s, used)
 
