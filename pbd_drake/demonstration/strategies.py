@@ -242,39 +242,45 @@ def direct_body(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     ], done=lambda x: body_in_rebate(F, x), retreat=[Waypoint(swing, 1.2, note="lift the body end out")])
 
 
+def _slide_in(F: TaskFeatures, name: str, tip, squeeze: Waypoint, start_y: float, slide_y: float, lift: float,
+              press: float, durations, notes) -> Phase:
+    """Body end lowered onto a face beside its rebate at ``start_y``, slid along it to ``slide_y``.
+
+    Both push-forward (the face behind the rebate) and creep-over (the lip in front) are this
+    move; ``lift`` and ``press`` [m] are how far above and into the face the end is aimed.
+    """
+    r = F.right
+    lifted = np.array([start_y, r.inner_z - r.inward * lift])
+    pressed = np.array([start_y, r.inner_z + r.inward * press])
+    along = np.array([slide_y, r.inner_z + r.inward * 0.004])
+    down = np.array([r.mouth_mid, r.bottom_z(r.mouth_mid) + r.inward * 0.001])
+    t_over, t_press, t_slide = durations
+    return Phase(name, [
+        squeeze,
+        Waypoint(F.from_tip_and_end(tip, lifted), t_over, note=notes[0]),
+        Waypoint(F.from_tip_and_end(tip, pressed), t_press, until_force=0.5, note=notes[1]),
+        Waypoint(F.from_tip_and_end(tip, along), t_slide, note=notes[2]),
+        Waypoint(F.from_tip_and_end(tip, down), 1.0, note="onto the rebate's base"),
+    ], done=lambda x: body_in_rebate(F, x), retreat=[Waypoint(F.from_tip_and_end(tip, lifted), 1.2)])
+
+
 def push_forward(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     tip, squeeze = _compress(F, x_now, rng)
     behind_y = F.right.mouth[1] + F.body_half_width + 0.004 + rng.normal(0, 0.001)
-    lifted = np.array([behind_y, F.right.inner_z - F.right.inward * 0.006])
-    pressed = np.array([behind_y, F.right.inner_z + F.right.inward * 0.002])
-    forward = np.array([F.right.mouth_mid - 0.002 - 0.003 * attempt, F.right.inner_z + F.right.inward * 0.004])
-    mid = F.right.mouth_mid
-    down = np.array([mid, F.right.bottom_z(mid) + F.right.inward * 0.001])
-    return Phase("body insertion (push-forward)", [
-        squeeze,
-        Waypoint(F.from_tip_and_end(tip, lifted), 2.2, note="swing the body end past its rebate"),
-        Waypoint(F.from_tip_and_end(tip, pressed), 0.8, until_force=0.5, note="down onto the face behind"),
-        Waypoint(F.from_tip_and_end(tip, forward), 2.4, note="push forward along the face into the rebate"),
-        Waypoint(F.from_tip_and_end(tip, down), 1.0, note="onto the rebate's base"),
-    ], done=lambda x: body_in_rebate(F, x), retreat=[Waypoint(F.from_tip_and_end(tip, lifted), 1.2)])
+    # after a try that stuck, the person pushes further forward
+    return _slide_in(F, "body insertion (push-forward)", tip, squeeze, behind_y,
+                     F.right.mouth_mid - 0.002 - 0.003 * attempt, lift=0.006, press=0.002, durations=(2.2, 0.8, 2.4),
+                     notes=("swing the body end past its rebate", "down onto the face behind",
+                            "push forward along the face into the rebate"))
 
 
 def creep_over(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
     tip, squeeze = _compress(F, x_now, rng)
     lip_y = F.right.mouth[0] - 0.004 + rng.normal(0, 0.0008)
-    lifted = np.array([lip_y, F.right.inner_z - F.right.inward * 0.004])
-    on_lip = np.array([lip_y, F.right.inner_z + F.right.inward * 0.003])
     # after a try that stuck on the lip, the person pushes further over it
-    over = np.array([F.right.mouth_mid + 0.002 + 0.003 * attempt, F.right.inner_z + F.right.inward * 0.004])
-    mid = F.right.mouth_mid
-    down = np.array([mid, F.right.bottom_z(mid) + F.right.inward * 0.001])
-    return Phase("body insertion (creep-over)", [
-        squeeze,
-        Waypoint(F.from_tip_and_end(tip, lifted), 2.0, note="body end over the front lip"),
-        Waypoint(F.from_tip_and_end(tip, on_lip), 0.8, until_force=0.5, note="down onto the lip"),
-        Waypoint(F.from_tip_and_end(tip, over), 2.2, note="creep over the lip into the rebate"),
-        Waypoint(F.from_tip_and_end(tip, down), 1.0, note="onto the rebate's base"),
-    ], done=lambda x: body_in_rebate(F, x), retreat=[Waypoint(F.from_tip_and_end(tip, lifted), 1.2)])
+    return _slide_in(F, "body insertion (creep-over)", tip, squeeze, lip_y,
+                     F.right.mouth_mid + 0.002 + 0.003 * attempt, lift=0.004, press=0.003, durations=(2.0, 0.8, 2.2),
+                     notes=("body end over the front lip", "down onto the lip", "creep over the lip into the rebate"))
 
 
 # ---------------------------------------------------------------------------------------
@@ -282,7 +288,7 @@ def creep_over(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
 # ---------------------------------------------------------------------------------------
 
 def seat(F: TaskFeatures, rng, x_now, attempt: int = 0) -> Phase:
-    tip_now, end_now = F.tip_of(x_now), F.end_of(x_now)
+    tip_now = F.tip_of(x_now)
     pull = rng.uniform(0.005, 0.009) + 0.003 * min(attempt, 3)  # pull harder after each failed seating
     end_y = F.right.mouth[0] + F.body_half_width - pull
     tip_y = F.left.mouth[0] + F.head_half_width - pull

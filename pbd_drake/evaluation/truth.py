@@ -46,9 +46,6 @@ def label_truth(identification: Identification, recordings) -> dict[str, set[str
     return out
 
 
-_TYPE_OF: dict[str, str] = {}
-
-
 def _same_type(rec, truth: str, ctype: str) -> bool:
     """Whether true contact ``truth`` has type ``ctype`` (from the recording's own triples)."""
     for c, t in zip(rec.truth_contacts, rec.triple_types):

@@ -226,7 +226,7 @@ class ContactOracle:
     def type_of(self, label: str) -> str:
         return self.by_label[label].type
 
-    def dof(self, contacts, x=None) -> int:
+    def dof(self, contacts) -> int:
         """``n − |Ω|`` (THESIS-NOTES: the DOF of a state, n = 4)."""
         return 4 - len(frozenset(contacts))
 
