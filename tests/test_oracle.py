@@ -4,7 +4,6 @@ Configurations are ``[y, z, θ, δ]`` in m, m, rad, m (task frame of ``models/sp
 left support inner face at z = +75 mm, right at z = -75 mm, rebate mouths at y = 15..41 mm).
 """
 
-import itertools
 
 import numpy as np
 import pytest

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from pbd_drake.demonstration.recording import (Recording, RecordingMetadata, bundled_recordings_dir,
+from pbd_drake.demonstration.recording import (bundled_recordings_dir,
                                                import_csv, load_recording, load_recordings)
 from pbd_drake.errors import InputError
 

@@ -186,24 +186,23 @@ class Person:
             x += rng.normal(0.0, c.target_sigma)
             x[3] = float(np.clip(x[3], 0.0, self.known.max_compression))
         q = self._target_of(x, wp.push)
-        steps = []
+        steps = []  # (target, duration, until_force, note)
         if rng.random() < c.hesitate_probability:
-            steps.append((q_from, rng.uniform(*c.hesitate_s), None, None, "hesitate"))
+            steps.append((q_from, rng.uniform(*c.hesitate_s), None, "hesitate"))
         duration = wp.duration * rng.uniform(*c.duration_jitter)
         if wp.free and rng.random() < c.detour_probability:
             mid = 0.5 * (q_from + q)
             d = q[:2] - q_from[:2]
             n = np.array([-d[1], d[0]]) / (np.linalg.norm(d) + 1e-9)
             mid[:2] += n * rng.uniform(-1, 1) * c.detour_m
-            steps.append((mid, 0.5 * duration, None, None, "detour"))
+            steps.append((mid, 0.5 * duration, None, "detour"))
             duration *= 0.6
         if wp.free and rng.random() < c.overshoot_probability:
-            over = q + c.overshoot_fraction * (q - q_from)
-            steps.append((over, duration, None, None, "overshoot"))
-            steps.append((q, 0.5 * duration, None, None, "correct"))
+            steps.append((q + c.overshoot_fraction * (q - q_from), duration, None, "overshoot"))
+            steps.append((q, 0.5 * duration, None, "correct"))
         else:
-            steps.append((q, duration, None, wp.until_force, wp.note))
-        return [(sq, sd, wp.gain, su, sn) for sq, sd, _, su, sn in steps]
+            steps.append((q, duration, wp.until_force, wp.note))
+        return [(target, dur, wp.gain, until, note) for target, dur, until, note in steps]
 
     def _start_phase(self, t: float, x: np.ndarray, retry: bool) -> None:
         gen = self._phases[self._phase_index]
@@ -273,10 +272,6 @@ class Person:
             self._pending = self._expand(self._queue.pop(0), s.q1)
         q, duration, gain, until, note = self._pending.pop(0)
         self._segment = _Segment(t, duration, s.q1, q, s.g1, gain, until, note)
-
-    @property
-    def current_move(self) -> str:
-        return self._segment.note
 
 
 class Demonstrator(LeafSystem):

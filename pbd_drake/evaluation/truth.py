@@ -8,7 +8,7 @@ in canonical order (they are interchangeable).
 
 from __future__ import annotations
 
-from ..learning.identification import Identification, label_type
+from ..learning.identification import Identification
 
 
 def label_truth(identification: Identification, recordings) -> dict[str, set[str]]:

@@ -51,9 +51,10 @@ def pose_noise(recordings) -> np.ndarray:
 
 def learn_cspace(recordings, *, refine_with_poses: bool = True, trim: int = datasets.DEFAULT_TRIM,
                  characteristic_length: float = 0.09,
-                 refinement: RefinementConfig = RefinementConfig()) -> CSpaceLearning:
+                 refinement: RefinementConfig | None = None) -> CSpaceLearning:
     """Learn the partial C-space of thesis Chapter 3 from ``recordings`` alone."""
     recordings = list(recordings)
+    refinement = refinement or RefinementConfig()
     numbered = number([demo_triples_from_recording(r) for r in recordings])
     thesis = merge(numbered)
     if refine_with_poses:

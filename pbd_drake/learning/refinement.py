@@ -147,12 +147,19 @@ def _one_sure_pair(ev: _Evidence, left, right):
     return None
 
 
-def refine(numbered: Numbered, recordings, sigma, config: RefinementConfig = RefinementConfig(),
+def _ambiguous(label: str, compatible: dict[str, dict], apart: set[frozenset[str]]) -> bool:
+    """Whether ``label`` is compatible with two labels known to be distinct."""
+    partners = sorted(compatible[label])
+    return any(frozenset((p, q)) in apart for i, p in enumerate(partners) for q in partners[i + 1:])
+
+
+def refine(numbered: Numbered, recordings, sigma, config: RefinementConfig | None = None,
            trim: int = datasets.DEFAULT_TRIM) -> tuple[Identification, list[Decision]]:
     """The identification with correspondences settled by pose data (see the module docstring).
 
     ``sigma``: the pose sensor's noise ``[σy, σz, σθ, σδ]`` (from the recordings' metadata).
     """
+    config = config or RefinementConfig()
     decisions: list[Decision] = []
     extra: list[tuple[str, str]] = []
     while True:
@@ -179,14 +186,11 @@ def refine(numbered: Numbered, recordings, sigma, config: RefinementConfig = Ref
                     if ok:
                         compatible[a][b] = compatible[b][a] = (score, evidence)
 
-            def ambiguous(label: str) -> bool:  # compatible with two labels known to differ
-                partners = sorted(compatible[label])
-                return any(frozenset((p, q)) in apart for i, p in enumerate(partners) for q in partners[i + 1:])
-
             best = None
             for a in labels:
                 for b, (score, evidence) in compatible[a].items():
-                    if a < b and not ambiguous(a) and not ambiguous(b) and (best is None or score < best[0]):
+                    if (a < b and not _ambiguous(a, compatible, apart) and not _ambiguous(b, compatible, apart)
+                            and (best is None or score < best[0])):
                         best = (score, Decision(a, b, "repeat", **evidence))
             if best is not None:
                 step = [best[1]]

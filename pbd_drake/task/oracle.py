@@ -140,10 +140,10 @@ class ContactOracle:
             chosen = {}
             for k, vi, ei, si in zip(ks[hit], vis[hit], eis[hit], s[hit]):
                 chosen.setdefault(vi, []).append((ei, si, k))
-            for vi, rows in chosen.items():
+            for rows in chosen.values():
                 keep = {k for _, _, k in rows}
                 for ei, si, k in rows:
-                    for ej, sj, kj in rows:
+                    for ej, sj, _ in rows:
                         corner = (ei + 1) % k_edges if ej == (ei + 1) % k_edges else (
                             ei if ej == (ei - 1) % k_edges else None)
                         if corner is not None and convex[corner] and sj > si:
