@@ -93,7 +93,9 @@ class _Evidence:
         angle = 0.0
         if a in self.reliable and b in self.reliable:
             na, nb = np.array([fa.params.e, fa.params.f]), np.array([fb.params.e, fb.params.f])
-            cos = na @ nb if (fa.sign_from and fb.sign_from) else abs(na @ nb)
+            # unsigned: a sign voted from a poorly determined surface can be wrong, and the
+            # offsets (checked by the cross-prediction) tell opposite faces apart anyway
+            cos = abs(na @ nb)
             angle = float(np.arccos(np.clip(cos, -1.0, 1.0)))
         Xa, Xb = self.data[a].X, self.data[b].X
         both = np.vstack([Xa, Xb])
@@ -147,6 +149,35 @@ def _one_sure_pair(ev: _Evidence, left, right):
     return None
 
 
+def _one_sided_repeat(ev: _Evidence, apart: set[frozenset[str]]):
+    """A label whose samples cannot fix its own surface, lying on exactly one other label's.
+
+    Its samples must lie on that label's reliable surface and on no other fitted surface of
+    its type (apart from labels present with it, which are other constraints); the other
+    label's samples must in turn be on no other label's surface.
+    """
+    def runs_through(r: str, u: str) -> bool:
+        noise = expected_noise(ev.fits[r].params, ev.data[u].X, ev.sigma)
+        return residual_rmse(ev.fits[r].params, ev.data[u].X) <= ev.config.cross_factor * noise
+
+    best = None
+    for u in sorted(set(ev.fits) - ev.reliable):
+        others = [r for r in ev.fits if r != u and label_type(r) == label_type(u)
+                  and frozenset((r, u)) not in apart]
+        on = [r for r in others if runs_through(r, u)]
+        if len(on) != 1 or on[0] not in ev.reliable:
+            continue
+        r = on[0]
+        rivals = [w for w in ev.fits if w not in (r, u) and label_type(w) == label_type(r)
+                  and frozenset((w, r)) not in apart and runs_through(w, r)]
+        if rivals:
+            continue
+        ok, score, evidence = ev.test(r, u)
+        if ok and (best is None or score < best[0]):
+            best = (score, Decision(r, u, "repeat (one-sided)", **evidence))
+    return best
+
+
 def _ambiguous(label: str, compatible: dict[str, dict], apart: set[frozenset[str]]) -> bool:
     """Whether ``label`` is compatible with two labels known to be distinct."""
     partners = sorted(compatible[label])
@@ -192,6 +223,8 @@ def refine(numbered: Numbered, recordings, sigma, config: RefinementConfig | Non
                     if (a < b and not _ambiguous(a, compatible, apart) and not _ambiguous(b, compatible, apart)
                             and (best is None or score < best[0])):
                         best = (score, Decision(a, b, "repeat", **evidence))
+            if best is None:
+                best = _one_sided_repeat(ev, apart)
             if best is not None:
                 step = [best[1]]
         if step is None:

@@ -107,6 +107,8 @@ class Fit:
         separate vertex from offset: small means too little range in ``θ``).
     sign_from : int
         Gains and losses whose motion fixed the normal's sign (0: the SVD's sign was kept).
+    sign_agreement : float
+        ``|Σ votes| / Σ |votes|`` of those: 1 when they all agree, near 0 when noise decided.
     """
 
     params: CSurfaceParams
@@ -114,6 +116,12 @@ class Fit:
     samples: int
     singular_values: np.ndarray
     sign_from: int
+    sign_agreement: float = 0.0
+
+    @property
+    def sign_is_sure(self) -> bool:
+        """At least three gains or losses, agreeing by a clear majority."""
+        return self.sign_from >= 3 and self.sign_agreement >= 0.5
 
     @property
     def spread(self) -> float:
@@ -155,17 +163,18 @@ def tls_fit(ctype: str, X: np.ndarray, motions: np.ndarray | None = None) -> Fit
     w[other_cols] = -coef @ n
     s = np.r_[s1, np.linalg.svd(A2, compute_uv=False)]
     params = params_from_coefficients(ctype, w)
-    used = 0
+    used, agreement = 0, 0.0
     if motions is not None and len(motions):
         from ..task.contacts import phi_gradient
 
         at, moved, kind = motions[:, 0], motions[:, 1], motions[:, 2, 0]
         votes = kind * -np.einsum("ij,ij->i", phi_gradient(params, at), moved)  # > 0: sign right
         used = len(votes)
+        agreement = float(abs(votes.sum()) / max(np.abs(votes).sum(), 1e-300))
         if votes.sum() < 0:
             params = CSurfaceParams(ctype, -params.b, params.c, params.d, -params.e, -params.f)
     rmse = float(np.sqrt(np.mean(phi(params, X) ** 2)))
-    return Fit(params, rmse, len(X), s, used)
+    return Fit(params, rmse, len(X), s, used, agreement)
 
 
 def residual_rmse(params: CSurfaceParams, X: np.ndarray) -> float:
