@@ -4,19 +4,17 @@ import filecmp
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from pbd_drake.task import load_task
-from pbd_drake.task.drake_models import AddSpindleTask, bundled_models_root, model_files, write_models
+from pbd_drake.task.drake_models import AddSpindleTask, bundled_models_root, model_files, plant_config, write_models
 
 
 def _build(task):
     builder = DiagramBuilder()
-    config = MultibodyPlantConfig(time_step=1e-3, contact_model="point",
-                                  discrete_contact_approximation="sap", sap_near_rigid_threshold=0.1)
-    plant, _ = AddMultibodyPlant(config, builder)
+    plant, _ = AddMultibodyPlant(plant_config(1e-3), builder)
     models = AddSpindleTask(plant, task)
     plant.Finalize()
     return builder.Build(), plant, models

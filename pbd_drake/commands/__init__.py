@@ -15,6 +15,10 @@ def add_geometry_option(parser) -> None:
                         help="task geometry file (default: the bundled models/spindle_task.yaml)")
 
 
+def add_json_option(parser, what: str = "the result") -> None:
+    parser.add_argument("--json", action="store_true", help=f"print {what} as JSON on stdout")
+
+
 def print_json(document: dict) -> None:
     """Print ``document`` (with ``schema_version``) as JSON on stdout."""
     out = {"schema_version": JSON_SCHEMA_VERSION, **document}

@@ -8,7 +8,7 @@ import tempfile
 from pathlib import Path
 
 from ..errors import InputError
-from . import add_geometry_option, print_json
+from . import add_geometry_option, add_json_option, print_json
 
 
 def add_parser(sub) -> None:
@@ -33,7 +33,7 @@ def add_parser(sub) -> None:
     p.add_argument("--html", metavar="FILE", type=Path, default=None,
                    help="write a self-contained Meshcat replay (one file per demonstration: FILE, or "
                         "FILE_<name>.html when several run)")
-    p.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
+    add_json_option(p, "the summary")
     p.set_defaults(run=run)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import print_json
+from . import add_json_option, print_json
 
 
 def add_parser(sub) -> None:
@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
     p.add_argument("--incomplete", action="store_true", help="the demonstration stops before the goal")
     p.add_argument("--free-state", type=int, default=2, help="the PM's id of the free state (default 2)")
     p.add_argument("--goal-state", type=int, default=1, help="the PM's id of the goal state (default 1)")
-    p.add_argument("--json", action="store_true", help="print a summary as JSON")
+    add_json_option(p, "a summary")
     p.set_defaults(run=run)
 
 

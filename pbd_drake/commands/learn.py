@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import add_geometry_option, print_json
+from . import add_geometry_option, add_json_option, print_json
 
 STAGES = ("cspace",)
 
@@ -24,7 +24,7 @@ def add_parser(sub) -> None:
     p.add_argument("--stage", choices=STAGES, default="cspace", help="how far to go (default: cspace)")
     p.add_argument("--out", metavar="FILE", type=Path, default=None, help="write the learned C-space model (JSON)")
     p.add_argument("--thesis-only", action="store_true", help="skip the pose-data refinement of the labels")
-    p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
+    add_json_option(p, "the report")
     p.set_defaults(run=run)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import add_geometry_option, print_json
+from . import add_geometry_option, add_json_option, print_json
 
 
 def add_parser(sub) -> None:
@@ -15,7 +15,7 @@ def add_parser(sub) -> None:
     add_geometry_option(p)
     p.add_argument("--out", metavar="DIR", type=Path, default=None,
                    help="folder to write into (default: the bundled models/ folder)")
-    p.add_argument("--json", action="store_true", help="print the written files as JSON")
+    add_json_option(p, "the written files")
     p.set_defaults(run=run)
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import add_geometry_option, print_json
+from . import add_geometry_option, add_json_option, print_json
 
 
 def add_parser(sub) -> None:
@@ -17,7 +17,7 @@ def add_parser(sub) -> None:
                     "and numbered edges (a contact is named vertex-edge, e.g. a-11), the candidate contacts by "
                     "thesis type (hev, hve, bev, bve), and the goal formation solved from its contacts.")
     add_geometry_option(p)
-    p.add_argument("--json", action="store_true", help="print the description as JSON on stdout")
+    add_json_option(p, "the description")
     p.add_argument("--plot", metavar="FILE", type=Path, default=None,
                    help="write a labelled top view (PNG, SVG or PDF, by the file's extension)")
     p.set_defaults(run=run)

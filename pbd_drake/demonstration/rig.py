@@ -19,12 +19,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.common import RandomDistribution
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.plant import AddMultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput, RandomSource
 
 from ..task.load import Task
-from ..task.drake_models import AddSpindleTask
+from ..task.drake_models import AddSpindleTask, plant_config
 from .features import TaskFeatures
 from .hand import BaseBoardFriction, Hand, HandConfig
 from .person import Demonstrator, DemonstratorConfig, Person
@@ -32,16 +32,6 @@ from .sensors import LiveContactMonitor, PoseSensor, SpindleWrench, SupportForce
 from .strategies import start_configuration
 
 GRAVITY = 9.81
-
-
-def plant_config(time_step: float) -> MultibodyPlantConfig:
-    """The plant settings every diagram of the project uses.
-
-    Point contact with SAP; ``sap_near_rigid_threshold = 0.1`` keeps the light head's
-    contacts near their nominal stiffness (the default of 1 lets them sink ~0.3 mm).
-    """
-    return MultibodyPlantConfig(time_step=time_step, contact_model="point",
-                                discrete_contact_approximation="sap", sap_near_rigid_threshold=0.1)
 
 
 @dataclass(frozen=True)

@@ -266,6 +266,18 @@ def AddSpindleTask(plant, task: Task, *, parser=None) -> SpindleTaskModels:
     )
 
 
+def plant_config(time_step: float):
+    """The ``MultibodyPlantConfig`` every diagram of the project uses.
+
+    Point contact with SAP; ``sap_near_rigid_threshold = 0.1`` keeps the light head's
+    contacts near their nominal stiffness (the default of 1 lets them sink ~0.3 mm).
+    """
+    from pydrake.multibody.plant import MultibodyPlantConfig
+
+    return MultibodyPlantConfig(time_step=time_step, contact_model="point",
+                                discrete_contact_approximation="sap", sap_near_rigid_threshold=0.1)
+
+
 def _fixed_frame(plant, name: str, X_WF):
     from pydrake.multibody.tree import FixedOffsetFrame
 

@@ -59,12 +59,8 @@ def _starts(g: TaskGeometry):
 def solve_goal(g: TaskGeometry, oracle: ContactOracle) -> GoalFormation:
     """Solve and check the goal formation. Raises :class:`InputError` naming the field."""
     src = g.source
-    params = []
-    for i, label in enumerate(g.goal_contacts):
-        if label not in oracle.by_label:
-            raise InputError(f"{label!r} is not a vertex-edge pair between a moving body and a support",
-                             source=src, field=f"goal.contacts[{i}]")
-        params.append(true_parameters(g, oracle.by_label[label]))
+    # the oracle has already checked that every goal label is a candidate pair (load.py names the index)
+    params = [true_parameters(g, oracle.by_label[label]) for label in g.goal_contacts]
     if len(set(g.goal_contacts)) != len(g.goal_contacts):
         raise InputError("a contact is listed twice", source=src, field="goal.contacts")
 
