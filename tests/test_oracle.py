@@ -172,3 +172,14 @@ def test_convex_corner_reports_one_edge(task):
         assert "a-10" not in contacts          # within 0.3 mm of edge 10's line, but behind the corner
         seen_a9 += "a-9" in contacts
     assert seen_a9 == 50
+
+
+def test_penetration_many_matches_penetration(task):
+    rng = np.random.default_rng(7)
+    scale = rng.uniform(0, 1, (600, 1)) ** 2  # many near the goal (touching), some far in
+    X = task.x_goal + scale * rng.normal(0, [0.004, 0.004, 0.05, 0.004], (600, 4))
+    X[:, 3] = np.clip(X[:, 3], 0, task.geometry.max_compression)
+    one = np.array([task.oracle.penetration(x) for x in X])
+    many = task.oracle.penetration_many(X)
+    assert (one > 0).sum() > 100 and (one == 0).sum() > 100  # both cases exercised
+    np.testing.assert_allclose(many, one, atol=1e-15)

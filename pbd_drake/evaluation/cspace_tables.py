@@ -11,7 +11,12 @@ import numpy as np
 from ..learning.partial_cspace import CSpaceLearning, pose_noise
 from ..learning.regression import expected_noise
 from ..task.contacts import true_parameters
+from .coverage import COMPARABLE, coverage
 from .truth import score
+
+#: Acceptance bounds for a constraint whose data cover its surface (issue: Chapter 3).
+NORMAL_TOLERANCE = 0.02
+VERTEX_OFFSET_TOLERANCE = 0.002
 
 #: Below this, the data's θ range does not separate a constraint's vertex from its offset.
 MIN_CONDITIONING = 1e-3
@@ -49,15 +54,44 @@ def cspace_report(learning: CSpaceLearning, recordings, task) -> dict:
         enough_range = fit.conditioning >= MIN_CONDITIONING
         row["enough_range"] = bool(enough_range)
         notes = []
-        if not enough_range:
+        row["rmse_ok"] = bool(fit.rmse <= 2 * row["noise_rmse"])
+        if len(truth) == 1:
+            data = learning.data[label]
+            X = np.array([(recordings[i].true_pose if recordings[i].true_pose is not None else recordings[i].pose)[j]
+                          for i, j in data.source]) if len(data.source) else np.zeros((0, 4))
+            cov = coverage(task.geometry, task.oracle.by_label[truth[0]], task.oracle, X)
+            row["coverage"] = cov.as_dict()
+            row["normal_ok"] = bool(row["normal_error"] <= NORMAL_TOLERANCE)
+            row["vertex_offset_ok"] = bool(row["vertex_error"] <= VERTEX_OFFSET_TOLERANCE
+                                           and row["offset_error"] <= VERTEX_OFFSET_TOLERANCE)
+            mm = 1e3
+            if not cov.known:
+                notes.append("its true surface has no extent on the sampling grid (a vertex meeting a corner)")
+            elif not cov.comparable:
+                notes.append(f"data cover {cov.u_span * mm:.1f} of the {cov.u_extent * mm:.1f} mm the contact can travel "
+                             f"along its edge and {cov.theta_span:.2f} of its {cov.theta_extent:.2f} rad in θ (a "
+                             f"comparable range is {COMPARABLE:.0%} of both): too little range to fix the surface "
+                             "(thesis §3.5.3)")
+        elif not enough_range:
             notes.append("too little range in θ to separate vertex from offset (thesis §3.5.3)")
-        if fit.rmse > 2 * row["noise_rmse"]:
+        if not row["rmse_ok"]:
             notes.append("RMSE above twice the pose noise's effect on φ")
         if fit.sign_from == 0:
             notes.append("no gain or loss to fix the normal's sign: the fit's guess")
         row["note"] = "; ".join(notes)
         constraints.append(row)
     states = {int(s): [sorted(v) for v in sets] for s, sets in sorted(learning.refined.state_sets().items())}
+    scored = [c for c in constraints if "coverage" in c]
+    covered = [c for c in scored if c["coverage"]["comparable"]]
+    regression = {
+        "constraints": len(constraints),
+        "comparable_range": len(covered),
+        "comparable_range_meeting_bounds": sum(c["normal_ok"] and c["vertex_offset_ok"] for c in covered),
+        "normal_within_tolerance": sum(c["normal_ok"] for c in scored),
+        "rmse_within_twice_noise": sum(c["rmse_ok"] for c in constraints),
+        "normal_tolerance": NORMAL_TOLERANCE, "vertex_offset_tolerance_m": VERTEX_OFFSET_TOLERANCE,
+        "comparable_fraction": COMPARABLE,
+    }
     return {
         "identification": {
             "sound": bool(thesis["sound"] and refined["sound"]),
@@ -71,6 +105,7 @@ def cspace_report(learning: CSpaceLearning, recordings, task) -> dict:
         },
         "states": {str(k): v for k, v in states.items()},
         "constraints": constraints,
+        "regression": regression,
     }
 
 
@@ -97,6 +132,15 @@ def format_report(report: dict) -> str:
                    f" {c['samples']:7d}  {c['note']}")
         if "true_params" in c:
             t = c["true_params"]
+            cov = c["coverage"]
             out.append(f"  {'':<17} {t['b'] * mm:8.2f} {t['c'] * mm:8.2f} {t['d'] * mm:8.2f} {t['e']:7.3f} "
-                       f"{t['f']:7.3f}")
+                       f"{t['f']:7.3f}  covers {cov['u_span'] * mm:.1f}/{cov['u_extent'] * mm:.1f} mm along the "
+                       f"edge, {cov['theta_span']:.2f}/{cov['theta_extent']:.2f} rad")
+    g = report["regression"]
+    out += ["", f"  {g['comparable_range']} of {g['constraints']} constraints have data over a range comparable to "
+                f"their surface's extent (at least {g['comparable_fraction']:.0%} along the edge and in θ); "
+                f"{g['comparable_range_meeting_bounds']} of those meet |Δn| <= {g['normal_tolerance']} and "
+                f"vertex/offset within {g['vertex_offset_tolerance_m'] * mm:.0f} mm.",
+            f"  Over all constraints: |Δn| <= {g['normal_tolerance']} for {g['normal_within_tolerance']}; RMSE within "
+            f"twice the pose noise's effect on φ for {g['rmse_within_twice_noise']} of {g['constraints']}."]
     return "\n".join(out)

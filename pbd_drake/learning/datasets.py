@@ -40,6 +40,8 @@ class DataSet:
         (after minus before), and ``[+1 (gain) or −1 (loss), 0, 0, 0]``.
     states : list of (str, int)
         ``(demonstration, state id)`` of every span that contributed, in order.
+    source : ndarray of int, shape (N, 2)
+        ``(recording index, sample index)`` of each row of ``X``.
     """
 
     label: str
@@ -47,6 +49,7 @@ class DataSet:
     W: np.ndarray
     motions: np.ndarray
     states: list[tuple[str, int]]
+    source: np.ndarray
 
 
 def spans(recording) -> list[tuple[int, int]]:
@@ -62,6 +65,7 @@ def build(identification: Identification, recordings, trim: int = DEFAULT_TRIM) 
     sets = identification.sets()
     canonical = identification.canonical
     chunks: dict[str, list[np.ndarray]] = {}
+    sources: dict[str, list[np.ndarray]] = {}
     wrenches: dict[str, list[np.ndarray]] = {}
     motions: dict[str, list[np.ndarray]] = {}
     where: dict[str, list[tuple[str, int]]] = {}
@@ -74,6 +78,7 @@ def build(identification: Identification, recordings, trim: int = DEFAULT_TRIM) 
                 where.setdefault(label, []).append((name, numbered.states[p][r]))
                 if hi > lo:
                     chunks.setdefault(label, []).append(pose[lo:hi])
+                    sources.setdefault(label, []).append(np.column_stack([np.full(hi - lo, p), np.arange(lo, hi)]))
                     wrenches.setdefault(label, []).append(rec.wrench[lo:hi])
             for events, sign in ((numbered.gained, 1.0), (numbered.lost, -1.0)):
                 label = events.get((p, r))
@@ -91,5 +96,6 @@ def build(identification: Identification, recordings, trim: int = DEFAULT_TRIM) 
         X = np.vstack(chunks[label]) if label in chunks else np.zeros((0, 4))
         W = np.vstack(wrenches[label]) if label in wrenches else np.zeros((0, 3))
         M = np.array(motions[label]) if label in motions else np.zeros((0, 3, 4))
-        out[label] = DataSet(label, X, W, M, where.get(label, []))
+        src = np.vstack(sources[label]) if label in sources else np.zeros((0, 2), dtype=int)
+        out[label] = DataSet(label, X, W, M, where.get(label, []), src.astype(int))
     return out

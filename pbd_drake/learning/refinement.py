@@ -14,11 +14,22 @@ both, since labels that stand for one constraint have their samples on one C-sur
 
 Two labels are *compatible* when each has enough samples to fit, spread far enough along
 the surface to fix its normal (``min_spread``, a few times the pose noise; data that only
-pivot about the contact point do not), their fitted unit normals agree within ``normal_tol``, the better-determined fit's surface runs through the other's
-samples (RMSE at most ``cross_factor`` times the noise floor, the RMS of ``φ`` that the pose sensor's stated
-noise alone gives) and the pooled fit is about as good as the separate ones. Two short
-segments of different surfaces can share one hyperplane, so the cross-prediction, not the
-pooled fit, carries the decision. Still, two vertices on one edge, or one vertex on two
+pivot about the contact point do not), their fitted unit normals agree within
+``normal_tol``, and the better-determined fit's surface runs through the other's samples:
+
+- their RMS ``φ`` is at most ``cross_factor`` times the noise floor (the RMS of ``φ`` that
+  the pose sensor's stated noise alone gives),
+- their mean ``φ`` is no larger than noise explains (``bias_factor`` standard errors,
+  counting at most ``independent_samples`` samples, since one slow motion's samples are
+  correlated): a blob a noise-width off the surface passes an RMS test but not this,
+- and, when only one of the two fits is reliable, they lie near its own data
+  (``near_fraction`` of them within ``near_m`` in the C-space metric): a fit with a poorly
+  determined vertex/offset split extrapolates badly and can pass through another
+  constraint's samples far from its own.
+
+The pooled fit must also be about as good as the separate ones. Two short segments of
+different surfaces can share one hyperplane, so the cross-prediction, not the pooled fit,
+carries the decision. Still, two vertices on one edge, or one vertex on two
 collinear edges, give surfaces that differ only as ``θ`` turns, and the data may not tell
 them apart. So a label is merged only when its evidence is unambiguous: when none of the
 labels it is compatible with are known to be distinct (present together in some state).
@@ -38,7 +49,10 @@ import numpy as np
 
 from . import datasets
 from .identification import Identification, Numbered, label_type, merge
-from .regression import Fit, expected_noise, residual_rmse, tls_fit
+from scipy.spatial import cKDTree
+
+from ..task.contacts import phi
+from .regression import Fit, expected_noise, frame_origin, residual_rmse, tls_fit
 
 
 @dataclass(frozen=True)
@@ -50,6 +64,11 @@ class RefinementConfig:
     normal_tol: float = 0.05
     cross_factor: float = 2.0
     pooled_factor: float = 1.3
+    bias_factor: float = 3.0
+    independent_samples: int = 25
+    near_m: float = 0.002
+    near_fraction: float = 0.9
+    characteristic_length: float = 0.09
 
 
 @dataclass(frozen=True)
@@ -63,6 +82,8 @@ class Decision:
     cross_rmse: float
     pooled_rmse: float
     noise: float
+    bias: float = 0.0
+    near: float = 1.0
 
 
 class _Evidence:
@@ -105,15 +126,61 @@ class _Evidence:
         def information(label, fit):
             return (label in self.reliable, fit.conditioning * fit.samples)
 
-        if information(a, fa) >= information(b, fb):
-            cross = residual_rmse(fa.params, Xb)
-        else:
-            cross = residual_rmse(fb.params, Xa)
+        r, u = (a, b) if information(a, fa) >= information(b, fb) else (b, a)
+        Xr, Xu = self.data[r].X, self.data[u].X
+        cross = residual_rmse(self.fits[r].params, Xu)
+        bias = self.bias(r, u)
+        near = self.near(r, u)
         floor = max(fa.rmse, fb.rmse, noise)
         c = self.config
-        ok = angle <= c.normal_tol and cross <= c.cross_factor * noise and pooled.rmse <= c.pooled_factor * floor
-        evidence = dict(normal_angle=angle, cross_rmse=cross, pooled_rmse=pooled.rmse, noise=noise)
+        ok = (angle <= c.normal_tol and cross <= c.cross_factor * noise and pooled.rmse <= c.pooled_factor * floor
+              and bias <= self.bias_tolerance(u, noise))
+        if not {a, b} <= self.reliable:  # one surface carries the other's samples: interpolate only
+            ok = ok and near >= c.near_fraction
+        evidence = dict(normal_angle=angle, cross_rmse=cross, pooled_rmse=pooled.rmse, noise=noise, bias=bias,
+                        near=near)
         return ok, cross / noise, evidence
+
+    def bias(self, r: str, u: str) -> float:
+        """|mean φ| [m] of ``u``'s samples on ``r``'s fitted surface (0 if they lie on it)."""
+        return surface_bias(self.fits[r].params, self.data[u].X)
+
+    def bias_tolerance(self, u: str, noise: float) -> float:
+        c = self.config
+        return bias_tolerance(len(self.data[u].X), noise, c.bias_factor, c.independent_samples)
+
+    def near(self, r: str, u: str) -> float:
+        c = self.config
+        return near_fraction(label_type(r), self.data[r].X, self.data[u].X, c.near_m, c.characteristic_length)
+
+
+def surface_bias(params, X) -> float:
+    """|mean φ| [m] of samples ``X`` ``(N, 4)`` on a surface: 0 when they scatter about it."""
+    return float(abs(np.mean(phi(params, X))))
+
+
+def bias_tolerance(samples: int, noise: float, factor: float = 3.0, independent: int = 25) -> float:
+    """The largest mean offset [m] that pose noise ``noise`` explains over ``samples`` samples.
+
+    Samples of one slow motion are not independent, so at most ``independent`` of them count.
+    """
+    return factor * noise / np.sqrt(max(min(samples, independent), 1))
+
+
+def near_fraction(ctype: str, Xr, Xu, near_m: float, characteristic_length: float) -> float:
+    """Fraction of the samples ``Xu`` within ``near_m`` of one of ``Xr`` (C-space metric).
+
+    Distances are between the moving frames' origins, with ``θ`` weighted by the
+    characteristic length, found with a KD-tree. A fitted surface is trusted only near its
+    own data: its vertex/offset split may be poorly determined, so far away it can pass
+    through another constraint's samples.
+    """
+    def points(X):
+        X = np.atleast_2d(X)
+        return np.column_stack([frame_origin(ctype, X), characteristic_length * X[:, 2]])
+
+    dist, _ = cKDTree(points(Xr)).query(points(Xu), k=1)
+    return float(np.mean(dist <= near_m))
 
 
 def _open_pairings(ident: Identification) -> list[tuple[list[str], list[str]]]:

@@ -174,6 +174,50 @@ class ContactOracle:
                     depth = max(depth, 2 * self.tolerance)
         return depth if depth > self.tolerance else 0.0
 
+    def penetration_many(self, X) -> np.ndarray:
+        """:meth:`penetration` of many configurations at once, ``(N, 4)`` → ``(N,)`` [m].
+
+        Vectorised over the configurations (the supports are fixed, so each moving body's
+        vertices are tested against a support in the task frame and the support's vertices
+        against the body in its own frame). Outlines crossing with no vertex inside either
+        polygon are not detected here; the task's shapes (every edge longer than the other
+        bodies' widths are thin) cannot do that without a vertex inside.
+        """
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        g = self.geometry
+        n = len(X)
+        th, dl = X[:, 2], X[:, 3]
+        c, s = np.cos(th), np.sin(th)
+        depth = np.zeros(n)
+        for m in MOVING_BODIES:
+            local = g.polygons[m].vertices
+            py, pz = X[:, 0].copy(), X[:, 1].copy()
+            if m == "head":  # the head frame sits δ back along the spindle axis
+                py += dl * s
+                pz -= dl * c
+            # (N, k, 2) world vertices of the moving body
+            wy = c[:, None] * local[None, :, 0] - s[:, None] * local[None, :, 1] + py[:, None]
+            wz = s[:, None] * local[None, :, 0] + c[:, None] * local[None, :, 1] + pz[:, None]
+            A = np.stack([wy, wz], axis=2)
+            for sup in SUPPORTS:
+                B = g.polygons[sup].vertices
+                pts = A.reshape(-1, 2)
+                inside = pg.points_inside(pts, B)
+                if inside.any():
+                    d = np.zeros(len(pts))
+                    d[inside] = pg.distance_to_boundary(pts[inside], B)
+                    depth = np.maximum(depth, d.reshape(n, -1).max(axis=1))
+                ry = B[None, :, 0] - py[:, None]
+                rz = B[None, :, 1] - pz[:, None]
+                q = np.stack([c[:, None] * ry + s[:, None] * rz, -s[:, None] * ry + c[:, None] * rz], axis=2)
+                pts = q.reshape(-1, 2)
+                inside = pg.points_inside(pts, local)
+                if inside.any():
+                    d = np.zeros(len(pts))
+                    d[inside] = pg.distance_to_boundary(pts[inside], local)
+                    depth = np.maximum(depth, d.reshape(n, -1).max(axis=1))
+        return np.where(depth > self.tolerance, depth, 0.0)
+
     def read(self, x) -> Reading:
         """Everything the oracle knows about configuration ``x``."""
         contacts = self.active_contacts(x)
