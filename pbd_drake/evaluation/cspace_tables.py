@@ -101,7 +101,8 @@ def cspace_report(learning: CSpaceLearning, recordings, task) -> dict:
             "labels_thesis": len(learning.thesis.constraints()), "labels_refined": len(learning.refined.constraints()),
             "table_3_2": table_3_2,
             "refinements": [{"a": d.a, "b": d.b, "reason": d.reason, "normal_angle": d.normal_angle,
-                             "cross_rmse": d.cross_rmse, "noise": d.noise} for d in learning.decisions],
+                             "cross_rmse": d.cross_rmse, "bias": d.bias, "near": d.near, "noise": d.noise}
+                            for d in learning.decisions],
         },
         "states": {str(k): v for k, v in states.items()},
         "constraints": constraints,
