@@ -127,7 +127,7 @@ class _Evidence:
             return (label in self.reliable, fit.conditioning * fit.samples)
 
         r, u = (a, b) if information(a, fa) >= information(b, fb) else (b, a)
-        Xr, Xu = self.data[r].X, self.data[u].X
+        Xu = self.data[u].X
         cross = residual_rmse(self.fits[r].params, Xu)
         bias = self.bias(r, u)
         near = self.near(r, u)
