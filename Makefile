@@ -18,6 +18,7 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(VENV)/bin/pbd-drake task --plot $(OUT)/task.png
 	$(VENV)/bin/pbd-drake demonstrate --out $(OUT)/demonstrations --html $(OUT)/replay.html
+	$(VENV)/bin/pbd-drake learn --stage cspace --demos $(OUT)/demonstrations --out $(OUT)/cspace.json
 
 ## test: the whole test suite
 test: $(STAMP)
