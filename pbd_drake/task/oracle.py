@@ -180,8 +180,8 @@ class ContactOracle:
         Vectorised over the configurations (the supports are fixed, so each moving body's
         vertices are tested against a support in the task frame and the support's vertices
         against the body in its own frame). Outlines crossing with no vertex inside either
-        polygon are not detected here; the task's shapes (every edge longer than the other
-        bodies' widths are thin) cannot do that without a vertex inside.
+        polygon are not detected here; the task's shapes cannot cross that way without a vertex
+        inside (the tests compare this with :meth:`penetration`).
         """
         X = np.atleast_2d(np.asarray(X, dtype=float))
         g = self.geometry
@@ -201,21 +201,11 @@ class ContactOracle:
             A = np.stack([wy, wz], axis=2)
             for sup in SUPPORTS:
                 B = g.polygons[sup].vertices
-                pts = A.reshape(-1, 2)
-                inside = pg.points_inside(pts, B)
-                if inside.any():
-                    d = np.zeros(len(pts))
-                    d[inside] = pg.distance_to_boundary(pts[inside], B)
-                    depth = np.maximum(depth, d.reshape(n, -1).max(axis=1))
+                depth = np.maximum(depth, _deepest_inside(A, B))
                 ry = B[None, :, 0] - py[:, None]
                 rz = B[None, :, 1] - pz[:, None]
                 q = np.stack([c[:, None] * ry + s[:, None] * rz, -s[:, None] * ry + c[:, None] * rz], axis=2)
-                pts = q.reshape(-1, 2)
-                inside = pg.points_inside(pts, local)
-                if inside.any():
-                    d = np.zeros(len(pts))
-                    d[inside] = pg.distance_to_boundary(pts[inside], local)
-                    depth = np.maximum(depth, d.reshape(n, -1).max(axis=1))
+                depth = np.maximum(depth, _deepest_inside(q, local))
         return np.where(depth > self.tolerance, depth, 0.0)
 
     def read(self, x) -> Reading:
@@ -370,6 +360,16 @@ def debounced(raw, hold: int) -> list[frozenset[str]]:
             out[start:] = [reported] * (i - start)
         out.append(reported)
     return out
+
+
+def _deepest_inside(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Per configuration, the deepest of its ``points`` ``(N, k, 2)`` inside ``poly`` [m] (0 if none)."""
+    pts = points.reshape(-1, 2)
+    inside = pg.points_inside(pts, poly)
+    d = np.zeros(len(pts))
+    if inside.any():
+        d[inside] = pg.distance_to_boundary(pts[inside], poly)
+    return d.reshape(len(points), -1).max(axis=1)
 
 
 def _outlines_cross_properly(A: np.ndarray, B: np.ndarray) -> bool:
