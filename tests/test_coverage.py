@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from pbd_drake.evaluation.coverage import COMPARABLE, contact_coordinate, coverage, surface_samples
+from pbd_drake.evaluation.coverage import (COMPARABLE, contact_coordinate, coverage, place_on_surface,
+                                           surface_samples)
 from pbd_drake.task.contacts import phi, phi_gradient, true_parameters
 
 
@@ -42,14 +43,7 @@ def test_a_blob_covers_little_and_a_sweep_of_both_covers_much(task):
     assert c.u_span < 1e-9 and c.theta_span < 1e-9 and not c.comparable
     surf = surface_samples(task.geometry, pair, task.oracle)
     pick = surf[rng.integers(len(surf), size=n)]  # feasible (u, θ) spread over the whole patch
-    # place the head so its tip corner is at u along edge 11, at orientation θ
-    from pbd_drake.evaluation.coverage import _edge_local, _origins
-    from pbd_drake.task.geometry import rotation
-
-    P, Q = _edge_local(task.geometry, pair)
-    T = (Q - P) / np.linalg.norm(Q - P)
-    v = task.geometry.polygons["head"].vertices[task.geometry.vertex_owner("a")[1]]
-    origin = P + pick[:, :1] * T - np.array([rotation(t) @ v for t in pick[:, 1]])
-    X = _origins(task.geometry, "head", origin, pick[:, 1], np.full(n, 0.01))
+    X = place_on_surface(task.geometry, pair, pick[:, 0], pick[:, 1], np.full(n, 0.01))
+    assert np.abs(phi(true_parameters(task.geometry, pair), X)).max() < 1e-12
     c = coverage(task.geometry, pair, task.oracle, X)
     assert c.u_fraction > COMPARABLE and c.theta_fraction > COMPARABLE and c.comparable

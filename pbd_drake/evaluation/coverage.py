@@ -106,29 +106,30 @@ def contact_coordinate(g: TaskGeometry, pair: ContactPair, X) -> np.ndarray:
     return out
 
 
+def place_on_surface(g: TaskGeometry, pair: ContactPair, u, theta, delta) -> np.ndarray:
+    """Configurations ``(N, 4)`` with ``pair``'s contact at ``u`` [m] along its edge, at
+    orientations ``theta`` [rad] and compressions ``delta`` [m] (arrays of one length)."""
+    U, TH, DL = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (u, theta, delta))
+    P, Q = _edge_local(g, pair)
+    T = (Q - P) / np.linalg.norm(Q - P)
+    vbody, vi = g.vertex_owner(pair.vertex)
+    if pair.kind == "ve":  # the moving vertex at the support edge's point u
+        v = g.polygons[vbody].vertices[vi]
+        origin = P + U[:, None] * T - np.array([rotation(t) @ v for t in TH])
+    else:  # the moving edge's point u at the support vertex
+        w = g.polygons[vbody].vertices[vi]
+        origin = w - np.array([rotation(t) @ e for t, e in zip(TH, P + U[:, None] * T)])
+    return _origins(g, pair.moving_body, origin, TH, DL)
+
+
 def surface_samples(g: TaskGeometry, pair: ContactPair, oracle, n_u: int = 60, n_theta: int = 41) -> np.ndarray:
     """Feasible ``(u, θ)`` pairs on the true C-surface of ``pair``, shape ``(M, 2)``."""
     P, Q = _edge_local(g, pair)
-    length = float(np.linalg.norm(Q - P))
-    T = (Q - P) / length
-    moving = pair.moving_body
     # δ for the body's contacts too: the spindle only fits between the supports compressed
     deltas = np.linspace(0.0, g.max_compression, 5)
-    U, TH, DL = (a.ravel() for a in np.meshgrid(np.linspace(0.0, length, n_u),
+    U, TH, DL = (a.ravel() for a in np.meshgrid(np.linspace(0.0, float(np.linalg.norm(Q - P)), n_u),
                                                   np.linspace(-THETA_LIMIT, THETA_LIMIT, n_theta), deltas))
-    vbody, vi = g.vertex_owner(pair.vertex)
-    if pair.kind == "ve":  # the moving vertex at the support edge's point u
-        target = P + U[:, None] * T
-        v = g.polygons[vbody].vertices[vi]
-        Rv = np.array([rotation(t) @ v for t in TH])
-        origin = target - Rv
-    else:  # the moving edge's point u at the support vertex
-        w = g.polygons[vbody].vertices[vi]
-        e = P + U[:, None] * T
-        Re = np.array([rotation(t) @ ei for t, ei in zip(TH, e)])
-        origin = w - Re
-    X = _origins(g, moving, origin, TH, DL)
-    ok = oracle.penetration_many(X) == 0.0
+    ok = oracle.penetration_many(place_on_surface(g, pair, U, TH, DL)) == 0.0
     return np.column_stack([U[ok], TH[ok]])
 
 
