@@ -11,6 +11,8 @@ both, since labels that stand for one constraint have their samples on one C-sur
    states that never recur gets a label of its own each time. Two labels of one type that
    are never present together are merged when compatible and both fits are reliable (a
    blob of samples near where two surfaces meet fits either).
+   Merging a label whose own fit is unreliable into a reliable one (``one_sided``) is
+   available but off by default: it is not sound on every demonstration set.
 
 Two labels are *compatible* when each has enough samples to fit, spread far enough along
 the surface to fix its normal (``min_spread``, a few times the pose noise; data that only
@@ -69,6 +71,11 @@ class RefinementConfig:
     near_m: float = 0.002
     near_fraction: float = 0.9
     characteristic_length: float = 0.09
+    #: Also merge a label whose own fit is unreliable into one reliable label whose surface
+    #: runs through its samples. Off by default: on fresh demonstration sets (benchmark
+    #: ``cspace_robustness.py``, seeds 3 and 6) it merged paths along the line where two
+    #: surfaces meet, which pose data within the PM's contact tolerance cannot tell apart.
+    one_sided: bool = False
 
 
 @dataclass(frozen=True)
@@ -290,7 +297,7 @@ def refine(numbered: Numbered, recordings, sigma, config: RefinementConfig | Non
                     if (a < b and not _ambiguous(a, compatible, apart) and not _ambiguous(b, compatible, apart)
                             and (best is None or score < best[0])):
                         best = (score, Decision(a, b, "repeat", **evidence))
-            if best is None:
+            if best is None and config.one_sided:
                 best = _one_sided_repeat(ev, apart)
             if best is not None:
                 step = [best[1]]
