@@ -1,0 +1,518 @@
+"""Position commands P(t) on a learned C-surface (thesis §4.3).
+
+For a state ``γ`` with an incoming event (from state ``α``) and an outgoing event (to state
+``β``), the command is a path on ``γ``'s C-surface ``c_γ`` from a demonstrated point where
+the process entered ``γ`` from ``α`` to one where it left ``γ`` for ``β``:
+
+1. **Boundary segments** (§4.3.3): the demonstrated spans of every *boundary state* (a state
+   whose constraint set strictly contains ``γ``'s), projected onto that state's C-surface.
+2. **Likely free regions** (§4.3.4), one per boundary segment: points ``Q`` on ``c_γ`` a
+   distance ``dst ∈ (0, md]`` from a random point ``R`` of the segment, kept only inside the
+   *bounded region*: every known boundary ``φ_k`` (a constraint of some boundary state, not
+   of ``γ``) at least ``eps_k`` away, on a side that some demonstrated point of ``γ`` is on for
+   all of them at once (a *valid bounded sub-region*, a sign pattern of the boundary
+   inequality set).
+3. **Interior segments** (§4.3.5): ``γ``'s own demonstrated spans, smoothed along time and
+   projected onto ``c_γ``, their ends projected onto the boundary they meet.
+4. **Graphs** (§4.3.6, networkx): ``L`` joins region points closer than ``mcd_l`` whose
+   straight line stays in the bounded region; ``D`` chains each interior segment and joins
+   points of two segments closer than ``mcd_d``; ``K`` is both, plus interior–region arcs
+   closer than ``mcd_l``. Neighbours come from a KD-tree (scipy), never from all pairs.
+   The least-cost path (Dijkstra, cost = distance in the C-space metric) from start to end
+   is the command's via points.
+5. **The path**: demonstrated points between via points of one interior segment, a cubic
+   spline (by arc length) through the via points elsewhere, every point projected onto
+   ``c_γ``.
+
+Parameters follow §4.3.7 by default (:class:`PositionParameters`); every one can be
+overridden. Distances use the metric ``(y, z, ρθ, δ)`` of :mod:`pbd_drake.task.metric`.
+The compression ``δ`` is not commanded: in states without a head contact it is held at 0
+(the spring at rest), elsewhere it moves with the surface.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.signal import savgol_filter
+from scipy.spatial import cKDTree
+
+from .cspace import CSpaceModel
+from .paths import Span
+
+
+class CommandError(ValueError):
+    """A command was asked for that the demonstrations do not support."""
+
+
+@dataclass(frozen=True)
+class PositionParameters:
+    """Parameters of :func:`plan_position_command` (§4.3.7 rules as defaults).
+
+    Attributes
+    ----------
+    md_factor : float
+        ``md`` of a likely free region = this × its boundary segment's length.
+    eps_factor : float
+        ``eps_k`` = this × the RMSE of boundary constraint ``k``.
+    mcd_l_factor : float
+        ``mcd_l`` = this × the mean ``md`` of the surface's regions (§4.3.7) ...
+    mcd_l_neighbours : int
+        ... but at least the median distance from a region point to its this-many-th nearest
+        region point. With a few hundred points per region (the thesis does not say how
+        many), 5 % of ``md`` is far below their spacing and ``L`` falls apart into single
+        points; this keeps it a connected roadmap (0: the thesis's rule alone).
+    mcd_d : float or None [m]
+        Interior-segment crossing distance; ``None``: the largest spacing between
+        consecutive points of an interior segment (§4.3.7).
+    points_per_region : int
+        Points generated in each likely free region.
+    line_checks : int
+        Intermediate points tested on each straight line of ``L``.
+    smoothing_window : int
+        Samples in the Savitzky–Golay window applied to interior segments before projection
+        (1: none). The pose sensor's noise along the surface would otherwise stay in the
+        command; the thesis's projection removes only the part across it.
+    step : float [m]
+        Spacing of the output points (metric).
+    """
+
+    md_factor: float = 3.0
+    eps_factor: float = 3.0
+    mcd_l_factor: float = 0.05
+    mcd_l_neighbours: int = 8
+    mcd_d: float | None = None
+    points_per_region: int = 300
+    line_checks: int = 4
+    smoothing_window: int = 15
+    step: float = 0.0005
+
+
+@dataclass
+class PositionCommand:
+    """A position command ``P(t)`` as a path on its state's C-surface.
+
+    Attributes
+    ----------
+    state, incoming, outgoing : int
+        The state, the state it is entered from (``None``: the start) and the one it is
+        left for.
+    demonstrated : bool
+        Some demonstration went straight from ``incoming`` through ``state`` to ``outgoing``.
+    X : ndarray, shape (N, 4)
+        The path ``[y, z, θ, δ]``, on the learned C-surface; ``X[:, :3]`` is ``P``.
+    via : ndarray, shape (M, 4)
+        The least-cost path's nodes.
+    demonstrated_length : float or None [m]
+        Length (metric) of the demonstrated path it replaces, if demonstrated: the interior
+        segment, smoothed and on the surface (the raw samples' length is mostly sensor
+        noise).
+    length : float [m]
+    sources : list of str
+        The demonstrations whose start and end points it uses.
+    graph_size : (int, int)
+        Nodes and arcs of ``K``.
+    """
+
+    state: int
+    incoming: int | None
+    outgoing: int
+    demonstrated: bool
+    X: np.ndarray
+    via: np.ndarray
+    length: float
+    demonstrated_length: float | None
+    sources: list[str] = field(default_factory=list)
+    graph_size: tuple[int, int] = (0, 0)
+
+    @property
+    def length_ratio(self) -> float | None:
+        if not self.demonstrated_length:
+            return None
+        return self.length / self.demonstrated_length
+
+
+# ---------------------------------------------------------------------------------------
+# the surface of one state
+# ---------------------------------------------------------------------------------------
+
+class StateSurface:
+    """``c_γ`` of one state of a learned model: projection, tangents, the metric."""
+
+    def __init__(self, model: CSpaceModel, state: int):
+        self.model = model
+        self.state = state
+        self.labels = list(model.states[state])
+        self.rho = model.characteristic_length
+        self.scale = np.array([1.0, 1.0, self.rho, 1.0])
+        # without a head contact nothing compresses the spring: δ stays at rest
+        self.pin_delta = not any(lab.startswith("h") for lab in self.labels)
+
+    def metric(self, X) -> np.ndarray:
+        """Coordinates ``(y, z, ρθ, δ)`` in which distances are Euclidean."""
+        return np.atleast_2d(X) * self.scale
+
+    def from_metric(self, M) -> np.ndarray:
+        return np.atleast_2d(M) / self.scale
+
+    def project(self, X) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        out = np.array([self.model.project(self.state, x) for x in X]) if self.labels else X.copy()
+        if self.pin_delta:
+            out[:, 3] = 0.0
+        return out
+
+    def tangent_basis(self, x) -> np.ndarray:
+        """Orthonormal basis (metric coordinates) of the tangent space at ``x``, ``(4, d)``."""
+        free = np.ones(4, dtype=bool)
+        if self.pin_delta:
+            free[3] = False
+        if self.labels:
+            J = self.model.gradient(self.state, x) / self.scale  # ∂φ/∂(metric coordinates)
+        else:
+            J = np.zeros((0, 4))
+        J = np.vstack([J, np.eye(4)[~free]])
+        if len(J) == 0:
+            return np.eye(4)
+        _, s, vt = np.linalg.svd(J)
+        rank = int(np.sum(s > 1e-12 * max(s.max(), 1e-300)))
+        return vt[rank:].T
+
+    def phi(self, X) -> np.ndarray:
+        return self.model.phi(self.state, X)
+
+
+def path_length(M: np.ndarray) -> float:
+    """Length of a polyline in metric coordinates."""
+    return float(np.sum(np.linalg.norm(np.diff(M, axis=0), axis=1))) if len(M) > 1 else 0.0
+
+
+# ---------------------------------------------------------------------------------------
+# bounded region (§4.3.4)
+# ---------------------------------------------------------------------------------------
+
+@dataclass
+class BoundedRegion:
+    """The union of valid bounded sub-regions of ``c_γ``.
+
+    Attributes
+    ----------
+    labels : list of str
+        The known boundaries ``φ_k`` (constraints of boundary states that ``γ`` lacks).
+    eps : ndarray, shape (k,) [m]
+    patterns : ndarray of int, shape (P, k)
+        The valid sign patterns: sides of every boundary that a demonstrated point of ``γ``
+        is on at least ``eps`` away from all of them.
+    """
+
+    model: CSpaceModel
+    labels: list[str]
+    eps: np.ndarray
+    patterns: np.ndarray
+
+    def phi(self, X) -> np.ndarray:
+        from ..task.contacts import phi
+
+        X = np.atleast_2d(X)
+        if not self.labels:
+            return np.zeros((len(X), 0))
+        return np.column_stack([phi(self.model.constraints[lab].params, X) for lab in self.labels])
+
+    def signs(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Sign pattern of each configuration, and whether it clears every boundary by ``eps``."""
+        P = self.phi(X)
+        return np.where(P >= 0, 1, -1), np.all(np.abs(P) >= self.eps, axis=1)
+
+    def contains(self, X) -> np.ndarray:
+        X = np.atleast_2d(X)
+        if not self.labels:
+            return np.ones(len(X), dtype=bool)
+        if len(self.patterns) == 0:
+            return np.zeros(len(X), dtype=bool)
+        s, clear = self.signs(X)
+        match = (s[:, None, :] == self.patterns[None, :, :]).all(axis=2).any(axis=1)
+        return clear & match
+
+
+def bounded_region(model: CSpaceModel, state: int, boundary_states: list[int], interior: list[np.ndarray],
+                   eps_factor: float) -> BoundedRegion:
+    """The bounded region of ``state``, validated by its demonstrated points ``interior``."""
+    own = set(model.states[state])
+    labels = sorted({lab for b in boundary_states for lab in model.states[b]} - own)
+    eps = np.array([eps_factor * model.constraints[lab].rmse for lab in labels])
+    region = BoundedRegion(model, labels, eps, np.zeros((0, len(labels)), dtype=int))
+    if labels and interior:
+        s, clear = region.signs(np.vstack(interior))
+        region.patterns = np.unique(s[clear], axis=0) if clear.any() else region.patterns
+    return region
+
+
+# ---------------------------------------------------------------------------------------
+# segments
+# ---------------------------------------------------------------------------------------
+
+def boundary_states(model: CSpaceModel, state: int) -> list[int]:
+    """Demonstrated states whose constraint sets strictly contain ``state``'s (§4.3.3)."""
+    own = set(model.states[state])
+    return sorted(s for s, labels in model.states.items() if s != state and own < set(labels))
+
+
+@dataclass
+class Segment:
+    """A cleaned demonstrated segment in metric coordinates, with where it came from."""
+
+    span: Span
+    X: np.ndarray  # (N, 4) configurations on the surface
+    M: np.ndarray  # (N, 4) metric coordinates
+
+
+def _smooth(X: np.ndarray, window: int) -> np.ndarray:
+    if window <= 1 or len(X) < 5:
+        return X.copy()
+    w = min(window, len(X) if len(X) % 2 else len(X) - 1)
+    return savgol_filter(X, w, 2, axis=0) if w >= 5 else X.copy()
+
+
+def interior_segments(surface: StateSurface, spans: list[Span], model: CSpaceModel, window: int) -> list[Segment]:
+    """``γ``'s spans, smoothed, projected; each end projected onto the boundary it meets."""
+    out = []
+    for sp in spans:
+        if len(sp.X) == 0:
+            continue
+        X = surface.project(_smooth(sp.X, window))
+        for end, other in ((0, sp.previous), (-1, sp.next)):
+            if other is not None and other in model.states and set(model.states[surface.state]) < set(
+                    model.states[other]):
+                X[end] = StateSurface(model, other).project(X[end])[0]
+        out.append(Segment(sp, X, surface.metric(X)))
+    return out
+
+
+def boundary_segments(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]], window: int):
+    """Every boundary state's spans projected onto its own C-surface."""
+    out = []
+    for b in boundary_states(model, state):
+        surf = StateSurface(model, b)
+        for sp in spans_by_state.get(b, []):
+            if len(sp.X) < 2:
+                continue
+            X = surf.project(_smooth(sp.X, window))
+            out.append(Segment(sp, X, surf.metric(X)))
+    return out
+
+
+def likely_free_region(surface: StateSurface, region: BoundedRegion, segment: Segment, md: float, count: int,
+                       rng: np.random.Generator) -> np.ndarray:
+    """Points ``(≤ count, 4)`` on ``c_γ`` within ``md`` of the segment, in the bounded region."""
+    if md <= 0:
+        return np.zeros((0, 4))
+    kept = []
+    for _ in range(4):  # a few rounds of candidates; most land inside near a demonstrated boundary
+        n = count - sum(len(k) for k in kept)
+        if n <= 0:
+            break
+        R = segment.X[rng.integers(len(segment.X), size=n)]
+        dst = md * (1.0 - rng.random(n))  # uniform on (0, md]
+        Q = np.empty_like(R)
+        for i, (r, d) in enumerate(zip(R, dst)):
+            B = surface.tangent_basis(r)
+            u = B @ rng.normal(size=B.shape[1])
+            Q[i] = surface.from_metric(surface.metric(r) + d * u / np.linalg.norm(u))[0]
+        Q = surface.project(Q)
+        kept.append(Q[region.contains(Q)])
+    return np.vstack(kept) if kept else np.zeros((0, 4))
+
+
+# ---------------------------------------------------------------------------------------
+# the graph and the search (§4.3.6)
+# ---------------------------------------------------------------------------------------
+
+@dataclass
+class Roadmap:
+    """Graph ``K`` of one state's surface, and what its nodes stand for."""
+
+    surface: StateSurface
+    region: BoundedRegion
+    interior: list[Segment]
+    regions: list[np.ndarray]
+    graph: nx.Graph
+    points: np.ndarray  # (nodes, 4) configurations; node i is points[i]
+    segment_of: np.ndarray  # interior segment index of a node, −1 for region points
+    offsets: list[int]  # first node of each interior segment
+    mcd_l: float
+    mcd_d: float
+
+
+def _line_is_free(surface: StateSurface, region: BoundedRegion, a, b, checks: int) -> bool:
+    if checks <= 0:
+        return True
+    s = np.linspace(0, 1, checks + 2)[1:-1, None]
+    X = surface.project(a[None] * (1 - s) + b[None] * s)
+    return bool(region.contains(X).all())
+
+
+def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]],
+                  params: PositionParameters, rng: np.random.Generator) -> Roadmap:
+    """Boundary and interior segments, likely free regions and graph ``K`` of ``state``."""
+    surface = StateSurface(model, state)
+    interior = interior_segments(surface, spans_by_state.get(state, []), model, params.smoothing_window)
+    region = bounded_region(model, state, boundary_states(model, state), [s.X for s in interior], params.eps_factor)
+    bsegs = boundary_segments(model, state, spans_by_state, params.smoothing_window)
+    mds = [params.md_factor * path_length(s.M) for s in bsegs]
+    regions = [likely_free_region(surface, region, s, md, params.points_per_region, rng) for s, md in zip(bsegs, mds)]
+    regions = [r for r in regions if len(r)]
+    mcd_l = params.mcd_l_factor * float(np.mean(mds)) if mds else 0.0
+    region_points = np.vstack(regions) if regions else np.zeros((0, 4))
+    k = params.mcd_l_neighbours
+    if k > 0 and len(region_points) > k:
+        Mr = surface.metric(region_points)
+        spacing = float(np.median(cKDTree(Mr).query(Mr, k=k + 1)[0][:, k]))
+        mcd_l = max(mcd_l, spacing)
+    if params.mcd_d is not None:
+        mcd_d = params.mcd_d
+    else:
+        gaps = [np.linalg.norm(np.diff(s.M, axis=0), axis=1).max() for s in interior if len(s.M) > 1]
+        mcd_d = float(max(gaps)) if gaps else 0.0
+
+    pts = [s.X for s in interior] + regions
+    points = np.vstack(pts) if pts else np.zeros((0, 4))
+    M = surface.metric(points)
+    segment_of = np.concatenate([np.full(len(s.X), i) for i, s in enumerate(interior)]
+                                + [np.full(len(r), -1) for r in regions]).astype(int) if pts else np.zeros(0, int)
+    offsets = list(np.cumsum([0] + [len(s.X) for s in interior])[:-1])
+    G = nx.Graph()
+    G.add_nodes_from(range(len(points)))
+    # D: each interior segment a chain ...
+    for i, s in enumerate(interior):
+        o = offsets[i]
+        for k in range(len(s.X) - 1):
+            G.add_edge(o + k, o + k + 1, weight=float(np.linalg.norm(M[o + k + 1] - M[o + k])))
+    tree = cKDTree(M) if len(M) else None
+    if tree is not None:
+        inter = segment_of >= 0
+        # ... joined where two segments cross (within mcd_d)
+        if mcd_d > 0:
+            for a, b in tree.query_pairs(mcd_d):
+                if inter[a] and inter[b] and segment_of[a] != segment_of[b]:
+                    G.add_edge(a, b, weight=float(np.linalg.norm(M[a] - M[b])))
+        # L and the interior–region arcs of K (within mcd_l)
+        if mcd_l > 0:
+            for a, b in tree.query_pairs(mcd_l):
+                if inter[a] and inter[b]:
+                    continue
+                if not inter[a] and not inter[b] and not _line_is_free(surface, region, points[a], points[b],
+                                                                       params.line_checks):
+                    continue
+                G.add_edge(a, b, weight=float(np.linalg.norm(M[a] - M[b])))
+    return Roadmap(surface, region, interior, regions, G, points, segment_of, offsets, mcd_l, mcd_d)
+
+
+def _render(roadmap: Roadmap, nodes: list[int], step: float) -> np.ndarray:
+    """The path through ``nodes``: demonstrated points along one interior segment, cubic
+    splines through the via points elsewhere, resampled every ``step`` and projected."""
+    surface, seg = roadmap.surface, roadmap.segment_of
+    M = surface.metric(roadmap.points[nodes])
+    pieces: list[np.ndarray] = []
+    i = 0
+    while i < len(nodes) - 1:
+        j = i
+        if seg[nodes[i]] >= 0:
+            while j + 1 < len(nodes) and seg[nodes[j + 1]] == seg[nodes[i]] and abs(nodes[j + 1] - nodes[j]) == 1:
+                j += 1
+        if j > i:  # along one interior segment: its demonstrated points
+            pieces.append(M[i:j + 1])
+            i = j
+            continue
+        j = i + 1  # a stretch through via points: up to the next interior chain
+        while j < len(nodes) - 1 and not (seg[nodes[j]] >= 0 and seg[nodes[j + 1]] == seg[nodes[j]]
+                                          and abs(nodes[j + 1] - nodes[j]) == 1):
+            j += 1
+        V = M[i:j + 1]
+        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(V, axis=0), axis=1))]
+        keep = np.r_[True, np.diff(s) > 1e-12]
+        V, s = V[keep], s[keep]
+        if len(V) >= 3:
+            n = max(int(np.ceil(s[-1] / step)), 2)
+            pieces.append(CubicSpline(s, V, axis=0, bc_type="natural")(np.linspace(0, s[-1], n + 1)))
+        else:
+            pieces.append(V)
+        i = j
+    if not pieces:
+        return surface.from_metric(M)
+    path = np.vstack([pieces[0]] + [p[1:] for p in pieces[1:]])
+    # resample by arc length, then back onto the surface (ends exactly as planned)
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))]
+    keep = np.r_[True, np.diff(s) > 1e-12]
+    path, s = path[keep], s[keep]
+    if s[-1] > 0 and len(path) > 1:
+        n = max(int(np.ceil(s[-1] / step)), 1)
+        path = np.column_stack([np.interp(np.linspace(0, s[-1], n + 1), s, path[:, k]) for k in range(4)])
+    X = surface.project(surface.from_metric(path))
+    X[0], X[-1] = roadmap.points[nodes[0]], roadmap.points[nodes[-1]]
+    return X
+
+
+def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
+                          params: PositionParameters) -> PositionCommand:
+    """The least-cost ``P(t)`` on ``roadmap``'s surface from ``incoming`` to ``outgoing``."""
+    state = roadmap.surface.state
+    starts = [i for i, s in enumerate(roadmap.interior) if s.span.previous == incoming]
+    ends = [i for i, s in enumerate(roadmap.interior) if s.span.next == outgoing]
+    if not starts or not ends:
+        missing = "incoming" if not starts else "outgoing"
+        raise CommandError(f"state {state}: no demonstration enters it from {incoming} and leaves for {outgoing} "
+                           f"(no demonstrated {missing} event)")
+    demonstrating = [i for i in starts if i in ends]
+    G = roadmap.graph
+    best = None
+    pairs = [(i, i) for i in demonstrating] or [(a, b) for a in starts for b in ends]
+    for a, b in pairs:
+        src = roadmap.offsets[a]
+        dst = roadmap.offsets[b] + len(roadmap.interior[b].X) - 1
+        try:
+            cost, nodes = nx.single_source_dijkstra(G, src, dst, weight="weight")
+        except nx.NetworkXNoPath:
+            continue
+        if best is None or cost < best[0]:
+            best = (cost, nodes, a, b)
+    if best is None:
+        raise CommandError(f"state {state}: the roadmap does not connect entering from {incoming} with leaving "
+                           f"for {outgoing}")
+    _, nodes, a, b = best
+    X = _render(roadmap, nodes, params.step)
+    surface = roadmap.surface
+    demonstrated = bool(demonstrating)
+    return PositionCommand(
+        state=state, incoming=incoming, outgoing=outgoing, demonstrated=demonstrated, X=X,
+        via=roadmap.points[nodes], length=path_length(surface.metric(X)),
+        demonstrated_length=path_length(roadmap.interior[a].M) if demonstrated else None,
+        sources=sorted({roadmap.interior[a].span.demo, roadmap.interior[b].span.demo}),
+        graph_size=(G.number_of_nodes(), G.number_of_edges()))
+
+
+def spans_by_state(spans: list[list[Span]]) -> dict[int, list[Span]]:
+    out: dict[int, list[Span]] = {}
+    for demo in spans:
+        for sp in demo:
+            out.setdefault(sp.state, []).append(sp)
+    return out
+
+
+def demonstrated_pairs(spans: list[list[Span]]) -> dict[int, tuple[set, set]]:
+    """Per state, the states it was entered from and left for (``None``: the start).
+
+    Visits without a sample (two changes at one sample) do not count: nothing was
+    demonstrated in the state itself.
+    """
+    out: dict[int, tuple[set, set]] = {}
+    for demo in spans:
+        for sp in demo:
+            if sp.next is None or len(sp.X) == 0:
+                continue
+            ins, outs = out.setdefault(sp.state, (set(), set()))
+            ins.add(sp.previous)
+            outs.add(sp.next)
+    return out

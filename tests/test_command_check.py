@@ -1,0 +1,38 @@
+"""Scoring a position command against the true geometry."""
+
+import numpy as np
+
+from pbd_drake.evaluation.command_check import check_command, resample
+from pbd_drake.evaluation.coverage import place_on_surface
+
+
+def _single_contact_path(task, label="a-11"):
+    pair = task.oracle.by_label[label]
+    state = task.oracle.state_id(frozenset({label}))
+    for th in np.linspace(-0.5, 0.5, 21):  # find an orientation with a clear run along the edge
+        X = place_on_surface(task.geometry, pair, np.linspace(0.0195, 0.0235, 40), np.full(40, th), np.full(40, 0.02))
+        ids = [task.oracle.state_id(task.oracle.active_contacts(x)) for x in X]
+        if all(i == state for i in ids) and task.oracle.penetration_many(X).max() == 0:
+            return X, state
+    raise AssertionError("no clear run found")
+
+
+def test_a_path_on_the_true_surface_is_obstacle_free(task):
+    X, state = _single_contact_path(task)
+    r = check_command(task, X, state, None, 2)
+    assert r.obstacle_free and r.penetration == 0 and r.wrong_state_fraction == 0 and r.states_seen == (state,)
+
+
+def test_a_path_pushed_into_the_support_is_not(task):
+    X, state = _single_contact_path(task)
+    Y = X.copy()
+    Y[:, 1] += 0.001  # 1 mm toward the left support: into its rebate bottom
+    r = check_command(task, Y, state, None, 2)
+    assert not r.obstacle_free
+
+
+def test_resample_keeps_the_ends_and_fills_between():
+    X = np.array([[0, 0, 0, 0], [1, 0, 0, 0.0]])
+    R = resample(X, 4)
+    assert len(R) == 5 and np.allclose(R[0], X[0]) and np.allclose(R[-1], X[-1])
+    assert np.allclose(np.diff(R[:, 0]), 0.25)

@@ -1,0 +1,115 @@
+"""Position commands (thesis §4.3) on toy C-surfaces whose geometry is known."""
+
+import numpy as np
+import pytest
+
+from pbd_drake.learning import position_commands as pc
+from pbd_drake.learning.cspace import CSpaceModel, LearnedConstraint
+from pbd_drake.learning.paths import Span
+from pbd_drake.task.contacts import CSurfaceParams
+
+RHO = 0.09
+Z0, Y_LO, Y_HI = 0.0, 0.0, 0.04  # the plane z = Z0 between the walls y = Y_LO and y = Y_HI
+NOISE = 2e-4
+
+
+def _constraint(label, e, f, b, c=0.0, d=0.0):
+    # body vertex (c, d) on an edge with normal (e, f), offset b: φ = e·y + f·z + … − b
+    return LearnedConstraint(label, CSurfaceParams("bve", b, c, d, e, f), rmse=NOISE, samples=100, conditioning=1.0)
+
+
+@pytest.fixture
+def toy():
+    """States: free (2); on the plane (10); on the plane against the low wall (11) or the high
+    wall (12). The body origin is the contact vertex, so φ does not depend on θ."""
+    cons = {
+        "bve-1": _constraint("bve-1", 0.0, 1.0, Z0),        # z = Z0
+        "bve-2": _constraint("bve-2", 1.0, 0.0, Y_LO),      # y = Y_LO
+        "bve-3": _constraint("bve-3", -1.0, 0.0, -Y_HI),    # y = Y_HI
+    }
+    model = CSpaceModel(cons, {2: [], 10: ["bve-1"], 11: ["bve-1", "bve-2"], 12: ["bve-1", "bve-3"]},
+                        free_state=2, goal_state=12, characteristic_length=RHO)
+    rng = np.random.default_rng(5)
+
+    def span(name, index, state, prev, nxt, X):
+        X = np.asarray(X, dtype=float)
+        X = X + rng.normal(0, NOISE, X.shape) * [1, 1, 0.01, 0]
+        return Span(name, index, state, prev, nxt, X, np.zeros((len(X), 3)), np.arange(len(X)) / 120.0)
+
+    def line(a, b, n):
+        s = np.linspace(0, 1, n)[:, None]
+        return np.asarray(a) * (1 - s) + np.asarray(b) * s
+
+    demos = []
+    for k, (th0, th1) in enumerate(((0.0, 0.1), (0.05, -0.05))):
+        name = f"T{k}"
+        # slide along the low wall, then cross the plane with a detour, then along the high wall
+        wall_lo = line([Y_LO, Z0, th0 - 0.1, 0], [Y_LO, Z0, th0, 0], 60)
+        a, b = [Y_LO, Z0, th0, 0], [Y_HI, Z0, th1, 0]
+        detour = [0.5 * (Y_LO + Y_HI), Z0, 0.5 * (th0 + th1) + 0.25, 0]
+        cross = np.vstack([line(a, detour, 80), line(detour, b, 80)[1:]])
+        wall_hi = line([Y_HI, Z0, th1, 0], [Y_HI, Z0, th1 + 0.1, 0], 60)
+        demos.append([span(name, 0, 11, None, 10, wall_lo), span(name, 1, 10, 11, 12, cross),
+                      span(name, 2, 12, 10, None, wall_hi)])
+    return model, demos
+
+
+def _plan(model, demos, state, incoming, outgoing, **kw):
+    params = pc.PositionParameters(**kw)
+    roadmap = pc.build_roadmap(model, state, pc.spans_by_state(demos), params, np.random.default_rng(0))
+    return roadmap, pc.plan_position_command(roadmap, incoming, outgoing, params)
+
+
+def test_planar_surface_path_is_on_it_inside_and_near_the_straight_line(toy):
+    model, demos = toy
+    roadmap, cmd = _plan(model, demos, 10, 11, 12)
+    assert cmd.demonstrated
+    X = cmd.X
+    np.testing.assert_allclose(X[:, 1], Z0, atol=1e-12)          # exactly on the plane
+    assert np.all(X[:, 3] == 0.0)                                 # no head contact: δ at rest
+    inner = X[1:-1]
+    assert np.all(inner[:, 0] > Y_LO) and np.all(inner[:, 0] < Y_HI)  # inside the walls
+    np.testing.assert_allclose([X[0, 0], X[-1, 0]], [Y_LO, Y_HI], atol=1e-12)  # ends on them
+    w = np.array([1, 1, RHO, 1])
+    straight = np.linalg.norm((X[-1] - X[0]) * w)
+    assert cmd.length <= 1.15 * straight
+    assert cmd.length < 0.8 * cmd.demonstrated_length             # the detour is gone
+    assert len(roadmap.regions) >= 2 and len(roadmap.region.patterns) == 1
+
+
+def test_same_seed_same_command(toy):
+    model, demos = toy
+    _, a = _plan(model, demos, 10, 11, 12)
+    _, b = _plan(model, demos, 10, 11, 12)
+    np.testing.assert_array_equal(a.X, b.X)
+
+
+def test_one_dimensional_surface(toy):
+    model, demos = toy
+    # the low wall's state is a line on the plane (θ free): its command runs along it
+    _, cmd = _plan(model, demos, 11, None, 10)
+    np.testing.assert_allclose(cmd.X[:, :2], np.tile([Y_LO, Z0], (len(cmd.X), 1)), atol=1e-12)
+    th = cmd.X[:, 2]
+    assert np.ptp(th) > 0.05 and cmd.length <= 1.2 * abs(th[-1] - th[0]) * RHO + 1e-4
+
+
+def test_free_state(toy):
+    model, demos = toy
+    # a free-space visit between two plane visits, with an excursion
+    rng = np.random.default_rng(9)
+    s = np.linspace(0, 1, 120)[:, None]
+    up = np.array([0.01, Z0, 0.0, 0]) * (1 - s) + np.array([0.03, Z0, 0.0, 0]) * s
+    up[:, 1] = Z0 + 0.01 * np.sin(np.pi * s[:, 0])  # lifted 10 mm off the plane and back
+    X = up + rng.normal(0, NOISE, up.shape) * [1, 1, 0, 0]
+    free = Span("F", 0, 2, 10, 10, X, np.zeros((len(X), 3)), np.arange(len(X)) / 120.0)
+    plane = Span("F", 1, 10, 2, 2, np.tile([0.02, Z0, 0, 0], (40, 1)) + rng.normal(0, NOISE, (40, 4)) * [1, 0, 0, 0],
+                 np.zeros((40, 3)), np.arange(40) / 120.0)
+    _, cmd = _plan(model, demos + [[free, plane]], 2, 10, 10)
+    assert cmd.demonstrated and np.all(cmd.X[:, 3] == 0.0)
+    assert cmd.length < cmd.demonstrated_length
+
+
+def test_a_pair_no_demonstration_supports_is_refused(toy):
+    model, demos = toy
+    with pytest.raises(pc.CommandError, match="state 10.*12.*11"):
+        _plan(model, demos, 10, 12, 11)
