@@ -86,3 +86,17 @@ def test_learn_command_json():
         # every constraint falling short of the bounds says why in its note
         if not (row["normal_ok"] and row["vertex_offset_ok"]):
             assert row["note"], row["label"]
+
+
+def test_project_many_finds_each_nearest_point(learning):
+    model = learning.model
+    rng = np.random.default_rng(4)
+    for state in [s for s, labels in model.states.items() if 1 <= len(labels) <= 3][:6]:
+        X = np.array([0.02, -0.01, 0.05, 0.01]) + rng.normal(0, [0.003, 0.003, 0.05, 0.003], (20, 4))
+        many = model.project_many(state, X)
+        assert np.abs(model.phi(state, many)).max() < 1e-9
+        W = np.array([1, 1, model.characteristic_length ** 2, 1])
+        for x, m in zip(X, many):  # optimality: the step is orthogonal to the surface
+            J = model.gradient(state, m)
+            null = np.linalg.svd(J)[2][J.shape[0]:]
+            assert np.abs(null @ (W * (m - x))).max() < 1e-8

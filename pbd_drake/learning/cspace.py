@@ -87,6 +87,14 @@ class CSpaceModel:
         """``n − |Ω|`` (THESIS-NOTES)."""
         return 4 - len(self.states[state])
 
+    def gradients(self, state: int, X) -> np.ndarray:
+        """``∇φ_k`` at many configurations ``X`` ``(N, 4)``, shape ``(N, k, 4)``."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        labels = self.states[state]
+        if not labels:
+            return np.zeros((len(X), 0, 4))
+        return np.stack([phi_gradient(self.constraints[lab].params, X) for lab in labels], axis=1)
+
     def project(self, state: int, x, tol: float = 1e-10, max_iter: int = 50) -> np.ndarray:
         """Nearest configuration to ``x`` on the state's C-surface (metric ``W = diag(1, 1, ρ², 1)``).
 
@@ -94,22 +102,32 @@ class CSpaceModel:
         iterate ``x_k``, ``x_{k+1} = x − W⁻¹ Jᵀ (J W⁻¹ Jᵀ)⁻¹ (φ(x_k) + J (x − x_k))``, which at
         convergence satisfies ``W (x' − x) ∈ range(Jᵀ)``, the optimality condition.
         """
-        x0 = np.asarray(x, dtype=float)
-        if not self.states[state]:
-            return x0.copy()
+        return self.project_many(state, np.atleast_2d(x), tol, max_iter)[0]
+
+    def project_many(self, state: int, X, tol: float = 1e-10, max_iter: int = 50) -> np.ndarray:
+        """:meth:`project` of every row of ``X`` ``(N, 4)`` at once → ``(N, 4)``."""
+        X0 = np.atleast_2d(np.asarray(X, dtype=float))
+        if not self.states[state] or len(X0) == 0:
+            return X0.copy()
         Winv = 1.0 / np.array([1.0, 1.0, self.characteristic_length ** 2, 1.0])
-        xk = x0.copy()
+        Xk = X0.copy()
+        active = np.ones(len(X0), dtype=bool)
         for _ in range(max_iter):
-            f = self.phi(state, xk)[0]
-            J = self.gradient(state, xk)
-            JW = J * Winv
-            lam = np.linalg.lstsq(JW @ J.T, f + J @ (x0 - xk), rcond=None)[0]
-            x_next = x0 - JW.T @ lam
-            done = np.max(np.abs(x_next - xk)) < tol and np.max(np.abs(f)) < tol
-            xk = x_next
-            if done:
+            idx = np.flatnonzero(active)
+            if len(idx) == 0:
                 break
-        return xk
+            xk, x0 = Xk[idx], X0[idx]
+            f = self.phi(state, xk)                       # (n, k)
+            J = self.gradients(state, xk)                 # (n, k, 4)
+            JW = J * Winv                                 # (n, k, 4)
+            A = JW @ np.swapaxes(J, 1, 2)                 # (n, k, k)
+            rhs = f + np.einsum("nkj,nj->nk", J, x0 - xk)
+            lam = np.einsum("nkl,nl->nk", np.linalg.pinv(A), rhs)
+            x_next = x0 - np.einsum("nkj,nk->nj", JW, lam)
+            done = (np.max(np.abs(x_next - xk), axis=1) < tol) & (np.max(np.abs(f), axis=1) < tol)
+            Xk[idx] = x_next
+            active[idx[done]] = False
+        return Xk
 
     # ----- files ----------------------------------------------------------------------
     def to_dict(self) -> dict:

@@ -160,7 +160,7 @@ class StateSurface:
 
     def project(self, X) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        out = np.array([self.model.project(self.state, x) for x in X]) if self.labels else X.copy()
+        out = self.model.project_many(self.state, X) if self.labels else X.copy()
         if self.pin_delta:
             out[:, 3] = 0.0
         return out
@@ -346,12 +346,15 @@ class Roadmap:
     mcd_d: float
 
 
-def _line_is_free(surface: StateSurface, region: BoundedRegion, a, b, checks: int) -> bool:
-    if checks <= 0:
-        return True
-    s = np.linspace(0, 1, checks + 2)[1:-1, None]
-    X = surface.project(a[None] * (1 - s) + b[None] * s)
-    return bool(region.contains(X).all())
+def _lines_are_free(surface: StateSurface, region: BoundedRegion, A: np.ndarray, B: np.ndarray,
+                    checks: int) -> np.ndarray:
+    """Whether each straight line ``A[i]``–``B[i]`` stays in the bounded region (its
+    intermediate points, projected onto the surface, are all inside)."""
+    if checks <= 0 or len(A) == 0:
+        return np.ones(len(A), dtype=bool)
+    s = np.linspace(0, 1, checks + 2)[1:-1]
+    P = (A[:, None, :] * (1 - s)[None, :, None] + B[:, None, :] * s[None, :, None]).reshape(-1, 4)
+    return region.contains(surface.project(P)).reshape(len(A), checks).all(axis=1)
 
 
 def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]],
@@ -400,13 +403,14 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
                     G.add_edge(a, b, weight=float(np.linalg.norm(M[a] - M[b])))
         # L and the interior–region arcs of K (within mcd_l)
         if mcd_l > 0:
-            for a, b in tree.query_pairs(mcd_l):
-                if inter[a] and inter[b]:
-                    continue
-                if not inter[a] and not inter[b] and not _line_is_free(surface, region, points[a], points[b],
-                                                                       params.line_checks):
-                    continue
-                G.add_edge(a, b, weight=float(np.linalg.norm(M[a] - M[b])))
+            pairs = np.array(sorted(tree.query_pairs(mcd_l)), dtype=int).reshape(-1, 2)
+            pairs = pairs[~(inter[pairs[:, 0]] & inter[pairs[:, 1]])]
+            in_l = ~inter[pairs[:, 0]] & ~inter[pairs[:, 1]]
+            ok = np.ones(len(pairs), dtype=bool)
+            ok[in_l] = _lines_are_free(surface, region, points[pairs[in_l, 0]], points[pairs[in_l, 1]],
+                                       params.line_checks)
+            for a, b in pairs[ok]:
+                G.add_edge(int(a), int(b), weight=float(np.linalg.norm(M[a] - M[b])))
     return Roadmap(surface, region, interior, regions, G, points, segment_of, offsets, mcd_l, mcd_d)
 
 
