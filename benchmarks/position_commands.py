@@ -20,7 +20,6 @@ def run(model, spans, states, points: int, seed: int):
     from pbd_drake.learning import position_commands as pc
 
     by = pc.spans_by_state(spans)
-    pairs = pc.demonstrated_pairs(spans)
     params = pc.PositionParameters(points_per_region=points)
     rng = np.random.default_rng(seed)
     start = time.perf_counter()
