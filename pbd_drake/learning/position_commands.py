@@ -77,7 +77,8 @@ class PositionParameters:
         (1: none). The pose sensor's noise along the surface would otherwise stay in the
         command; the thesis's projection removes only the part across it.
     step : float [m]
-        Spacing of the output points (metric).
+        Spacing (metric) of the spline points between via points; along an interior
+        segment the path keeps the demonstrated samples.
     """
 
     md_factor: float = 3.0
@@ -104,6 +105,9 @@ class PositionCommand:
         Some demonstration went straight from ``incoming`` through ``state`` to ``outgoing``.
     X : ndarray, shape (N, 4)
         The path ``[y, z, θ, δ]``, on the learned C-surface; ``X[:, :3]`` is ``P``.
+    origin : ndarray of int, shape (N, 2)
+        ``[interior segment, sample]`` each point was demonstrated at (indices into the
+        roadmap's ``interior``), ``[-1, -1]`` for undemonstrated points.
     via : ndarray, shape (M, 4)
         The least-cost path's nodes.
     demonstrated_length : float or None [m]
@@ -122,6 +126,7 @@ class PositionCommand:
     outgoing: int
     demonstrated: bool
     X: np.ndarray
+    origin: np.ndarray
     via: np.ndarray
     length: float
     demonstrated_length: float | None
@@ -414,49 +419,58 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
     return Roadmap(surface, region, interior, regions, G, points, segment_of, offsets, mcd_l, mcd_d)
 
 
-def _render(roadmap: Roadmap, nodes: list[int], step: float) -> np.ndarray:
-    """The path through ``nodes``: demonstrated points along one interior segment, cubic
-    splines through the via points elsewhere, resampled every ``step`` and projected."""
+def _render(roadmap: Roadmap, nodes: list[int], step: float) -> tuple[np.ndarray, np.ndarray]:
+    """The path through ``nodes`` and where each of its points comes from.
+
+    Along one interior segment the path is that segment's demonstrated points; elsewhere
+    a cubic spline by arc length through the via points, sampled every ``step``. Every
+    point is projected onto the surface. Returns ``X`` ``(N, 4)`` and ``origin`` ``(N, 2)``:
+    ``[interior segment, sample]`` of each point, ``[-1, -1]`` where it is undemonstrated.
+    """
     surface, seg = roadmap.surface, roadmap.segment_of
     M = surface.metric(roadmap.points[nodes])
-    pieces: list[np.ndarray] = []
+    origin_of = np.array([[seg[n], n - roadmap.offsets[seg[n]]] if seg[n] >= 0 else [-1, -1] for n in nodes])
+
+    def chained(i):  # nodes i and i+1 are consecutive points of one interior segment
+        return seg[nodes[i]] >= 0 and seg[nodes[i + 1]] == seg[nodes[i]] and abs(nodes[i + 1] - nodes[i]) == 1
+
+    pieces: list[tuple[np.ndarray, np.ndarray]] = []
     i = 0
     while i < len(nodes) - 1:
         j = i
-        if seg[nodes[i]] >= 0:
-            while j + 1 < len(nodes) and seg[nodes[j + 1]] == seg[nodes[i]] and abs(nodes[j + 1] - nodes[j]) == 1:
-                j += 1
+        while j < len(nodes) - 1 and chained(j):
+            j += 1
         if j > i:  # along one interior segment: its demonstrated points
-            pieces.append(M[i:j + 1])
+            pieces.append((M[i:j + 1], origin_of[i:j + 1]))
             i = j
             continue
-        j = i + 1  # a stretch through via points: up to the next interior chain
-        while j < len(nodes) - 1 and not (seg[nodes[j]] >= 0 and seg[nodes[j + 1]] == seg[nodes[j]]
-                                          and abs(nodes[j + 1] - nodes[j]) == 1):
+        j = i + 1  # through via points up to the next interior chain
+        while j < len(nodes) - 1 and not chained(j):
             j += 1
         V = M[i:j + 1]
         s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(V, axis=0), axis=1))]
         keep = np.r_[True, np.diff(s) > 1e-12]
         V, s = V[keep], s[keep]
-        if len(V) >= 3:
-            n = max(int(np.ceil(s[-1] / step)), 2)
-            pieces.append(CubicSpline(s, V, axis=0, bc_type="natural")(np.linspace(0, s[-1], n + 1)))
+        n = max(int(np.ceil(s[-1] / step)), 1) if s[-1] > 0 else 0
+        if n and len(V) >= 3:
+            P = CubicSpline(s, V, axis=0, bc_type="natural")(np.linspace(0, s[-1], n + 1))
+        elif n:
+            P = np.column_stack([np.interp(np.linspace(0, s[-1], n + 1), s, V[:, k]) for k in range(4)])
         else:
-            pieces.append(V)
+            P = V[:1]
+        o = np.full((len(P), 2), -1)
+        o[0], o[-1] = origin_of[i], origin_of[j]
+        pieces.append((P, o))
         i = j
     if not pieces:
-        return surface.from_metric(M)
-    path = np.vstack([pieces[0]] + [p[1:] for p in pieces[1:]])
-    # resample by arc length, then back onto the surface (ends exactly as planned)
-    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))]
-    keep = np.r_[True, np.diff(s) > 1e-12]
-    path, s = path[keep], s[keep]
-    if s[-1] > 0 and len(path) > 1:
-        n = max(int(np.ceil(s[-1] / step)), 1)
-        path = np.column_stack([np.interp(np.linspace(0, s[-1], n + 1), s, path[:, k]) for k in range(4)])
+        return surface.from_metric(M), origin_of
+    path = np.vstack([pieces[0][0]] + [p[1:] for p, _ in pieces[1:]])
+    origin = np.vstack([pieces[0][1]] + [o[1:] for _, o in pieces[1:]])
     X = surface.project(surface.from_metric(path))
+    demo = origin[:, 0] >= 0  # demonstrated points exactly as the roadmap has them
+    X[demo] = roadmap.points[[roadmap.offsets[g] + k for g, k in origin[demo]]]
     X[0], X[-1] = roadmap.points[nodes[0]], roadmap.points[nodes[-1]]
-    return X
+    return X, origin
 
 
 def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
@@ -486,11 +500,11 @@ def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
         raise CommandError(f"state {state}: the roadmap does not connect entering from {incoming} with leaving "
                            f"for {outgoing}")
     _, nodes, a, b = best
-    X = _render(roadmap, nodes, params.step)
+    X, origin = _render(roadmap, nodes, params.step)
     surface = roadmap.surface
     demonstrated = bool(demonstrating)
     return PositionCommand(
-        state=state, incoming=incoming, outgoing=outgoing, demonstrated=demonstrated, X=X,
+        state=state, incoming=incoming, outgoing=outgoing, demonstrated=demonstrated, X=X, origin=origin,
         via=roadmap.points[nodes], length=path_length(surface.metric(X)),
         demonstrated_length=path_length(roadmap.interior[a].M) if demonstrated else None,
         sources=sorted({roadmap.interior[a].span.demo, roadmap.interior[b].span.demo}),
