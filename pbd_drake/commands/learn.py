@@ -8,22 +8,34 @@ from pathlib import Path
 from ..errors import InputError
 from . import add_geometry_option, add_json_option, print_json
 
-STAGES = ("cspace",)
+STAGES = ("cspace", "commands")
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "learn", help="learn from the demonstrations: constraints and C-surfaces (Ch. 3)",
-        description="Learn from recordings alone: constraint identification (generation, numbering, merging; "
-                    "thesis §3.4), settled further with pose data, and C-surface regression by total least "
-                    "squares (§3.5). Prints the analogs of Fig. 3.1 and Tables 3.2 and 3.3; true values (from "
-                    "the geometry file and the recordings' ground truth) appear only in the report.")
+        "learn", help="learn from the demonstrations: constraints and C-surfaces (Ch. 3), commands (Ch. 4)",
+        description="Learn from recordings alone. Stage cspace: constraint identification (generation, "
+                    "numbering, merging; thesis §3.4), settled further with pose data, and C-surface regression "
+                    "by total least squares (§3.5); prints the analogs of Fig. 3.1 and Tables 3.2 and 3.3. "
+                    "Stage commands adds Chapter 4: a position command P(t) on each state's learned C-surface "
+                    "for every demonstrated way through the state and every other pairing of its demonstrated "
+                    "events (§4.3), and a force command F(t) along it (§4.4); prints the analog of Table 4.1. "
+                    "True values (from the geometry file and the recordings' ground truth) appear only in the "
+                    "report.")
     add_geometry_option(p)
     p.add_argument("--demos", metavar="DIR", type=Path, default=None,
                    help="folder of .npz recordings (default: the bundled D1-D6)")
     p.add_argument("--stage", choices=STAGES, default="cspace", help="how far to go (default: cspace)")
     p.add_argument("--out", metavar="FILE", type=Path, default=None, help="write the learned C-space model (JSON)")
     p.add_argument("--thesis-only", action="store_true", help="skip the pose-data refinement of the labels")
+    p.add_argument("--commands", metavar="FILE", type=Path, default=None,
+                   help="with --stage commands: write the command set (JSON)")
+    p.add_argument("--plots", metavar="DIR", type=Path, default=None,
+                   help="with --stage commands: write the Fig. 4.8, 4.9 and 4.11 analogs (PNG) to DIR")
+    p.add_argument("--pairs", choices=("all", "demonstrated"), default="all",
+                   help="with --stage commands: plan every pairing of a state's demonstrated events (default) or "
+                        "only the ways demonstrated")
+    p.add_argument("--seed", type=int, default=0, help="seed of the roadmaps' sampling (default: 0)")
     add_json_option(p, "the report")
     p.set_defaults(run=run)
 
@@ -50,10 +62,52 @@ def run(args) -> int:
         doc.update(cspace_report(learning, recordings, task))
     if args.out is not None:
         doc["model"] = str(learning.model.save(args.out))
+    text = [format_report(doc) if "identification" in doc else "(no ground truth in these recordings)"]
+    if args.stage == "commands":
+        text.append(_commands(args, learning, recordings, task, doc))
     if args.json:
         print_json(doc)
     else:
-        print(format_report(doc) if "identification" in doc else "(no ground truth in these recordings)")
-        if args.out is not None:
-            print(f"\nwrote {doc['model']}")
+        print("\n\n".join(text))
+        for key in ("model", "commands_file"):
+            if key in doc:
+                print(f"\nwrote {doc[key]}")
+        for path in doc.get("plots", []):
+            print(f"wrote {path}")
     return 0
+
+
+def _commands(args, learning, recordings, task, doc: dict) -> str:
+    """Chapter 4: synthesise, score, write; returns the text report."""
+    import time
+
+    from ..evaluation.command_tables import commands_report, format_commands_report
+    from ..learning.command_set import synthesise
+    from ..learning.paths import demonstration_spans
+
+    spans = demonstration_spans(recordings, learning.thesis.numbered.states)
+
+    def progress(i, n, state, found, failed):
+        print(f"  commands: state {state} ({i + 1}/{n}): {found} found" + (f", {failed} not" if failed else ""),
+              file=sys.stderr, flush=True)
+
+    start = time.perf_counter()
+    command_set = synthesise(learning.model, spans, pairs=args.pairs, seed=args.seed, progress=progress,
+                             keep_roadmaps=True)
+    wall = time.perf_counter() - start
+    if args.commands is not None:
+        doc["commands_file"] = str(command_set.save(args.commands))
+    has_truth = all(r.truth_contacts is not None for r in recordings)
+    if not has_truth:
+        return f"{len(command_set.commands)} commands, {len(command_set.failures)} pairs without one"
+    import numpy as np
+
+    rate = float(recordings[0].metadata.sample_rate_hz or 1.0 / np.median(np.diff(recordings[0].t)))
+    report = commands_report(command_set, learning.model, task, rate_hz=rate)
+    report["commands_summary"]["wall_time_s"] = wall
+    doc.update(report)
+    if args.plots is not None:
+        from ..evaluation.command_plots import write_command_plots
+
+        doc["plots"] = [str(p) for p in write_command_plots(task, command_set, report, learning.model, args.plots)]
+    return format_commands_report(report)

@@ -1,0 +1,191 @@
+"""Chapter 4 end to end: a P(t), F(t) for every (state, incoming, outgoing) the execution may need.
+
+For every demonstrated state with a demonstrated way in and a way out, one roadmap is built
+(:func:`.position_commands.build_roadmap`) and a command planned for each pair of a state it
+was entered from and a state it was left for: the pairs some demonstration went through
+directly (*demonstrated*) and, when ``pairs="all"``, the other combinations (*undemonstrated*,
+thesis Table 4.1), except going straight back where it came from. A pair the roadmap cannot
+connect is kept as a failure with its reason.
+
+Files are JSON, ``format = "pbd_drake.commands"`` with a ``schema_version``; arrays are lists
+of rows ``[y, z, θ, δ]`` [m, m, rad, m] and ``[Fy, Fz, T]`` [N, N, N m].
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from .cspace import CSpaceModel
+from .force_commands import ForceCommand, ForceParameters, force_command
+from .paths import Span
+from .position_commands import (CommandError, PositionCommand, PositionParameters, Roadmap, build_roadmap,
+                                demonstrated_pairs, plan_position_command, spans_by_state)
+
+FORMAT = "pbd_drake.commands"
+SCHEMA_VERSION = 1
+
+
+@dataclass
+class Command:
+    """``u(t) = [P(t), F(t)]`` for one (state, incoming, outgoing)."""
+
+    position: PositionCommand
+    force: ForceCommand
+
+    @property
+    def key(self) -> tuple[int, int | None, int]:
+        p = self.position
+        return (p.state, p.incoming, p.outgoing)
+
+
+@dataclass
+class CommandSet:
+    """Every command found, the pairs that failed, and the parameters used.
+
+    Attributes
+    ----------
+    commands : dict of (state, incoming, outgoing) → Command
+    failures : dict of (state, incoming, outgoing) → str
+    roadmaps : dict of state → Roadmap (kept in memory for reports; not written)
+    """
+
+    commands: dict[tuple, Command]
+    failures: dict[tuple, str]
+    position_parameters: PositionParameters
+    force_parameters: ForceParameters
+    seed: int
+    roadmaps: dict[int, Roadmap] = field(default_factory=dict, repr=False)
+
+    def get(self, state: int, incoming: int | None, outgoing: int) -> Command:
+        """The command for a pair, or a :class:`CommandError` naming it."""
+        key = (state, incoming, outgoing)
+        if key in self.commands:
+            return self.commands[key]
+        why = self.failures.get(key, "no demonstration supports this pair")
+        raise CommandError(f"no command in state {state} from {incoming} to {outgoing}: {why}")
+
+    # ----- files ----------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        def row(c: Command):
+            p, f = c.position, c.force
+            return {"state": p.state, "incoming": p.incoming, "outgoing": p.outgoing, "demonstrated": p.demonstrated,
+                    "length": p.length, "demonstrated_length": p.demonstrated_length, "sources": p.sources,
+                    "P": p.X.tolist(), "F": f.F.tolist(), "kind": "".join(f.kind)}
+
+        return {"format": FORMAT, "schema_version": SCHEMA_VERSION, "seed": self.seed,
+                "position_parameters": self.position_parameters.__dict__,
+                "force_parameters": self.force_parameters.__dict__,
+                "commands": [row(c) for _, c in sorted(self.commands.items(), key=lambda kv: sort_key(kv[0]))],
+                "failures": [{"state": k[0], "incoming": k[1], "outgoing": k[2], "reason": v}
+                             for k, v in sorted(self.failures.items(), key=lambda kv: sort_key(kv[0]))]}
+
+    def save(self, path: str | Path) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(json.dumps(self.to_dict()))
+        tmp.replace(path)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> "CommandSet":
+        path = Path(path)
+        try:
+            d = json.loads(path.read_text())
+        except OSError as exc:
+            raise InputError(f"cannot read ({exc.strerror})", source=path) from None
+        except json.JSONDecodeError as exc:
+            raise InputError(f"not valid JSON ({exc.msg}, line {exc.lineno})", source=path) from None
+        return cls.from_dict(d, source=path)
+
+    @classmethod
+    def from_dict(cls, d: dict, source="(commands)") -> "CommandSet":
+        if d.get("format") != FORMAT:
+            raise InputError(f"expected {FORMAT!r}", source=source, field="format")
+        version = d.get("schema_version")
+        if not isinstance(version, int) or version > SCHEMA_VERSION:
+            raise InputError(f"schema version {version!r} is not one this pbd_drake reads ({SCHEMA_VERSION})",
+                             source=source, field="schema_version")
+        commands = {}
+        for i, c in enumerate(d.get("commands", [])):
+            try:
+                X, F = np.array(c["P"], dtype=float), np.array(c["F"], dtype=float)
+                if X.ndim != 2 or X.shape[1] != 4 or F.shape != (len(X), 3) or len(c["kind"]) != len(X):
+                    raise ValueError("P must be (N, 4), F (N, 3) and kind N long")
+                p = PositionCommand(int(c["state"]), None if c["incoming"] is None else int(c["incoming"]),
+                                    int(c["outgoing"]), bool(c["demonstrated"]), X,
+                                    np.full((len(X), 2), -1), X[[0, -1]], float(c["length"]),
+                                    None if c["demonstrated_length"] is None else float(c["demonstrated_length"]),
+                                    list(c.get("sources", [])))
+                nan = np.full((len(X), 3), np.nan)
+                cmd = Command(p, ForceCommand(F, np.array(list(c["kind"])), nan, nan.copy()))
+            except (KeyError, TypeError, ValueError) as exc:
+                raise InputError(f"malformed command ({exc})", source=source, field=f"commands[{i}]") from None
+            commands[cmd.key] = cmd
+        failures = {(f["state"], f["incoming"], f["outgoing"]): f["reason"] for f in d.get("failures", [])}
+        pp = PositionParameters(**d.get("position_parameters", {}))
+        fp = ForceParameters(**d.get("force_parameters", {}))
+        return cls(commands, failures, pp, fp, int(d.get("seed", 0)))
+
+
+def sort_key(key: tuple) -> tuple:
+    """Order ``(state, incoming, outgoing)`` numerically, the start (``None``) first."""
+    return tuple(-1 if k is None else k for k in key)
+
+
+def wanted_pairs(spans: list[list[Span]], model: CSpaceModel, pairs: str = "all") -> dict[int, list]:
+    """Per state, the ``(incoming, outgoing, demonstrated)`` to plan."""
+    direct: dict[int, set] = {}
+    for demo in spans:
+        for sp in demo:
+            if sp.next is not None and len(sp.X):
+                direct.setdefault(sp.state, set()).add((sp.previous, sp.next))
+    out = {}
+    for state, (ins, outs) in demonstrated_pairs(spans).items():
+        if state not in model.states:
+            continue
+        wanted = [(a, b, True) for a, b in sorted(direct.get(state, ()), key=str)]
+        if pairs == "all":
+            wanted += [(a, b, False) for a in sorted(ins, key=str) for b in sorted(outs)
+                       if a != b and (a, b) not in direct.get(state, set())]
+        out[state] = wanted
+    return out
+
+
+def synthesise(model: CSpaceModel, spans: list[list[Span]], *, pairs: str = "all",
+               position: PositionParameters | None = None, force: ForceParameters | None = None,
+               seed: int = 0, progress=None, keep_roadmaps: bool = False) -> CommandSet:
+    """Plan every wanted command (see the module docstring).
+
+    ``progress(i, n, state, found, failed)`` is called after each state.
+    """
+    position = position or PositionParameters()
+    force = force or ForceParameters()
+    by = spans_by_state(spans)
+    wanted = wanted_pairs(spans, model, pairs)
+    commands: dict[tuple, Command] = {}
+    failures: dict[tuple, str] = {}
+    roadmaps = {}
+    for i, state in enumerate(sorted(wanted)):
+        rng = np.random.default_rng([seed, state])  # per state: the same whichever states are planned
+        roadmap = build_roadmap(model, state, by, position, rng)
+        found = failed = 0
+        for a, b, _ in wanted[state]:
+            try:
+                p = plan_position_command(roadmap, a, b, position)
+            except CommandError as exc:
+                failures[(state, a, b)] = str(exc)
+                failed += 1
+                continue
+            commands[(state, a, b)] = Command(p, force_command(model, roadmap, p, force))
+            found += 1
+        if keep_roadmaps:
+            roadmaps[state] = roadmap
+        if progress is not None:
+            progress(i, len(wanted), state, found, failed)
+    return CommandSet(commands, failures, position, force, seed, roadmaps)
