@@ -183,3 +183,4 @@ def test_penetration_many_matches_penetration(task):
     many = task.oracle.penetration_many(X)
     assert (one > 0).sum() > 100 and (one == 0).sum() > 100  # both cases exercised
     np.testing.assert_allclose(many, one, atol=1e-15)
+    assert task.oracle.penetration_many(np.zeros((0, 4))).shape == (0,)

@@ -77,6 +77,7 @@ def commands_report(command_set: CommandSet, model: CSpaceModel, task, rate_hz: 
     summary = {
         "found": len(rows), "demonstrated": len(dem), "undemonstrated": len(rows) - len(dem),
         "failed": len(command_set.failures),
+        "point_states": list(command_set.point_states),
         "obstacle_free": sum(r["obstacle_free"] for r in rows),
         "obstacle_free_demonstrated": sum(r["obstacle_free"] for r in dem),
         "obstacle_free_undemonstrated": sum(r["obstacle_free"] for r in rows if not r["demonstrated"]),
@@ -109,6 +110,7 @@ def format_commands_report(report: dict) -> str:
     out += ["", f"  {s['found']} commands ({s['demonstrated']} demonstrated, {s['undemonstrated']} undemonstrated), "
                 f"{s['failed']} pairs the roadmaps do not connect; obstacle-free by ground truth: {s['obstacle_free']} "
                 f"({s['obstacle_free_demonstrated']} demonstrated, {s['obstacle_free_undemonstrated']} undemonstrated).",
+            f"  States whose C-surface is a point (no command needed): {len(s['point_states'])}.",
             f"  Demonstrated commands at most 70% of their demonstrated length: "
             f"{s['demonstrated_at_most_70_percent']}.",
             f"  F(t): largest tangential fraction {s['force_tangential_max']:.1e}; smoothing cuts the power above "

@@ -5,7 +5,8 @@ For every demonstrated state with a demonstrated way in and a way out, one roadm
 was entered from and a state it was left for: the pairs some demonstration went through
 directly (*demonstrated*) and, when ``pairs="all"``, the other combinations (*undemonstrated*,
 thesis Table 4.1), except going straight back where it came from. A pair the roadmap cannot
-connect is kept as a failure with its reason.
+connect is kept as a failure with its reason. States whose C-surface is a single point are
+listed, not planned (§4.3.1, requirement 3).
 
 Files are JSON, ``format = "pbd_drake.commands"`` with a ``schema_version``; arrays are lists
 of rows ``[y, z, θ, δ]`` [m, m, rad, m] and ``[Fy, Fz, T]`` [N, N, N m].
@@ -23,8 +24,8 @@ from ..errors import InputError
 from .cspace import CSpaceModel
 from .force_commands import ForceCommand, ForceParameters, force_command
 from .paths import Span
-from .position_commands import (CommandError, PositionCommand, PositionParameters, Roadmap, build_roadmap,
-                                demonstrated_pairs, plan_position_command, spans_by_state)
+from .position_commands import (CommandError, PositionCommand, PositionParameters, Roadmap, StateSurface,
+                                build_roadmap, demonstrated_pairs, plan_position_command, spans_by_state)
 
 FORMAT = "pbd_drake.commands"
 SCHEMA_VERSION = 1
@@ -51,6 +52,9 @@ class CommandSet:
     ----------
     commands : dict of (state, incoming, outgoing) → Command
     failures : dict of (state, incoming, outgoing) → str
+    point_states : list of int
+        States whose C-surface is a point (dimension 0): no motion to command there, and
+        noisy demonstrations cannot lie on them (§4.3.1, requirement 3).
     roadmaps : dict of state → Roadmap (kept in memory for reports; not written)
     """
 
@@ -59,6 +63,7 @@ class CommandSet:
     position_parameters: PositionParameters
     force_parameters: ForceParameters
     seed: int
+    point_states: list[int] = field(default_factory=list)
     roadmaps: dict[int, Roadmap] = field(default_factory=dict, repr=False)
 
     def get(self, state: int, incoming: int | None, outgoing: int) -> Command:
@@ -78,6 +83,7 @@ class CommandSet:
                     "P": p.X.tolist(), "F": f.F.tolist(), "kind": "".join(f.kind)}
 
         return {"format": FORMAT, "schema_version": SCHEMA_VERSION, "seed": self.seed,
+                "point_states": self.point_states,
                 "position_parameters": self.position_parameters.__dict__,
                 "force_parameters": self.force_parameters.__dict__,
                 "commands": [row(c) for _, c in sorted(self.commands.items(), key=lambda kv: sort_key(kv[0]))],
@@ -130,7 +136,7 @@ class CommandSet:
         failures = {(f["state"], f["incoming"], f["outgoing"]): f["reason"] for f in d.get("failures", [])}
         pp = PositionParameters(**d.get("position_parameters", {}))
         fp = ForceParameters(**d.get("force_parameters", {}))
-        return cls(commands, failures, pp, fp, int(d.get("seed", 0)))
+        return cls(commands, failures, pp, fp, int(d.get("seed", 0)), [int(s) for s in d.get("point_states", [])])
 
 
 def sort_key(key: tuple) -> tuple:
@@ -171,6 +177,8 @@ def synthesise(model: CSpaceModel, spans: list[list[Span]], *, pairs: str = "all
     commands: dict[tuple, Command] = {}
     failures: dict[tuple, str] = {}
     roadmaps = {}
+    points = sorted(s for s in wanted if StateSurface(model, s).dimension <= 0)
+    wanted = {s: w for s, w in wanted.items() if s not in points}
     for i, state in enumerate(sorted(wanted)):
         rng = np.random.default_rng([seed, state])  # per state: the same whichever states are planned
         roadmap = build_roadmap(model, state, by, position, rng)
@@ -188,4 +196,4 @@ def synthesise(model: CSpaceModel, spans: list[list[Span]], *, pairs: str = "all
             roadmaps[state] = roadmap
         if progress is not None:
             progress(i, len(wanted), state, found, failed)
-    return CommandSet(commands, failures, position, force, seed, roadmaps)
+    return CommandSet(commands, failures, position, force, seed, points, roadmaps)

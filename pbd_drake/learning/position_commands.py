@@ -156,6 +156,11 @@ class StateSurface:
         # without a head contact nothing compresses the spring: δ stays at rest
         self.pin_delta = not any(lab.startswith("h") for lab in self.labels)
 
+    @property
+    def dimension(self) -> int:
+        """Dimension of ``c_γ``: 4 (3 with ``δ`` at rest) less one per constraint."""
+        return (3 if self.pin_delta else 4) - len(self.labels)
+
     def metric(self, X) -> np.ndarray:
         """Coordinates ``(y, z, ρθ, δ)`` in which distances are Euclidean."""
         return np.atleast_2d(X) * self.scale

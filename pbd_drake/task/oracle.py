@@ -364,6 +364,8 @@ def debounced(raw, hold: int) -> list[frozenset[str]]:
 
 def _deepest_inside(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
     """Per configuration, the deepest of its ``points`` ``(N, k, 2)`` inside ``poly`` [m] (0 if none)."""
+    if len(points) == 0:
+        return np.zeros(0)
     pts = points.reshape(-1, 2)
     inside = pg.points_inside(pts, poly)
     d = np.zeros(len(pts))
