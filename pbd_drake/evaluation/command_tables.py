@@ -17,6 +17,9 @@ from ..learning.cspace import CSpaceModel
 from ..learning.force_commands import clean_segment_force, tangential_fraction
 from .command_check import check_command
 
+#: A demonstrated path at least this many times longer than the straight line between its ends
+#: holds a loop, a retreat or a detour.
+DETOUR_FACTOR = 1.5
 #: Frequency above which smoothing must cut the force's power [Hz], and the segment length
 #: (samples) from which that is measured.
 HIGH_FREQUENCY_HZ = 10.0
@@ -62,11 +65,16 @@ def commands_report(command_set: CommandSet, model: CSpaceModel, task, rate_hz: 
         p, f = c.position, c.force
         check = check_command(task, p.X, p.state, p.incoming, p.outgoing)
         mags = np.linalg.norm(f.F / [1, 1, model.characteristic_length], axis=1)
+        w = np.array([1, 1, model.characteristic_length, 1])
+        chord = float(np.linalg.norm((p.X[-1] - p.X[0]) * w))
+        detour = bool(p.demonstrated and p.demonstrated_length is not None
+                      and p.demonstrated_length >= DETOUR_FACTOR * max(chord, 1e-9))
         steps = np.linalg.norm(np.diff(f.F / [1, 1, model.characteristic_length], axis=0), axis=1)
         rows.append({
             "number": n, "state": p.state, "incoming": p.incoming, "outgoing": p.outgoing,
             "demonstrated": p.demonstrated, "length": p.length, "demonstrated_length": p.demonstrated_length,
             "length_ratio": p.length_ratio, "obstacle_free": check.obstacle_free,
+            "demonstrated_detour": detour,
             "penetration": check.penetration, "wrong_state_fraction": check.wrong_state_fraction,
             "points": int(len(p.X)),
             "force_tangential_max": float(tangential_fraction(model, p.state, p.X, f.F).max()) if len(p.X) else 0.0,
@@ -83,6 +91,10 @@ def commands_report(command_set: CommandSet, model: CSpaceModel, task, rate_hz: 
         "obstacle_free_undemonstrated": sum(r["obstacle_free"] for r in rows if not r["demonstrated"]),
         "demonstrated_at_most_70_percent": sum(1 for r in dem if r["length_ratio"] is not None
                                                and r["length_ratio"] <= 0.7),
+        "detours": sum(r["demonstrated_detour"] for r in dem),
+        "detours_shortened": sum(1 for r in dem if r["demonstrated_detour"] and r["length_ratio"] < 1.0),
+        "demonstrated_longer_than_demonstration": sum(1 for r in dem if r["length_ratio"] is not None
+                                                      and r["length_ratio"] > 1.0),
         "force_tangential_max": max((r["force_tangential_max"] for r in rows), default=0.0),
         "smoothing_high_frequency_ratio_min": min(ratios) if ratios else None,
         "smoothing_segments": len(ratios),
@@ -112,7 +124,9 @@ def format_commands_report(report: dict) -> str:
                 f"({s['obstacle_free_demonstrated']} demonstrated, {s['obstacle_free_undemonstrated']} undemonstrated).",
             f"  States whose C-surface is a point (no command needed): {len(s['point_states'])}.",
             f"  Demonstrated commands at most 70% of their demonstrated length: "
-            f"{s['demonstrated_at_most_70_percent']}.",
+            f"{s['demonstrated_at_most_70_percent']}; demonstrated paths with a loop, retreat or detour (at least "
+            f"{DETOUR_FACTOR}x the straight line): {s['detours']}, of which shortened: {s['detours_shortened']}; "
+            f"commands longer than their demonstration: {s['demonstrated_longer_than_demonstration']}.",
             f"  F(t): largest tangential fraction {s['force_tangential_max']:.1e}; smoothing cuts the power above "
             f"{HIGH_FREQUENCY_HZ:.0f} Hz by at least "
             + (f"{hf:.0f}x" if hf is not None else "(no segment long enough)")

@@ -156,7 +156,8 @@ def force_command(model: CSpaceModel, roadmap: Roadmap, command: PositionCommand
     arc = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(M, axis=0), axis=1))]
     Fd = _dual(F, rho)
     mag = np.linalg.norm(Fd, axis=1)
-    runs = _runs(is_a)  # [(start, end)] of (a) runs, inclusive
+    # (a) runs, inclusive, split where the path jumps to another segment or sample
+    runs = [piece for run in _runs(is_a) for piece in _split_jumps(origin, *run)]
     # each (a) run's magnitude rate at its two ends [N per metre of path]
     rates = []
     for r, (s, e) in enumerate(runs):
@@ -200,6 +201,18 @@ def magnitude_spline(f0: float, f1: float, d0: float, d1: float, L: float, s):
     a2 = 3 / L**2 * (f1 - f0) - 2 / L * d0 - 1 / L * d1
     a3 = -2 / L**3 * (f1 - f0) + 1 / L**2 * (d1 + d0)
     return f0 + d0 * s + a2 * s**2 + a3 * s**3
+
+
+def _split_jumps(origin: np.ndarray, start: int, end: int) -> list[tuple[int, int]]:
+    """Split the (a) run ``start..end`` where consecutive points are not consecutive samples
+    of one segment."""
+    out, s = [], start
+    for i in range(start, end):
+        if origin[i + 1, 0] != origin[i, 0] or abs(origin[i + 1, 1] - origin[i, 1]) != 1:
+            out.append((s, i))
+            s = i + 1
+    out.append((s, end))
+    return out
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:

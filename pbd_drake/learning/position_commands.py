@@ -16,7 +16,8 @@ the process entered ``γ`` from ``α`` to one where it left ``γ`` for ``β``:
    projected onto ``c_γ``, their ends projected onto the boundary they meet.
 4. **Graphs** (§4.3.6, networkx): ``L`` joins region points closer than ``mcd_l`` whose
    straight line stays in the bounded region; ``D`` chains each interior segment and joins
-   points of two segments closer than ``mcd_d``; ``K`` is both, plus interior–region arcs
+   points of two segments closer than ``mcd_d`` (and, beyond the thesis, two points of one
+   segment that far apart in time, where its path loops back on itself); ``K`` is both, plus interior–region arcs
    closer than ``mcd_l``. Neighbours come from a KD-tree (scipy), never from all pairs.
    The least-cost path (Dijkstra, cost = distance in the C-space metric) from start to end
    is the command's via points.
@@ -42,6 +43,13 @@ from scipy.spatial import cKDTree
 
 from .cspace import CSpaceModel
 from .paths import Span
+
+
+#: Two points of one interior segment are joined when the path between them is at least this
+#: many times their distance (plus ``mcd_d``) long: the segment looped back.
+LOOP_FACTOR = 3.0
+#: Undemonstrated points put at least between two via points (bridges for the force).
+MIN_BRIDGE_POINTS = 4
 
 
 class CommandError(ValueError):
@@ -406,11 +414,17 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
     tree = cKDTree(M) if len(M) else None
     if tree is not None:
         inter = segment_of >= 0
-        # ... joined where two segments cross (within mcd_d)
+        # ... joined where two segments cross, or one crosses itself (a loop), within mcd_d
         if mcd_d > 0:
+            along = np.concatenate([np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(sg.M, axis=0), axis=1))]
+                                    for sg in interior] + [np.zeros(len(r)) for r in regions])
             for a, b in tree.query_pairs(mcd_d):
-                if inter[a] and inter[b] and segment_of[a] != segment_of[b]:
-                    G.add_edge(a, b, weight=float(np.linalg.norm(M[a] - M[b])))
+                if not (inter[a] and inter[b]):
+                    continue
+                d = float(np.linalg.norm(M[a] - M[b]))
+                # within one segment only where its path went away and came back (a loop)
+                if segment_of[a] != segment_of[b] or abs(along[a] - along[b]) >= LOOP_FACTOR * d + mcd_d:
+                    G.add_edge(a, b, weight=d)
         # L and the interior–region arcs of K (within mcd_l)
         if mcd_l > 0:
             pairs = np.array(sorted(tree.query_pairs(mcd_l)), dtype=int).reshape(-1, 2)
@@ -456,7 +470,8 @@ def _render(roadmap: Roadmap, nodes: list[int], step: float) -> tuple[np.ndarray
         s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(V, axis=0), axis=1))]
         keep = np.r_[True, np.diff(s) > 1e-12]
         V, s = V[keep], s[keep]
-        n = max(int(np.ceil(s[-1] / step)), 1) if s[-1] > 0 else 0
+        # at least a few points even across a short jump, so that F(t) can be bridged there
+        n = max(int(np.ceil(s[-1] / step)), MIN_BRIDGE_POINTS + 1) if s[-1] > 0 else 0
         if n and len(V) >= 3:
             P = CubicSpline(s, V, axis=0, bc_type="natural")(np.linspace(0, s[-1], n + 1))
         elif n:
