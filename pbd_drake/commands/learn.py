@@ -25,7 +25,7 @@ def add_parser(sub) -> None:
     add_geometry_option(p)
     p.add_argument("--demos", metavar="DIR", type=Path, default=None,
                    help="folder of .npz recordings (default: the bundled D1-D6)")
-    p.add_argument("--stage", choices=STAGES, default="cspace", help="how far to go (default: cspace)")
+    p.add_argument("--stage", choices=STAGES, default=STAGES[-1], help=f"how far to go (default: {STAGES[-1]})")
     p.add_argument("--out", metavar="FILE", type=Path, default=None, help="write the learned C-space model (JSON)")
     p.add_argument("--thesis-only", action="store_true", help="skip the pose-data refinement of the labels")
     p.add_argument("--commands", metavar="FILE", type=Path, default=None,
