@@ -199,9 +199,6 @@ class StateSurface:
         rank = int(np.sum(s > 1e-12 * max(s.max(), 1e-300)))
         return vt[rank:].T
 
-    def phi(self, X) -> np.ndarray:
-        return self.model.phi(self.state, X)
-
 
 def path_length(M: np.ndarray) -> float:
     """Length of a polyline in metric coordinates."""
