@@ -65,9 +65,10 @@ def test_bad_files(tmp_path, command_set):
             CommandSet.load(path)
 
 
-def test_learn_commands_json():
+def test_learn_commands_json(tmp_path):
     out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "learn", "--stage", "commands", "--pairs",
-                          "demonstrated", "--json"], capture_output=True, text=True)
+                          "demonstrated", "--json", "--plots", str(tmp_path), "--commands",
+                          str(tmp_path / "commands.json")], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
     assert d["commands"], "no commands"
@@ -77,3 +78,6 @@ def test_learn_commands_json():
     s = d["commands_summary"]
     assert s["found"] == len(d["commands"]) and s["smoothing_high_frequency_ratio_min"] >= 10
     assert "commands: state" in out.stderr  # progress on the long stage
+    for name in ("fig_4_8_demonstrated.png", "fig_4_11_force.png"):  # only demonstrated pairs: no Fig. 4.9
+        assert (tmp_path / name).stat().st_size > 10_000
+    assert len(CommandSet.load(tmp_path / "commands.json").commands) == s["found"]

@@ -28,6 +28,10 @@ from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 from ..task.plot import _page  # noqa: E402
 
 
+def _event(a) -> str:
+    return "start" if a is None else str(a)
+
+
 def _pick(report: dict, demonstrated: bool):
     rows = [r for r in report["commands"] if r["demonstrated"] == demonstrated]
     good = [r for r in rows if r["obstacle_free"]] or rows
@@ -89,7 +93,8 @@ def _path_figure(task, command_set, row, path: Path, title: str) -> Path:
         _outlines(ax, task, raw, "tab:red", 0.35, max(len(raw) // 12, 1))
     _outlines(ax, task, p.X, "tab:blue", 0.8, max(len(p.X) // 12, 1))
     ax.set_title(title)
-    ax.plot([], [], color="tab:red", label="demonstrated (measured)")
+    if raw is not None:
+        ax.plot([], [], color="tab:red", label="demonstrated (measured)")
     ax.plot([], [], color="tab:blue", label="derived P(t)")
     ax.legend(loc="lower left", fontsize=8)
     ax2 = axes[1]
@@ -124,7 +129,7 @@ def _force_figure(command_set, row, path: Path) -> Path:
         ax.grid(True, lw=0.3)
     axes[0].legend(fontsize=8, ncol=3)
     axes[0].set_title(f"Fig. 4.11 analog: F(t) of command {row['number']} (state {row['state']}, "
-                      f"{row['incoming']} → {row['outgoing']})")
+                      f"{_event(row['incoming'])} → {row['outgoing']})")
     axes[-1].set_xlabel("point of P(t)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -140,7 +145,7 @@ def write_command_plots(task, command_set, report: dict, model, out_dir) -> list
     if dem is not None:
         written.append(_path_figure(task, command_set, dem, out_dir / "fig_4_8_demonstrated.png",
                                     f"Fig. 4.8 analog: command {dem['number']} in state {dem['state']} "
-                                    f"({dem['incoming']} → {dem['outgoing']}), {dem['length_ratio']:.0%} of the "
+                                    f"({_event(dem['incoming'])} → {dem['outgoing']}), {dem['length_ratio']:.0%} of the "
                                     "demonstrated length"))
     forced = _pick_force(report, command_set, model)
     if forced is not None:
@@ -148,5 +153,5 @@ def write_command_plots(task, command_set, report: dict, model, out_dir) -> list
     if und is not None:
         written.append(_path_figure(task, command_set, und, out_dir / "fig_4_9_undemonstrated.png",
                                     f"Fig. 4.9 analog: undemonstrated command {und['number']} in state "
-                                    f"{und['state']} ({und['incoming']} → {und['outgoing']})"))
+                                    f"{und['state']} ({_event(und['incoming'])} → {und['outgoing']})"))
     return written
