@@ -14,13 +14,13 @@ of rows ``[y, z, θ, δ]`` [m, m, rad, m] and ``[Fy, Fz, T]`` [N, N, N m].
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..jsonfile import check_format, read_json, write_json
 from .cspace import CSpaceModel
 from .force_commands import ForceCommand, ForceParameters, force_command
 from .paths import Span
@@ -91,32 +91,15 @@ class CommandSet:
                              for k, v in sorted(self.failures.items(), key=lambda kv: sort_key(kv[0]))]}
 
     def save(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(json.dumps(self.to_dict()))
-        tmp.replace(path)
-        return path
+        return write_json(path, self.to_dict())
 
     @classmethod
     def load(cls, path: str | Path) -> "CommandSet":
-        path = Path(path)
-        try:
-            d = json.loads(path.read_text())
-        except OSError as exc:
-            raise InputError(f"cannot read ({exc.strerror})", source=path) from None
-        except json.JSONDecodeError as exc:
-            raise InputError(f"not valid JSON ({exc.msg}, line {exc.lineno})", source=path) from None
-        return cls.from_dict(d, source=path)
+        return cls.from_dict(read_json(path), source=Path(path))
 
     @classmethod
     def from_dict(cls, d: dict, source="(commands)") -> "CommandSet":
-        if d.get("format") != FORMAT:
-            raise InputError(f"expected {FORMAT!r}", source=source, field="format")
-        version = d.get("schema_version")
-        if not isinstance(version, int) or version > SCHEMA_VERSION:
-            raise InputError(f"schema version {version!r} is not one this pbd_drake reads ({SCHEMA_VERSION})",
-                             source=source, field="schema_version")
+        check_format(d, FORMAT, SCHEMA_VERSION, source)
         commands = {}
         for i, c in enumerate(d.get("commands", [])):
             try:

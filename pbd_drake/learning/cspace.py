@@ -10,13 +10,13 @@ Files are JSON with ``format = "pbd_drake.cspace"`` and a ``schema_version``.
 
 from __future__ import annotations
 
-import json
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputError
+from ..jsonfile import check_format, read_json, write_json
 from ..task.contacts import CSurfaceParams, phi, phi_gradient
 
 FORMAT = "pbd_drake.cspace"
@@ -142,12 +142,7 @@ class CSpaceModel:
         }
 
     def save(self, path: str | Path) -> Path:
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=1))
-        tmp.replace(path)
-        return path
+        return write_json(path, self.to_dict(), indent=1)
 
     @classmethod
     def from_dict(cls, d: dict, source="(model)") -> "CSpaceModel":
@@ -156,12 +151,9 @@ class CSpaceModel:
                 raise InputError("missing field", source=source, field=prefix + key)
             return where[key]
 
-        if need("format") != FORMAT:
-            raise InputError(f"expected {FORMAT!r}", source=source, field="format")
-        version = need("schema_version")
-        if not isinstance(version, int) or version > SCHEMA_VERSION:
-            raise InputError(f"schema version {version!r} is not one this pbd_drake reads ({SCHEMA_VERSION})",
-                             source=source, field="schema_version")
+        need("format")
+        need("schema_version")
+        check_format(d, FORMAT, SCHEMA_VERSION, source)
         constraints = {}
         for i, c in enumerate(need("constraints")):
             p = need("params", c, f"constraints[{i}].")
@@ -182,11 +174,4 @@ class CSpaceModel:
 
     @classmethod
     def load(cls, path: str | Path) -> "CSpaceModel":
-        path = Path(path)
-        try:
-            d = json.loads(path.read_text())
-        except OSError as exc:
-            raise InputError(f"cannot read ({exc.strerror})", source=path) from None
-        except json.JSONDecodeError as exc:
-            raise InputError(f"not valid JSON ({exc.msg}, line {exc.lineno})", source=path) from None
-        return cls.from_dict(d, source=path)
+        return cls.from_dict(read_json(path), source=Path(path))
