@@ -100,3 +100,10 @@ def test_project_many_finds_each_nearest_point(learning):
             J = model.gradient(state, m)
             null = np.linalg.svd(J)[2][J.shape[0]:]
             assert np.abs(null @ (W * (m - x))).max() < 1e-8
+
+
+def test_chapter_4_options_need_the_commands_stage(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "learn", "--stage", "cspace", "--plots",
+                          str(tmp_path)], capture_output=True, text=True)
+    assert out.returncode == 2 and "--plots" in out.stderr and "Traceback" not in out.stderr
+    assert not any(tmp_path.iterdir())

@@ -29,12 +29,12 @@ def add_parser(sub) -> None:
     p.add_argument("--out", metavar="FILE", type=Path, default=None, help="write the learned C-space model (JSON)")
     p.add_argument("--thesis-only", action="store_true", help="skip the pose-data refinement of the labels")
     p.add_argument("--commands", metavar="FILE", type=Path, default=None,
-                   help="with --stage commands: write the command set (JSON)")
+                   help="write the command set (JSON; stage commands)")
     p.add_argument("--plots", metavar="DIR", type=Path, default=None,
-                   help="with --stage commands: write the Fig. 4.8, 4.9 and 4.11 analogs (PNG) to DIR")
+                   help="write the Fig. 4.8, 4.9 and 4.11 analogs (PNG) to DIR (stage commands)")
     p.add_argument("--pairs", choices=("all", "demonstrated"), default="all",
-                   help="with --stage commands: plan every pairing of a state's demonstrated events (default) or "
-                        "only the ways demonstrated")
+                   help="plan every pairing of a state's demonstrated events (default) or only the ways "
+                        "demonstrated (stage commands)")
     p.add_argument("--seed", type=int, default=0, help="seed of the roadmaps' sampling (default: 0)")
     add_json_option(p, "the report")
     p.set_defaults(run=run)
@@ -46,6 +46,10 @@ def run(args) -> int:
     from ..learning.partial_cspace import learn_cspace
     from ..task import load_task
 
+    if args.stage == "cspace":
+        for option, value in (("--commands", args.commands), ("--plots", args.plots)):
+            if value is not None:
+                raise InputError("needs --stage commands (Chapter 4)", source=option)
     recordings = load_recordings(args.demos)
     task = load_task(args.geometry)
     for rec in recordings:
