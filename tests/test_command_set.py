@@ -43,6 +43,8 @@ def test_round_trip(tmp_path, command_set):
         np.testing.assert_allclose(back.commands[key].position.X, c.position.X, rtol=0, atol=0)
         np.testing.assert_allclose(back.commands[key].force.F, c.force.F, rtol=0, atol=0)
         assert "".join(back.commands[key].force.kind) == "".join(c.force.kind)
+        np.testing.assert_array_equal(back.commands[key].position.origin, c.position.origin)
+        np.testing.assert_array_equal(back.commands[key].force.projected, c.force.projected)  # NaN where generated
     assert back.position_parameters == command_set.position_parameters and back.seed == 3
 
 
@@ -56,7 +58,8 @@ def test_bad_files(tmp_path, command_set):
     for edit, field in ((lambda d: d.update(format="other"), "format"),
                         (lambda d: d.update(schema_version=99), "schema_version"),
                         (lambda d: d["commands"][0].update(P=[[0, 0, 0]]), "commands\\[0\\]"),
-                        (lambda d: d["commands"][0].pop("F"), "commands\\[0\\]")):
+                        (lambda d: d["commands"][0].pop("F"), "commands\\[0\\]"),
+                        (lambda d: d["commands"][0].update(origin=[[0, 0]]), "commands\\[0\\]")):
         bad = json.loads(json.dumps(good))
         edit(bad)
         path = tmp_path / "bad.json"

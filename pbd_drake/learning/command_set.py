@@ -9,7 +9,9 @@ connect is kept as a failure with its reason. States whose C-surface is a single
 listed, not planned (§4.3.1, requirement 3).
 
 Files are JSON, ``format = "pbd_drake.commands"`` with a ``schema_version``; arrays are lists
-of rows ``[y, z, θ, δ]`` [m, m, rad, m] and ``[Fy, Fz, T]`` [N, N, N m].
+of rows ``[y, z, θ, δ]`` [m, m, rad, m] and ``[Fy, Fz, T]`` [N, N, N m]; each point's
+``origin`` (``[interior segment, sample]``, ``-1`` if generated) and, at demonstrated points,
+the ``measured`` and ``projected`` wrench (``null`` elsewhere) are kept for reports.
 """
 
 from __future__ import annotations
@@ -80,7 +82,9 @@ class CommandSet:
             p, f = c.position, c.force
             return {"state": p.state, "incoming": p.incoming, "outgoing": p.outgoing, "demonstrated": p.demonstrated,
                     "length": p.length, "demonstrated_length": p.demonstrated_length, "sources": p.sources,
-                    "P": p.X.tolist(), "F": f.F.tolist(), "kind": "".join(f.kind)}
+                    "P": p.X.tolist(), "F": f.F.tolist(), "kind": "".join(f.kind), "origin": p.origin.tolist(),
+                    "measured": np.where(np.isnan(f.demonstrated), None, f.demonstrated).tolist(),
+                    "projected": np.where(np.isnan(f.projected), None, f.projected).tolist()}
 
         return {"format": FORMAT, "schema_version": SCHEMA_VERSION, "seed": self.seed,
                 "point_states": self.point_states,
@@ -106,13 +110,20 @@ class CommandSet:
                 X, F = np.array(c["P"], dtype=float), np.array(c["F"], dtype=float)
                 if X.ndim != 2 or X.shape[1] != 4 or F.shape != (len(X), 3) or len(c["kind"]) != len(X):
                     raise ValueError("P must be (N, 4), F (N, 3) and kind N long")
+                origin = np.array(c["origin"], dtype=int).reshape(-1, 2)
+
+                def with_nan(rows):
+                    return np.array([[np.nan if v is None else v for v in r] for r in rows], dtype=float)
+
+                measured, projected = with_nan(c["measured"]), with_nan(c["projected"])
+                if origin.shape != (len(X), 2) or measured.shape != F.shape or projected.shape != F.shape:
+                    raise ValueError("origin, measured and projected must match P")
                 p = PositionCommand(int(c["state"]), None if c["incoming"] is None else int(c["incoming"]),
-                                    int(c["outgoing"]), bool(c["demonstrated"]), X,
-                                    np.full((len(X), 2), -1), X[[0, -1]], float(c["length"]),
+                                    int(c["outgoing"]), bool(c["demonstrated"]), X, origin, X[[0, -1]],
+                                    float(c["length"]),
                                     None if c["demonstrated_length"] is None else float(c["demonstrated_length"]),
                                     list(c.get("sources", [])))
-                nan = np.full((len(X), 3), np.nan)
-                cmd = Command(p, ForceCommand(F, np.array(list(c["kind"])), nan, nan.copy()))
+                cmd = Command(p, ForceCommand(F, np.array(list(c["kind"])), measured, projected))
             except (KeyError, TypeError, ValueError) as exc:
                 raise InputError(f"malformed command ({exc})", source=source, field=f"commands[{i}]") from None
             commands[cmd.key] = cmd
