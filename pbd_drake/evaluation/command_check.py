@@ -14,27 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 
 
-def true_surface(task, state: int):
-    """A C-space model of ``state``'s true C-surface (from the geometry), for projections."""
-    from ..learning.cspace import CSpaceModel, LearnedConstraint
-    from ..task.contacts import true_parameters
-
-    labels = sorted(task.oracle.contacts_of_state(state))
-    cons = {lab: LearnedConstraint(lab, true_parameters(task.geometry, task.oracle.by_label[lab]), 0.0, 0, 1.0)
-            for lab in labels}
-    return CSpaceModel(cons, {state: labels}, characteristic_length=task.geometry.characteristic_length)
-
-
-def under_force_control(task, X: np.ndarray, state: int) -> np.ndarray:
-    """Where the command's points end up when force control closes the normal directions:
-    each point moved (in the C-space metric) onto the state's true C-surface."""
-    X = np.atleast_2d(np.asarray(X, dtype=float))
-    model = true_surface(task, state)
-    if not model.states[state]:
-        return X.copy()
-    return model.project_many(state, X)
-
-
 @dataclass(frozen=True)
 class CheckResult:
     obstacle_free: bool

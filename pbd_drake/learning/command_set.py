@@ -27,7 +27,7 @@ from .cspace import CSpaceModel
 from .force_commands import ForceCommand, ForceParameters, force_command
 from .paths import Span
 from .position_commands import (CommandError, PositionCommand, PositionParameters, Roadmap, StateSurface,
-                                build_roadmap, demonstrated_pairs, plan_position_command, spans_by_state)
+                                build_roadmap, plan_position_command, spans_by_state)
 
 FORMAT = "pbd_drake.commands"
 SCHEMA_VERSION = 1
@@ -139,20 +139,23 @@ def sort_key(key: tuple) -> tuple:
 
 
 def wanted_pairs(spans: list[list[Span]], model: CSpaceModel, pairs: str = "all") -> dict[int, list]:
-    """Per state, the ``(incoming, outgoing, demonstrated)`` to plan."""
+    """Per state, the ``(incoming, outgoing, demonstrated)`` to plan.
+
+    Visits without a sample (two changes at one sample) do not count: nothing was
+    demonstrated in the state itself.
+    """
     direct: dict[int, set] = {}
     for demo in spans:
         for sp in demo:
-            if sp.next is not None and len(sp.X):
+            if sp.next is not None and len(sp.X) and sp.state in model.states:
                 direct.setdefault(sp.state, set()).add((sp.previous, sp.next))
     out = {}
-    for state, (ins, outs) in demonstrated_pairs(spans).items():
-        if state not in model.states:
-            continue
-        wanted = [(a, b, True) for a, b in sorted(direct.get(state, ()), key=str)]
+    for state, ways in direct.items():
+        wanted = [(a, b, True) for a, b in sorted(ways, key=str)]
         if pairs == "all":
+            ins, outs = {a for a, _ in ways}, {b for _, b in ways}
             wanted += [(a, b, False) for a in sorted(ins, key=str) for b in sorted(outs)
-                       if a != b and (a, b) not in direct.get(state, set())]
+                       if a != b and (a, b) not in ways]
         out[state] = wanted
     return out
 

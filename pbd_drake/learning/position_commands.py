@@ -534,20 +534,3 @@ def spans_by_state(spans: list[list[Span]]) -> dict[int, list[Span]]:
         for sp in demo:
             out.setdefault(sp.state, []).append(sp)
     return out
-
-
-def demonstrated_pairs(spans: list[list[Span]]) -> dict[int, tuple[set, set]]:
-    """Per state, the states it was entered from and left for (``None``: the start).
-
-    Visits without a sample (two changes at one sample) do not count: nothing was
-    demonstrated in the state itself.
-    """
-    out: dict[int, tuple[set, set]] = {}
-    for demo in spans:
-        for sp in demo:
-            if sp.next is None or len(sp.X) == 0:
-                continue
-            ins, outs = out.setdefault(sp.state, (set(), set()))
-            ins.add(sp.previous)
-            outs.add(sp.next)
-    return out
