@@ -40,6 +40,15 @@ class CSpaceLearning:
     fits: dict[str, Fit]
     model: CSpaceModel
 
+    @property
+    def state_labels(self) -> dict[int, list[str]]:
+        """Every demonstrated state's refined labels, also of states the model leaves out."""
+        out: dict[int, list[str]] = {}
+        for sets, ids in zip(self.refined.sets(), self.refined.numbered.states):
+            for labels, state in zip(sets, ids):
+                out.setdefault(int(state), sorted(labels))
+        return out
+
 
 def pose_noise(recordings) -> np.ndarray:
     """The pose sensor's stated noise ``[σy, σz, σθ, σδ]`` (largest over the recordings)."""

@@ -1,0 +1,352 @@
+"""The learned process monitor (thesis §5.4.2): measured pose and wrench → the current contact state.
+
+The thesis trained a multilayer perceptron on the demonstrations (Hovland and McCarragher).
+This monitor is trained on the demonstrations too, but its inputs are what Chapter 3 learned
+about the task, so that one small model serves every state, including states some
+demonstrations never visited:
+
+1. **Per-sample scores.** For a candidate state ``s`` with learned constraints ``Ω_s`` and
+   a sample ``(x, w)``, seven features (:data:`FEATURES`):
+
+   - ``residual``: ``−Σ_{k∈Ω_s} min(z_k², 100)``, ``z_k = φ_k(x) / σ_k`` (the C-surface
+     residuals of Chapter 3, ``σ_k`` the fit's RMSE): the state's contacts should be closed;
+   - ``unexplained``: ``−Σ_{k∉Ω_s} exp(−z_k² / 2)``: other learned contacts should be open;
+   - ``force_residual``: ``−|w̃ − Ñ_sᵀ λ|² / (|w̃|² + 9σ_w²)``, the fraction of the
+     measured wrench (dual coordinates ``w̃ = [Fy, Fz, T/ρ]``) that the state's contact
+     normals ``Ñ_s`` (unit rows along ``[∂y φ, ∂z φ, ∂θ φ / ρ]``) cannot explain, ``λ`` [N]
+     by least squares;
+   - ``pulling``: ``−Σ min(λ_k, 0)² / (|w̃|² + 9σ_w²)``: contacts push, never pull;
+   - ``unloaded``: ``−Σ_{k∈Ω_s} exp(−λ_k / λ_0)``, ``λ_0`` a tenth of the load scale: a
+     closed contact usually carries load;
+   - ``size``: ``|Ω_s|``;
+   - ``prior``: log of the fraction of training samples in ``s`` (``+1`` smoothed).
+
+   ``p(s | x, w) = softmax_s(θ · f(x, w, s))`` over the candidate states; ``θ`` (seven
+   numbers) maximises the likelihood of the demonstrations' PM labels (scipy L-BFGS).
+   The pose and wrench are first averaged over the last :data:`WINDOW` samples (causal): a
+   single 120 Hz pose sample's noise (0.25 mm) is as large as the contact tolerance.
+2. **Filtering over A_D.** A causal forward filter over the states: it stays with
+   probability ``1 − ε``, moves along a demonstrated event or to a state one learned
+   constraint away with the rest, and elsewhere only with ``ε_other``. ``ε`` is the training
+   data's event rate. The output is the most probable state at each sample.
+
+Every step reads only the learned C-space model and the recordings.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+from scipy.special import logsumexp
+
+from ..errors import InputError
+from .cspace import CSpaceModel
+
+FEATURES = ("residual", "unexplained", "force_residual", "pulling", "unloaded", "size", "prior")
+
+#: Cap on a squared, normalised residual: one wild sample must not decide alone.
+CAP = 100.0
+
+#: Samples in the causal moving average of pose and wrench (67 ms at 120 Hz).
+WINDOW = 8
+
+#: Probability per sample of a change the demonstrations never showed, relative to ``ε``.
+OTHER_FRACTION = 1e-3
+
+
+@dataclass
+class ProcessMonitorModel:
+    """What the process monitor learned.
+
+    Attributes
+    ----------
+    states : list of int
+        Candidate states (the C-space model's).
+    theta : ndarray, shape (7,)
+        Feature weights, in the order of :data:`FEATURES`.
+    log_prior : ndarray, shape (S,)
+        Log training-sample fraction of each candidate state.
+    events : list of (int, int)
+        Demonstrated events (arcs of A_D) the filter favours.
+    switch_rate : float
+        ``ε``: probability per sample of leaving the current state.
+    wrench_noise : ndarray, shape (3,)
+        ``[σFy, σFz, σT]`` [N, N, N m].
+    window : int
+        Samples in the causal moving average of the inputs.
+    """
+
+    states: list[int]
+    theta: np.ndarray
+    log_prior: np.ndarray
+    events: list[tuple[int, int]]
+    switch_rate: float
+    wrench_noise: np.ndarray
+    window: int = WINDOW
+    _transition: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    # ----- per-sample scores ----------------------------------------------------------
+    def features(self, model: CSpaceModel, X, W) -> np.ndarray:
+        """Feature array ``(N, S, 7)`` of samples ``X`` ``(N, 4)`` [m, m, rad, m], ``W`` ``(N, 3)`` [N, N, N m]."""
+        return features(model, self.states, self.log_prior, self.wrench_noise, X, W)
+
+    def log_posterior(self, model: CSpaceModel, X, W) -> np.ndarray:
+        """``log p(s | x, w)`` per sample, shape ``(N, S)``."""
+        f = self.features(model, X, W)
+        z = f @ self.theta
+        return z - logsumexp(z, axis=1, keepdims=True)
+
+    # ----- filtering ------------------------------------------------------------------
+    def log_transition(self, model: CSpaceModel) -> np.ndarray:
+        """``log T[from, to]``, shape ``(S, S)``."""
+        if self._transition is None:
+            self._transition = log_transition(model, self.states, self.events, self.switch_rate)
+        return self._transition
+
+    def initial_belief(self, state: int) -> np.ndarray:
+        """Log belief certain of ``state`` (the run starts in the free state)."""
+        b = np.full(len(self.states), -np.inf)
+        b[self.states.index(state)] = 0.0
+        return b
+
+    def step(self, model: CSpaceModel, log_belief: np.ndarray, x, w) -> np.ndarray:
+        """One filter update with one sample; returns the new normalised log belief ``(S,)``."""
+        lp = self.log_posterior(model, np.atleast_2d(x), np.atleast_2d(w))[0]
+        b = lp + logsumexp(log_belief[:, None] + self.log_transition(model), axis=0)
+        return b - logsumexp(b)
+
+    def track(self, model: CSpaceModel, X, W, start: int | None = None) -> np.ndarray:
+        """Most probable state at each sample of one run, shape ``(N,)`` (causal: uses only the past).
+
+        ``X`` ``(N, 4)`` and ``W`` ``(N, 3)`` are the raw measurements; they are averaged here.
+        """
+        lp = self.log_posterior(model, causal_average(X, self.window), causal_average(W, self.window))
+        T = self.log_transition(model)
+        b = self.initial_belief(model.free_state if start is None else start)
+        out = np.empty(len(lp), dtype=np.int64)
+        states = np.array(self.states)
+        for i in range(len(lp)):
+            b = lp[i] + logsumexp(b[:, None] + T, axis=0)
+            b -= logsumexp(b)
+            out[i] = states[int(np.argmax(b))]
+        return out
+
+    # ----- files ----------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {"features": list(FEATURES), "states": list(self.states), "theta": self.theta.tolist(),
+                "log_prior": self.log_prior.tolist(), "events": [list(e) for e in self.events],
+                "switch_rate": self.switch_rate, "wrench_noise": self.wrench_noise.tolist(), "window": self.window}
+
+    @classmethod
+    def from_dict(cls, d: dict, source="(process monitor)") -> "ProcessMonitorModel":
+        if list(d.get("features", [])) != list(FEATURES):
+            raise InputError(f"features {d.get('features')} are not {list(FEATURES)}", source=source,
+                             field="process_monitor.features")
+        states = [int(s) for s in d["states"]]
+        theta = np.asarray(d["theta"], dtype=float)
+        log_prior = np.asarray(d["log_prior"], dtype=float)
+        if theta.shape != (len(FEATURES),) or log_prior.shape != (len(states),):
+            raise InputError("theta or log_prior has the wrong length", source=source, field="process_monitor")
+        return cls(states, theta, log_prior, [(int(a), int(b)) for a, b in d["events"]],
+                   float(d["switch_rate"]), np.asarray(d["wrench_noise"], dtype=float), int(d["window"]))
+
+
+def causal_average(A, n: int) -> np.ndarray:
+    """Mean of the last ``n`` rows at each row of ``A`` ``(N, m)`` (fewer at the start)."""
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    if n <= 1 or len(A) == 0:
+        return A.copy()
+    c = np.cumsum(np.vstack([np.zeros((1, A.shape[1])), A]), axis=0)
+    i = np.arange(1, len(A) + 1)
+    lo = np.maximum(i - n, 0)
+    return (c[i] - c[lo]) / (i - lo)[:, None]
+
+
+def features(model: CSpaceModel, states, log_prior, wrench_noise, X, W) -> np.ndarray:
+    """See the module docstring; shape ``(N, S, 7)``."""
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    W = np.atleast_2d(np.asarray(W, dtype=float))
+    rho = model.characteristic_length
+    labels = sorted(model.constraints)
+    index = {lab: i for i, lab in enumerate(labels)}
+    sigma = np.array([max(model.constraints[lab].rmse, 1e-5) for lab in labels])
+    from ..task.contacts import phi, phi_gradient
+
+    Z = np.column_stack([phi(model.constraints[lab].params, X) for lab in labels]) / sigma  # (N, K)
+    G = np.stack([phi_gradient(model.constraints[lab].params, X)[:, :3] for lab in labels], axis=1)  # (N, K, 3)
+    G[:, :, 2] /= rho
+    Wd = W * np.array([1.0, 1.0, 1.0 / rho])
+    sw = float(np.mean(np.asarray(wrench_noise, dtype=float)[:2]))
+    scale2 = (Wd ** 2).sum(axis=1) + (3.0 * sw) ** 2           # |w̃|² + (3σ_w)², per sample
+    load0 = 0.1 * np.sqrt(scale2)                              # a contact carries ≳ 10 % of the load
+    near = np.exp(-0.5 * Z ** 2)
+    sq = np.minimum(Z ** 2, CAP)
+    out = np.zeros((len(X), len(states), len(FEATURES)))
+    for j, s in enumerate(states):
+        ks = [index[lab] for lab in model.states[s]]
+        others = np.ones(len(labels), dtype=bool)
+        others[ks] = False
+        out[:, j, 0] = -sq[:, ks].sum(axis=1)
+        out[:, j, 1] = -near[:, others].sum(axis=1)
+        if ks:
+            N = G[:, ks, :]                                     # (N, k, 3)
+            A = N @ np.swapaxes(N, 1, 2) + 1e-9 * np.eye(len(ks))
+            lam = np.linalg.solve(A, np.einsum("nkj,nj->nk", N, Wd)[..., None])[..., 0]  # (N, k)
+            lam *= np.linalg.norm(N, axis=2)                    # load along each unit normal [N]
+            res = Wd - np.einsum("nkj,nk->nj", N, lam / np.linalg.norm(N, axis=2))
+            out[:, j, 3] = -np.minimum((np.minimum(lam, 0.0) ** 2).sum(axis=1) / scale2, CAP)
+            out[:, j, 4] = -np.exp(-np.maximum(lam, 0.0) / load0[:, None]).sum(axis=1)
+        else:
+            res = Wd
+        out[:, j, 2] = -(res ** 2).sum(axis=1) / scale2
+        out[:, j, 5] = len(ks)
+        out[:, j, 6] = log_prior[j]
+    return out
+
+
+def log_transition(model: CSpaceModel, states, events, switch_rate: float) -> np.ndarray:
+    """``log T[from, to]`` of the filter (see the module docstring), shape ``(S, S)``."""
+    S = len(states)
+    pos = {s: i for i, s in enumerate(states)}
+    likely = np.zeros((S, S), dtype=bool)
+    for a, b in events:
+        if a in pos and b in pos:
+            likely[pos[a], pos[b]] = True
+    sets = [set(model.states[s]) for s in states]
+    for i in range(S):
+        for j in range(S):
+            if i != j and len(sets[i] ^ sets[j]) == 1:
+                likely[i, j] = True
+    T = np.zeros((S, S))
+    for i in range(S):
+        n_likely = likely[i].sum()
+        n_other = S - 1 - n_likely
+        other = switch_rate * OTHER_FRACTION
+        T[i, likely[i]] = (switch_rate - other * (n_other > 0)) / max(n_likely, 1)
+        rest = ~likely[i]
+        rest[i] = False
+        T[i, rest] = other / max(n_other, 1) if n_likely else switch_rate / max(n_other, 1)
+        T[i, i] = 1.0 - switch_rate
+    with np.errstate(divide="ignore"):
+        return np.log(T)
+
+
+def train(model: CSpaceModel, recordings, *, l2: float = 1e-3, window: int = WINDOW) -> ProcessMonitorModel:
+    """Fit the process monitor to ``recordings`` (their PM labels are the targets)."""
+    states = sorted(model.states)
+    pos = {s: i for i, s in enumerate(states)}
+    X = np.vstack([causal_average(r.pose, window) for r in recordings])
+    W = np.vstack([causal_average(r.wrench, window) for r in recordings])
+    y = np.concatenate([r.sample_states() for r in recordings])
+    counts = np.array([np.sum(y == s) for s in states], dtype=float) + 1.0
+    log_prior = np.log(counts / counts.sum())
+    noise = [r.metadata.wrench_noise for r in recordings if r.metadata.wrench_noise]
+    wrench_noise = np.max(np.array(noise, dtype=float), axis=0) if noise else np.array([0.05, 0.05, 0.002])
+    known = np.array([s in pos for s in y])
+    target = np.array([pos[s] for s in y[known]])
+    F = features(model, states, log_prior, wrench_noise, X[known], W[known])
+    rows = np.arange(len(target))
+
+    def nll(theta):
+        z = F @ theta
+        lse = logsumexp(z, axis=1)
+        p = np.exp(z - lse[:, None])
+        value = np.mean(lse - z[rows, target]) + 0.5 * l2 * theta @ theta
+        grad = np.einsum("ns,nsf->f", p, F) / len(rows) - F[rows, target].mean(axis=0) + l2 * theta
+        return value, grad
+
+    result = minimize(nll, np.zeros(len(FEATURES)), jac=True, method="L-BFGS-B")
+    events = sorted({(int(a), int(b)) for r in recordings for a, b in zip(r.state_sequence()[:-1],
+                                                                             r.state_sequence()[1:])})
+    n_events = sum(len(r.triple_states) for r in recordings)
+    switch_rate = float(np.clip(n_events / len(y), 1e-4, 0.5))
+    return ProcessMonitorModel(states, result.x, log_prior, events, switch_rate, wrench_noise, window)
+
+
+@dataclass
+class MonitorScore:
+    """Leave-one-demonstration-out figures of the process monitor.
+
+    Attributes
+    ----------
+    sample_accuracy : float
+        Fraction of held-out samples given their PM label.
+    per_demo : dict of str → float
+    events, recognised : int
+        Held-out state changes (into a visit with at least one sample), and how many the
+        monitor reported before the next change.
+    delays_s : list of float
+        For each recognised event, the time from the change to the first sample it was reported.
+    confusion : dict of (true, predicted) → int
+        Sample counts, correct ones included.
+    """
+
+    sample_accuracy: float
+    per_demo: dict[str, float]
+    events: int
+    recognised: int
+    delays_s: list[float]
+    confusion: dict[tuple[int, int], int]
+
+    @property
+    def event_recall(self) -> float:
+        return self.recognised / self.events if self.events else 1.0
+
+    def to_dict(self) -> dict:
+        d = np.asarray(self.delays_s)
+        return {"protocol": "leave one demonstration out", "sample_accuracy": self.sample_accuracy,
+                "per_demo": self.per_demo, "events": self.events, "recognised": self.recognised,
+                "event_recall": self.event_recall,
+                "max_event_delay_s": float(d.max()) if len(d) else None,
+                "median_event_delay_s": float(np.median(d)) if len(d) else None,
+                "events_within_50ms": int(np.sum(d <= 0.05 + 1e-9)),
+                "confusion": [[int(a), int(b), int(n)] for (a, b), n in sorted(self.confusion.items())]}
+
+
+def score_run(truth: np.ndarray, predicted: np.ndarray, t: np.ndarray):
+    """``(correct samples, events, recognised, delays [s], confusion)`` of one run."""
+    confusion: dict[tuple[int, int], int] = {}
+    for pair in zip(truth.tolist(), predicted.tolist()):
+        confusion[pair] = confusion.get(pair, 0) + 1
+    changes = np.flatnonzero(np.diff(truth)) + 1
+    ends = np.append(changes[1:], len(truth))
+    delays = []
+    for start, end in zip(changes, ends):
+        hit = np.flatnonzero(predicted[start:end] == truth[start])
+        if len(hit):
+            delays.append(float(t[start + hit[0]] - t[start]))
+    return int(np.sum(truth == predicted)), len(changes), len(delays), delays, confusion
+
+
+def cross_validate(model: CSpaceModel, recordings, *, window: int = WINDOW, progress=None) -> MonitorScore:
+    """Train on all recordings but one, track the one left out; for each in turn.
+
+    The C-space model (states, C-surfaces) is the one learned from all of them, as the skill
+    holds it; only the monitor's own parameters are refitted without the held-out run.
+    ``progress(i, n, name)`` is called after each fold.
+    """
+    recordings = list(recordings)
+    if len(recordings) < 2:
+        raise InputError("leave-one-out needs at least two demonstrations")
+    correct = total = events = recognised = 0
+    delays: list[float] = []
+    confusion: dict[tuple[int, int], int] = {}
+    per_demo = {}
+    for i, held in enumerate(recordings):
+        monitor = train(model, recordings[:i] + recordings[i + 1:], window=window)
+        truth = held.sample_states()
+        predicted = monitor.track(model, held.pose, held.wrench, start=int(held.metadata.free_state))
+        c, e, r, d, conf = score_run(truth, predicted, held.t)
+        correct += c
+        total += len(truth)
+        events += e
+        recognised += r
+        delays += d
+        for k, n in conf.items():
+            confusion[k] = confusion.get(k, 0) + n
+        per_demo[held.metadata.name] = c / len(truth)
+        if progress is not None:
+            progress(i, len(recordings), held.metadata.name)
+    return MonitorScore(correct / total, per_demo, events, recognised, delays, confusion)

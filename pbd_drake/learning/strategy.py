@@ -1,0 +1,316 @@
+"""Task-level strategy selection (thesis Chapter 5): the automaton ``A_D``, event costs, least-cost paths.
+
+A task-level strategy is a sequence of events (§5.2); the event path planner picks, among the
+demonstrated events only, the sequence from the free state to the goal with the least total
+cost (§5.3.2). Each demonstrated event ``τ_k = (i1, i2)`` gets a cost in four areas:
+
+=================  ==============================================  ========
+area               cost of event ``k``                             eq.
+=================  ==============================================  ========
+time               ``Ct_k = L_av^k``                               5.1
+reliability        ``Cr_k = dof(i1) · L_av^k · S(i1) + 1``         5.2
+control effort     ``Ce_k = 1``                                    5.3
+demonstrations     ``Cn_k = (N_max − N_k)^dof + 1``                5.4
+=================  ==============================================  ========
+
+``L_av^k`` is the mean C-space length of the demonstrated paths in ``i1`` that ended with the
+event, ``dof(i1) = n − |Ω_i1|`` (THESIS-NOTES), ``S(i1)`` the number of states adjacent to
+``i1`` in ``A_D`` (either direction: a state is physically reachable again from any state it
+was demonstrated next to, footnote 2 of §5.3.2), ``N_k`` how often the event occurs in all the
+demonstrations (every occurrence counts), ``dof`` the task's (4 here). Lengths enter the costs
+in millimetres, the thesis's unit (its pose data were in mm): in metres, the ``+ 1`` of eq. 5.2,
+meant only to keep costs positive, would outweigh ``dof · L · S`` and make the reliability
+area count events like the effort area.
+
+The overall cost (eq. 5.5) is ``C_k = Σ_a W_a · Ĉa_k``. The four areas have different units
+(metres, metres, events, demonstrations^dof); so that equal weights mean an even emphasis,
+each area's costs enter divided by their mean over ``A_D``'s arcs, ``Ĉa_k = Ca_k / mean(Ca)``.
+With only one weight nonzero this gives the same path as the raw costs. Costs are positive,
+so Dijkstra's algorithm (networkx) finds the same least-cost path as the thesis's
+"double-sweep" search.
+
+The functions run on plain state sequences; lengths and DOFs are optional, and an area
+without its data (time and reliability need lengths, reliability needs DOFs) is left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from ..errors import InputError
+
+AREAS = ("time", "reliability", "effort", "demonstrations")
+
+#: Lengths enter eqs. 5.1 and 5.2 in this unit [m] (millimetres, see the module docstring).
+COST_LENGTH_UNIT = 1e-3
+
+
+@dataclass(frozen=True)
+class Weights:
+    """``W_t, W_r, W_e, W_n`` of eq. 5.5 (non-negative, not all zero)."""
+
+    time: float = 1.0
+    reliability: float = 1.0
+    effort: float = 1.0
+    demonstrations: float = 1.0
+
+    def __post_init__(self):
+        values = self.as_tuple()
+        if any(not np.isfinite(v) or v < 0 for v in values) or not any(values):
+            raise InputError(f"weights must be finite, non-negative and not all zero, got {values}")
+
+    def as_tuple(self) -> tuple[float, float, float, float]:
+        return (self.time, self.reliability, self.effort, self.demonstrations)
+
+    def as_dict(self) -> dict[str, float]:
+        return dict(zip(AREAS, self.as_tuple()))
+
+    @classmethod
+    def parse(cls, text: str, source: str = "--weights") -> "Weights":
+        """``"t,r,e,n"`` → Weights, or an :class:`InputError` naming ``source``."""
+        parts = [p.strip() for p in str(text).split(",")]
+        try:
+            values = [float(p) for p in parts]
+        except ValueError:
+            raise InputError(f"expected four numbers t,r,e,n, got {text!r}", source=source) from None
+        if len(values) != 4:
+            raise InputError(f"expected four numbers t,r,e,n, got {len(values)}", source=source)
+        try:
+            return cls(*values)
+        except InputError as exc:
+            raise InputError(exc.message, source=source) from None
+
+
+#: Weight of the areas a preset does not emphasise: enough to break ties, too little to matter.
+TIE_BREAK = 1e-3
+
+#: The paths of thesis Fig. 5.1, plus one per remaining area: one area emphasised, or all evenly.
+PRESETS: dict[str, Weights] = {
+    "time": Weights(1.0, TIE_BREAK, TIE_BREAK, TIE_BREAK),
+    "reliability": Weights(TIE_BREAK, 1.0, TIE_BREAK, TIE_BREAK),
+    "effort": Weights(TIE_BREAK, TIE_BREAK, 1.0, TIE_BREAK),
+    "demonstrations": Weights(TIE_BREAK, TIE_BREAK, TIE_BREAK, 1.0),
+    "even": Weights(1.0, 1.0, 1.0, 1.0),
+}
+
+
+class StrategyError(InputError):
+    """No event path: the goal is not reachable from the start in ``A_D``."""
+
+
+@dataclass
+class EventArc:
+    """One demonstrated event ``(source, target)`` of ``A_D`` and its costs.
+
+    Attributes
+    ----------
+    source, target : int
+    count : int
+        ``N_k``: occurrences over all demonstrations.
+    lengths : list of float [m]
+        C-space length of each demonstrated path in ``source`` that ended with this event
+        (empty when lengths are not known).
+    costs : dict of area → float
+        The raw costs of eqs. 5.1–5.4 of the areas with data (time in mm).
+    """
+
+    source: int
+    target: int
+    count: int
+    lengths: list[float] = field(default_factory=list)
+    costs: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def mean_length(self) -> float | None:
+        """``L_av^k`` [m]."""
+        return float(np.mean(self.lengths)) if self.lengths else None
+
+
+@dataclass
+class Automaton:
+    """``A_D``: the demonstrated states and events, with the costs of each event.
+
+    Attributes
+    ----------
+    arcs : dict of (source, target) → EventArc
+    dofs : dict of state → int, or empty if unknown
+    start, goal : int
+    task_dof : int
+        The exponent of eq. 5.4.
+    areas : tuple of str
+        The areas whose costs could be computed from the data given.
+    scale : dict of area → float
+        Mean raw cost of each area over the arcs (the normaliser of eq. 5.5).
+    """
+
+    arcs: dict[tuple[int, int], EventArc]
+    dofs: dict[int, int]
+    start: int
+    goal: int
+    task_dof: int
+    areas: tuple[str, ...]
+    scale: dict[str, float]
+
+    @property
+    def states(self) -> list[int]:
+        return sorted({s for arc in self.arcs for s in arc})
+
+    def graph(self, weights: Weights | None = None) -> nx.DiGraph:
+        """``A_D`` as a networkx graph; with ``weights``, each edge's ``cost`` is ``C_k`` (eq. 5.5)."""
+        g = nx.DiGraph()
+        g.add_nodes_from(self.states)
+        for key, arc in self.arcs.items():
+            attrs = {"count": arc.count, **arc.costs}
+            if weights is not None:
+                attrs["cost"] = self.overall_cost(arc, weights)
+            g.add_edge(*key, **attrs)
+        return g
+
+    def overall_cost(self, arc: EventArc, weights: Weights) -> float:
+        """``C_k`` of eq. 5.5 over the areas with data, each normalised by its mean."""
+        w = weights.as_dict()
+        return float(sum(w[a] * arc.costs[a] / self.scale[a] for a in self.areas))
+
+    def path_costs(self, states: list[int]) -> dict[str, float]:
+        """Raw cost per area summed along a state sequence (its events must be arcs)."""
+        return {a: float(sum(self.arcs[(u, v)].costs[a] for u, v in zip(states[:-1], states[1:])))
+                for a in self.areas}
+
+    # ----- files ----------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {
+            "start": self.start, "goal": self.goal, "task_dof": self.task_dof, "areas": list(self.areas),
+            "dofs": {str(k): v for k, v in sorted(self.dofs.items())},
+            "arcs": [{"source": a.source, "target": a.target, "count": a.count, "lengths": a.lengths,
+                      "costs": a.costs} for a in self.arcs.values()],
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Automaton":
+        """Inverse of :meth:`to_dict`; the costs are recomputed from the counts, lengths and DOFs."""
+        arcs = {(int(a["source"]), int(a["target"])): EventArc(int(a["source"]), int(a["target"]),
+                                                                 int(a["count"]), [float(x) for x in a["lengths"]])
+                for a in d["arcs"]}
+        dofs = {int(k): int(v) for k, v in d["dofs"].items()}
+        return _with_costs(arcs, dofs, int(d["start"]), int(d["goal"]), int(d["task_dof"]),
+                           has_lengths="time" in d["areas"])
+
+
+def build_automaton(sequences, *, lengths=None, dofs: dict | None = None, task_dof: int = 4,
+                    start: int | None = None, goal: int | None = None) -> Automaton:
+    """``A_D`` from demonstrated state sequences.
+
+    Parameters
+    ----------
+    sequences : list of list of int
+        Each demonstration's visited states, in order (consecutive entries differ).
+    lengths : list of list of float, optional
+        ``lengths[p][r]`` [m]: C-space length of demonstration ``p``'s path in its ``r``-th
+        state (the visit that ended with the event ``(seq[r], seq[r+1])``).
+    dofs : dict of state → int, optional
+        Degrees of freedom of each state (all states with an outgoing event).
+    start, goal : int, optional
+        Default: the first and last state of the first sequence.
+    """
+    sequences = [[int(s) for s in seq] for seq in sequences]
+    if not sequences or not any(len(s) > 1 for s in sequences):
+        raise InputError("no demonstrated event: every sequence has fewer than two states")
+    if lengths is not None and (len(lengths) != len(sequences)
+                                or any(len(lp) < len(sp) - 1 for lp, sp in zip(lengths, sequences))):
+        raise InputError("lengths must give one value per visit of each sequence")
+    arcs: dict[tuple[int, int], EventArc] = {}
+    for p, seq in enumerate(sequences):
+        for r, (a, b) in enumerate(zip(seq[:-1], seq[1:])):
+            if a == b:
+                raise InputError(f"sequence {p} repeats state {a} at position {r}: an event changes the state")
+            arc = arcs.setdefault((a, b), EventArc(a, b, 0))
+            arc.count += 1
+            if lengths is not None:
+                arc.lengths.append(float(lengths[p][r]))
+    dofs = {int(k): int(v) for k, v in (dofs or {}).items()}
+    if dofs:
+        missing = sorted({a for a, _ in arcs} - set(dofs))
+        if missing:
+            raise InputError(f"dofs lack states {missing}")
+    start = sequences[0][0] if start is None else int(start)
+    goal = sequences[0][-1] if goal is None else int(goal)
+    return _with_costs(arcs, dofs, start, goal, task_dof, has_lengths=lengths is not None)
+
+
+def _with_costs(arcs, dofs, start, goal, task_dof, *, has_lengths: bool) -> Automaton:
+    """Fill each arc's raw costs (eqs. 5.1–5.4) and the per-area normalisers."""
+    g = nx.Graph()
+    g.add_edges_from(arcs)
+    mm = 1.0 / COST_LENGTH_UNIT
+    n_max = max(a.count for a in arcs.values())
+    areas = [a for a in AREAS if (a != "time" or has_lengths) and (a != "reliability" or (has_lengths and dofs))]
+    for (i1, _), arc in arcs.items():
+        arc.costs = {}
+        if has_lengths:
+            arc.costs["time"] = arc.mean_length * mm                                # eq. 5.1
+        if "reliability" in areas:
+            neighbours = len(set(g.neighbors(i1)) - {i1})
+            arc.costs["reliability"] = dofs[i1] * arc.mean_length * mm * neighbours + 1.0  # eq. 5.2
+        arc.costs["effort"] = 1.0                                                    # eq. 5.3
+        arc.costs["demonstrations"] = float((n_max - arc.count) ** task_dof + 1)    # eq. 5.4
+    scale = {a: float(np.mean([arc.costs[a] for arc in arcs.values()])) for a in areas}
+    for a in areas:
+        if not scale[a] > 0:  # e.g. every demonstrated length zero: the area cannot rank anything
+            scale[a] = 1.0
+    return Automaton(arcs, dofs, start, goal, task_dof, tuple(areas), scale)
+
+
+@dataclass(frozen=True)
+class EventPath:
+    """A desired event path ``σ``.
+
+    Attributes
+    ----------
+    states : list of int
+        From the start to the goal; the events are consecutive pairs.
+    costs : dict of area → float
+        Raw cost per area summed along the path (predicted performance).
+    total : float
+        Sum of ``C_k`` (eq. 5.5) under the weights that selected it.
+    """
+
+    states: list[int]
+    costs: dict[str, float]
+    total: float
+
+    @property
+    def events(self) -> list[tuple[int, int]]:
+        return list(zip(self.states[:-1], self.states[1:]))
+
+
+def select_path(automaton: Automaton, weights: Weights, start: int | None = None,
+                goal: int | None = None) -> EventPath:
+    """The least-cost event path from ``start`` to ``goal`` (default: the automaton's)."""
+    start = automaton.start if start is None else start
+    goal = automaton.goal if goal is None else goal
+    g = automaton.graph(weights)
+    for s in (start, goal):
+        if s not in g:
+            raise StrategyError(f"state {s} is not in the demonstrated automaton")
+    try:
+        states = nx.dijkstra_path(g, start, goal, weight="cost")
+    except nx.NetworkXNoPath:
+        raise StrategyError(f"no demonstrated event path from state {start} to state {goal}") from None
+    total = float(sum(g.edges[e]["cost"] for e in zip(states[:-1], states[1:])))
+    return EventPath([int(s) for s in states], automaton.path_costs(states), total)
+
+
+def select_presets(automaton: Automaton, presets: dict[str, Weights] | None = None) -> dict[str, EventPath]:
+    """:func:`select_path` for each preset (default :data:`PRESETS`)."""
+    return {name: select_path(automaton, w) for name, w in (presets or PRESETS).items()}
+
+
+def path_commands(path: list[int]) -> list[tuple[int, int | None, int]]:
+    """The ``(state, incoming, outgoing)`` of each state a path passes through (start included)."""
+    out = []
+    for w in range(len(path) - 1):
+        out.append((path[w], path[w - 1] if w > 0 else None, path[w + 1]))
+    return out
