@@ -8,48 +8,62 @@ from pathlib import Path
 from ..errors import InputError
 from . import add_geometry_option, add_json_option, print_json
 
-STAGES = ("cspace", "commands")
+STAGES = ("cspace", "commands", "skill")
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "learn", help="learn from the demonstrations: constraints and C-surfaces (Ch. 3), commands (Ch. 4)",
+        "learn", help="learn the skill from the demonstrations (Chapters 3-5) and write the skill file",
         description="Learn from recordings alone. Stage cspace: constraint identification (generation, "
                     "numbering, merging; thesis §3.4), settled further with pose data, and C-surface regression "
                     "by total least squares (§3.5); prints the analogs of Fig. 3.1 and Tables 3.2 and 3.3. "
-                    "Stage commands adds Chapter 4: a position command P(t) on each state's learned C-surface "
-                    "for every demonstrated way through the state and every other pairing of its demonstrated "
-                    "events (§4.3), and a force command F(t) along it (§4.4); prints the analog of Table 4.1. "
-                    "True values (from the geometry file and the recordings' ground truth) appear only in the "
-                    "report.")
+                    "Stage commands adds the automaton A_D with the event costs of eqs. 5.1-5.4, the event path "
+                    "of each preset (time, reliability, effort, demonstrations, even; Fig. 5.1) and a position "
+                    "command P(t) on the learned C-surface with a force command F(t) along it for every state "
+                    "on those paths (§4.3, §4.4; Table 4.1). Stage skill (the default) adds the process monitor "
+                    "trained on the demonstrations (§5.4.2) with its leave-one-demonstration-out figures, and "
+                    "writes everything to one skill file (--out) that `pbd-drake execute` loads. True values "
+                    "(from the geometry file and the recordings' ground truth) appear only in the report.")
     add_geometry_option(p)
     p.add_argument("--demos", metavar="DIR", type=Path, default=None,
                    help="folder of .npz recordings (default: the bundled D1-D6)")
     p.add_argument("--stage", choices=STAGES, default=STAGES[-1], help=f"how far to go (default: {STAGES[-1]})")
-    p.add_argument("--out", metavar="FILE", type=Path, default=None, help="write the learned C-space model (JSON)")
+    p.add_argument("--out", metavar="FILE", type=Path, default=None,
+                   help="stage skill: write the skill file (JSON); stages cspace and commands: the C-space model")
+    p.add_argument("--weights", metavar="T,R,E,N", default=None,
+                   help="also select the event path for these weights of time, reliability, effort and "
+                        "number of demonstrations (eq. 5.5; each area's costs are divided by their mean), "
+                        "kept as preset 'custom'")
     p.add_argument("--thesis-only", action="store_true", help="skip the pose-data refinement of the labels")
     p.add_argument("--commands", metavar="FILE", type=Path, default=None,
-                   help="write the command set (JSON; stage commands)")
+                   help="write the command set alone (JSON)")
     p.add_argument("--plots", metavar="DIR", type=Path, default=None,
-                   help="write the Fig. 4.8, 4.9 and 4.11 analogs (PNG) to DIR (stage commands)")
-    p.add_argument("--pairs", choices=("all", "demonstrated"), default="all",
-                   help="plan every pairing of a state's demonstrated events (default) or only the ways "
-                        "demonstrated (stage commands)")
+                   help="write the Fig. 4.8, 4.9 and 4.11 analogs (PNG) to DIR")
+    p.add_argument("--pairs", choices=("presets", "demonstrated", "all"), default="presets",
+                   help="which commands to plan: those on the presets' paths (default), every way through a "
+                        "state that was demonstrated, or every pairing of a state's demonstrated events")
+    p.add_argument("--no-cross-validation", action="store_true",
+                   help="skip the process monitor's leave-one-demonstration-out figures (faster)")
     p.add_argument("--seed", type=int, default=0, help="seed of the roadmaps' sampling (default: 0)")
     add_json_option(p, "the report")
     p.set_defaults(run=run)
 
 
+def _progress(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
 def run(args) -> int:
     from ..demonstration.recording import load_recordings
     from ..evaluation.cspace_tables import cspace_report, format_report
-    from ..learning.partial_cspace import learn_cspace
+    from ..learning.strategy import Weights
     from ..task import load_task
 
+    weights = Weights.parse(args.weights) if args.weights is not None else None
     if args.stage == "cspace":
-        for option, value in (("--commands", args.commands), ("--plots", args.plots)):
+        for option, value in (("--commands", args.commands), ("--plots", args.plots), ("--weights", weights)):
             if value is not None:
-                raise InputError("needs --stage commands (Chapter 4)", source=option)
+                raise InputError("needs --stage commands or skill (Chapters 4-5)", source=option)
     recordings = load_recordings(args.demos)
     task = load_task(args.geometry)
     for rec in recordings:
@@ -58,22 +72,32 @@ def run(args) -> int:
             raise InputError(f"was recorded with another geometry file (sha256 {sha[:12]}…, not "
                              f"{task.geometry.sha256[:12]}…); pass that file with --geometry",
                              source=rec.metadata.name, field="metadata.geometry_sha256")
-    print(f"learning from {len(recordings)} recordings ...", file=sys.stderr, flush=True)
-    learning = learn_cspace(recordings, refine_with_poses=not args.thesis_only,
-                            characteristic_length=task.geometry.characteristic_length)
+    has_truth = all(r.truth_contacts is not None for r in recordings)
+    _progress(f"learning from {len(recordings)} recordings ...")
     doc: dict = {"demonstrations": [r.metadata.name for r in recordings]}
-    if all(r.truth_contacts is not None for r in recordings):
-        doc.update(cspace_report(learning, recordings, task))
-    if args.out is not None:
-        doc["model"] = str(learning.model.save(args.out))
+    if args.stage == "cspace":
+        from ..learning.partial_cspace import learn_cspace
+
+        learning = learn_cspace(recordings, refine_with_poses=not args.thesis_only,
+                                characteristic_length=task.geometry.characteristic_length)
+        cspace = learning
+    else:
+        learning = _learn(args, recordings, task, weights)
+        cspace = learning.cspace
+        doc["timings_s"] = learning.timings_s
+    if has_truth:
+        doc.update(cspace_report(cspace, recordings, task))
     text = [format_report(doc) if "identification" in doc else "(no ground truth in these recordings)"]
-    if args.stage == "commands":
-        text.append(_commands(args, learning, recordings, task, doc))
+    if args.stage != "cspace":
+        text += _chapters_4_5(args, learning, recordings, task, doc, has_truth)
+    if args.out is not None:
+        doc["skill" if args.stage == "skill" else "model"] = str(
+            learning.skill.save(args.out) if args.stage == "skill" else cspace.model.save(args.out))
     if args.json:
         print_json(doc)
     else:
         print("\n\n".join(text))
-        for key in ("model", "commands_file"):
+        for key in ("skill", "model", "commands_file"):
             if key in doc:
                 print(f"\nwrote {doc[key]}")
         for path in doc.get("plots", []):
@@ -81,37 +105,48 @@ def run(args) -> int:
     return 0
 
 
-def _commands(args, learning, recordings, task, doc: dict) -> str:
-    """Chapter 4: synthesise, score, write; returns the text report."""
-    import time
+def _learn(args, recordings, task, weights):
+    from ..learning.pipeline import learn_skill
 
-    from ..evaluation.command_tables import commands_report, format_commands_report
-    from ..learning.command_set import synthesise
-    from ..learning.paths import demonstration_spans
+    def command_progress(i, n, state, found, failed):
+        _progress(f"  commands: state {state} ({i + 1}/{n}): {found} found" + (f", {failed} not" if failed else ""))
 
-    spans = demonstration_spans(recordings, learning.thesis.numbered.states)
+    return learn_skill(recordings, characteristic_length=task.geometry.characteristic_length, weights=weights,
+                       pairs=args.pairs, seed=args.seed, refine_with_poses=not args.thesis_only,
+                       cross_validate=args.stage == "skill" and not args.no_cross_validation,
+                       progress=lambda stage: _progress(f"stage {stage} ..."), command_progress=command_progress,
+                       keep_roadmaps=args.plots is not None)
 
-    def progress(i, n, state, found, failed):
-        print(f"  commands: state {state} ({i + 1}/{n}): {found} found" + (f", {failed} not" if failed else ""),
-              file=sys.stderr, flush=True)
 
-    start = time.perf_counter()
-    command_set = synthesise(learning.model, spans, pairs=args.pairs, seed=args.seed, progress=progress,
-                             keep_roadmaps=True)
-    wall = time.perf_counter() - start
-    if args.commands is not None:
-        doc["commands_file"] = str(command_set.save(args.commands))
-    has_truth = all(r.truth_contacts is not None for r in recordings)
-    if not has_truth:
-        return f"{len(command_set.commands)} commands, {len(command_set.failures)} pairs without one"
+def _chapters_4_5(args, learning, recordings, task, doc: dict, has_truth: bool) -> list[str]:
+    """Score and print the commands, the presets and the process monitor."""
     import numpy as np
 
-    rate = float(recordings[0].metadata.sample_rate_hz or 1.0 / np.median(np.diff(recordings[0].t)))
-    report = commands_report(command_set, learning.model, task, rate_hz=rate)
-    report["commands_summary"]["wall_time_s"] = wall
-    doc.update(report)
-    if args.plots is not None:
-        from ..evaluation.command_plots import write_command_plots
+    from ..evaluation.command_tables import commands_report, format_commands_report
+    from ..evaluation.strategy_tables import format_strategy_report, monitor_reference, strategy_report
 
-        doc["plots"] = [str(p) for p in write_command_plots(task, command_set, report, learning.model, args.plots)]
-    return format_commands_report(report)
+    skill = learning.skill
+    if args.commands is not None:
+        doc["commands_file"] = str(skill.commands.save(args.commands))
+    report = strategy_report(learning)
+    if has_truth and "process_monitor" in report:
+        report["process_monitor"]["oracle_reference_accuracy"] = monitor_reference(
+            recordings, task, skill.process_monitor.window)
+    doc.update(report)
+    text = []
+    if has_truth:
+        rate = float(recordings[0].metadata.sample_rate_hz or 1.0 / np.median(np.diff(recordings[0].t)))
+        commands = commands_report(skill.commands, skill.cspace, task, rate_hz=rate)
+        commands["commands_summary"]["wall_time_s"] = learning.timings_s["commands"]
+        doc.update(commands)
+        text.append(format_commands_report(commands))
+        if args.plots is not None:
+            from ..evaluation.command_plots import write_command_plots
+
+            doc["plots"] = [str(p) for p in write_command_plots(task, skill.commands, commands, skill.cspace,
+                                                                args.plots)]
+    else:
+        text.append(f"{len(skill.commands.commands)} commands, {len(skill.commands.failures)} pairs without one")
+    text.append(format_strategy_report(report))
+    text.append("time per stage: " + ", ".join(f"{k} {v:.1f} s" for k, v in learning.timings_s.items()))
+    return text

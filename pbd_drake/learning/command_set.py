@@ -162,17 +162,27 @@ def wanted_pairs(spans: list[list[Span]], model: CSpaceModel, pairs: str = "all"
 
 def synthesise(model: CSpaceModel, spans: list[list[Span]], *, pairs: str = "all",
                position: PositionParameters | None = None, force: ForceParameters | None = None,
-               seed: int = 0, progress=None, keep_roadmaps: bool = False) -> CommandSet:
+               seed: int = 0, progress=None, keep_roadmaps: bool = False, only=None) -> CommandSet:
     """Plan every wanted command (see the module docstring).
 
-    ``progress(i, n, state, found, failed)`` is called after each state.
+    ``only``, a collection of ``(state, incoming, outgoing)``, plans just those (e.g. the
+    commands of the strategy presets' paths, :func:`.strategy.path_commands`); one that no
+    demonstration supports is kept as a failure. ``progress(i, n, state, found, failed)`` is
+    called after each state.
     """
     position = position or PositionParameters()
     force = force or ForceParameters()
     by = spans_by_state(spans)
-    wanted = wanted_pairs(spans, model, pairs)
+    wanted = wanted_pairs(spans, model, "all" if only is not None else pairs)
     commands: dict[tuple, Command] = {}
     failures: dict[tuple, str] = {}
+    if only is not None:
+        only = set(only)
+        supported = {(s, a, b) for s, w in wanted.items() for a, b, _ in w}
+        for key in sorted(only - supported, key=sort_key):
+            failures[key] = "no demonstration supports this pair"
+        wanted = {s: [(a, b, d) for a, b, d in w if (s, a, b) in only] for s, w in wanted.items()}
+        wanted = {s: w for s, w in wanted.items() if w}
     roadmaps = {}
     points = sorted(s for s in wanted if StateSurface(model, s).dimension <= 0)
     wanted = {s: w for s, w in wanted.items() if s not in points}

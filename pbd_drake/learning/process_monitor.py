@@ -56,7 +56,7 @@ WINDOW = 8
 OTHER_FRACTION = 1e-3
 
 
-@dataclass
+@dataclass(eq=False)
 class ProcessMonitorModel:
     """What the process monitor learned.
 
@@ -86,6 +86,9 @@ class ProcessMonitorModel:
     wrench_noise: np.ndarray
     window: int = WINDOW
     _transition: np.ndarray | None = field(default=None, repr=False, compare=False)
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, ProcessMonitorModel) and self.to_dict() == other.to_dict()
 
     # ----- per-sample scores ----------------------------------------------------------
     def features(self, model: CSpaceModel, X, W) -> np.ndarray:

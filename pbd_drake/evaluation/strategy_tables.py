@@ -1,0 +1,84 @@
+"""Chapter 5 report: the presets' event paths (thesis Fig. 5.1) and the process monitor's figures.
+
+The process monitor's leave-one-out figures use only the recordings' PM labels. One
+reference figure uses ground truth: the true geometry's contact oracle applied to the same
+averaged *measured* poses, i.e. the best a pose-only monitor with perfect C-surfaces could do
+with this sensor noise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..learning.process_monitor import causal_average
+from ..learning.strategy import AREAS, path_commands
+
+
+def strategy_report(learning) -> dict:
+    """JSON-ready ``automaton``, ``presets`` and ``process_monitor`` of a :class:`.pipeline.Learning`."""
+    skill = learning.skill
+    A = skill.automaton
+    presets = {}
+    for name, p in skill.presets.items():
+        needed = path_commands(p.path.states)
+        missing = [list(k) for k in needed if k not in skill.commands.commands
+                   and k[0] not in skill.commands.point_states]
+        presets[name] = {"weights": p.weights.as_dict(), "path": p.path.states, "events": len(p.path.events),
+                         "costs": p.path.costs, "total": p.path.total,
+                         "commands_missing": missing}
+    doc = {
+        "automaton": {"states": len(A.states), "events": len(A.arcs), "areas": list(A.areas),
+                      "start": A.start, "goal": A.goal, "scale": A.scale},
+        "presets": presets,
+        "distinct_paths": len({tuple(p["path"]) for p in presets.values()}),
+    }
+    if learning.monitor_score is not None:
+        doc["process_monitor"] = learning.monitor_score.to_dict()
+    return doc
+
+
+def monitor_reference(recordings, task, window: int) -> float:
+    """Fraction of samples the true-geometry oracle labels right from the averaged measured pose."""
+    from ..task.oracle import ContactOracle, debounced
+
+    oracle = ContactOracle(task.geometry)
+    correct = total = 0
+    for r in recordings:
+        if r.truth_contacts is None:
+            continue
+        sets = [oracle.active_contacts(x) for x in causal_average(r.pose, window)]
+        states = np.array([oracle.state_id(s) for s in debounced(sets, int(r.metadata.pm_debounce or 1))])
+        truth = r.sample_states()
+        correct += int(np.sum(states == truth))
+        total += len(truth)
+    return correct / total if total else float("nan")
+
+
+def format_strategy_report(doc: dict) -> str:
+    out = [f"Fig. 5.1 analog: event paths selected on A_D ({doc['automaton']['states']} states, "
+           f"{doc['automaton']['events']} demonstrated events; areas {', '.join(doc['automaton']['areas'])})",
+           "  preset          events  " + "  ".join(f"{a:>14}" for a in AREAS) + "   path"]
+    for name, p in doc["presets"].items():
+        costs = "  ".join(f"{p['costs'][a]:14.1f}" if a in p["costs"] else f"{'-':>14}" for a in AREAS)
+        out.append(f"  {name:<15} {p['events']:>6}  {costs}   {'-'.join(map(str, p['path']))}")
+        if p["commands_missing"]:
+            out.append(f"  {'':<15} no command for (state, from, to) {p['commands_missing']}")
+    out.append(f"  {doc['distinct_paths']} distinct paths (time and reliability costs use lengths in mm)")
+    pm = doc.get("process_monitor")
+    if pm:
+        delay = pm["max_event_delay_s"]
+        out += ["", "Process monitor, trained on the demonstrations (leave one demonstration out)",
+                f"  samples right: {pm['sample_accuracy']:.3f} (" + ", ".join(
+                    f"{k} {v:.3f}" for k, v in pm["per_demo"].items()) + ")",
+                f"  events recognised: {pm['recognised']}/{pm['events']} ({pm['event_recall']:.2f}); "
+                f"{pm['events_within_50ms']} within 50 ms; median delay "
+                f"{1e3 * (pm['median_event_delay_s'] or 0):.0f} ms, longest "
+                + (f"{1e3 * delay:.0f} ms" if delay is not None else "-")]
+        if "oracle_reference_accuracy" in pm:
+            out.append(f"  reference (ground truth): the true geometry on the same averaged measured poses "
+                       f"labels {pm['oracle_reference_accuracy']:.3f} of samples right")
+        conf = [(n, a, b) for a, b, n in pm["confusion"] if a != b]
+        if conf:
+            out.append("  most confused (true -> reported: samples): " + ", ".join(
+                f"{a}->{b}: {n}" for n, a, b in sorted(conf, reverse=True)[:6]))
+    return "\n".join(out)

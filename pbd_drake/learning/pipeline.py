@@ -1,0 +1,103 @@
+"""Chapters 3–5 in one call: recordings → a :class:`.skill.Skill`, with every stage's results and time."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from ..task.metric import path_length
+from . import process_monitor as pm
+from .command_set import CommandSet, synthesise
+from .partial_cspace import CSpaceLearning, learn_cspace
+from .paths import demonstration_spans
+from .skill import Preset, Provenance, Skill, recording_digest
+from .strategy import PRESETS, Automaton, Weights, build_automaton, path_commands, select_path
+
+
+@dataclass
+class Learning:
+    """What :func:`learn_skill` produced, kept for reports.
+
+    Attributes
+    ----------
+    cspace : CSpaceLearning
+    spans : list of list of Span
+    skill : Skill
+    monitor_score : MonitorScore or None
+        Leave-one-demonstration-out figures (``None`` when skipped).
+    timings_s : dict of stage → float
+        Wall time of each stage [s].
+    """
+
+    cspace: CSpaceLearning
+    spans: list
+    skill: Skill
+    monitor_score: pm.MonitorScore | None
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+
+def automaton_from(cspace: CSpaceLearning, spans) -> Automaton:
+    """``A_D`` of the demonstrations, with C-space path lengths and the learned DOFs."""
+    sequences = [[sp.state for sp in demo] for demo in spans]
+    rho = cspace.model.characteristic_length
+    lengths = [[path_length(sp.X, rho) for sp in demo] for demo in spans]
+    dofs = {s: 4 - len(labels) for s, labels in cspace.state_labels.items()}
+    return build_automaton(sequences, lengths=lengths, dofs=dofs, task_dof=4,
+                           start=cspace.model.free_state, goal=cspace.model.goal_state)
+
+
+def learn_skill(recordings, *, characteristic_length: float, weights: Weights | None = None,
+                pairs: str = "presets", seed: int = 0, refine_with_poses: bool = True,
+                cross_validate: bool = True, progress=None, command_progress=None,
+                keep_roadmaps: bool = False) -> Learning:
+    """Learn the whole skill from ``recordings``.
+
+    ``pairs``: ``"presets"`` plans the commands of the presets' paths (and of ``weights``'
+    path); ``"demonstrated"`` or ``"all"`` as :func:`.command_set.synthesise`.
+    ``progress(stage)`` is called as each stage starts.
+    """
+    recordings = list(recordings)
+    timings: dict[str, float] = {}
+
+    def stage(name):
+        if progress is not None:
+            progress(name)
+        return time.perf_counter()
+
+    t0 = stage("cspace")
+    cspace = learn_cspace(recordings, refine_with_poses=refine_with_poses,
+                          characteristic_length=characteristic_length)
+    spans = demonstration_spans(recordings, cspace.thesis.numbered.states)
+    timings["cspace"] = time.perf_counter() - t0
+
+    t0 = stage("strategy")
+    automaton = automaton_from(cspace, spans)
+    presets = {name: Preset(w, select_path(automaton, w)) for name, w in PRESETS.items()}
+    if weights is not None:
+        presets["custom"] = Preset(weights, select_path(automaton, weights))
+    timings["strategy"] = time.perf_counter() - t0
+
+    t0 = stage("commands")
+    only = None
+    if pairs == "presets":
+        only = {key for p in presets.values() for key in path_commands(p.path.states)}
+    commands: CommandSet = synthesise(cspace.model, spans, pairs="all" if pairs == "presets" else pairs,
+                                      seed=seed, only=only, progress=command_progress,
+                                      keep_roadmaps=keep_roadmaps)
+    timings["commands"] = time.perf_counter() - t0
+
+    t0 = stage("process monitor")
+    monitor = pm.train(cspace.model, recordings)
+    score = pm.cross_validate(cspace.model, recordings) if cross_validate and len(recordings) > 1 else None
+    timings["process_monitor"] = time.perf_counter() - t0
+
+    shas = {r.metadata.geometry_sha256 for r in recordings} - {None}
+    provenance = Provenance(
+        recordings=[{"name": r.metadata.name, "sha256": recording_digest(r)} for r in recordings],
+        geometry_sha256=shas.pop() if len(shas) == 1 else None,
+        parameters={"seed": seed, "pairs": pairs, "refine_with_poses": refine_with_poses,
+                    "characteristic_length": characteristic_length, "monitor_window": monitor.window,
+                    "position_parameters": commands.position_parameters.__dict__,
+                    "force_parameters": commands.force_parameters.__dict__})
+    skill = Skill(cspace.model, commands, automaton, presets, monitor, provenance, weights)
+    return Learning(cspace, spans, skill, score, timings)

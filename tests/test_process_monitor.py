@@ -1,0 +1,84 @@
+"""The learned process monitor: features, filter, scoring, files."""
+
+import numpy as np
+import pytest
+
+from pbd_drake.demonstration.recording import load_recordings
+from pbd_drake.errors import InputError
+from pbd_drake.learning import process_monitor as pm
+from pbd_drake.learning.partial_cspace import learn_cspace
+
+
+@pytest.fixture(scope="module")
+def trained():
+    recordings = load_recordings()
+    model = learn_cspace(recordings).model
+    return recordings, model, pm.train(model, recordings[:5])
+
+
+def test_causal_average_uses_only_the_past():
+    A = np.arange(12.0).reshape(6, 2)
+    out = pm.causal_average(A, 3)
+    expected = np.array([A[max(0, i - 2):i + 1].mean(axis=0) for i in range(6)])
+    assert np.allclose(out, expected)
+    B = A.copy()
+    B[4:] = 1e6                       # the future does not change the past
+    assert np.allclose(pm.causal_average(B, 3)[:4], out[:4])
+
+
+def test_transition_rows_are_distributions(trained):
+    _, model, monitor = trained
+    T = np.exp(monitor.log_transition(model))
+    assert np.allclose(T.sum(axis=1), 1.0)
+    i = monitor.states.index(model.free_state)
+    assert T[i, i] == pytest.approx(1 - monitor.switch_rate)
+    for a, b in monitor.events:       # demonstrated events are far likelier than unseen changes
+        if a in monitor.states and b in monitor.states:
+            ia, ib = monitor.states.index(a), monitor.states.index(b)
+            assert T[ia, ib] > 100 * T[ia][~np.isin(np.arange(len(T)), [ia])].min()
+
+
+def test_step_is_track_one_sample_at_a_time(trained):
+    recordings, model, monitor = trained
+    r = recordings[5]
+    X, W = pm.causal_average(r.pose[:200], monitor.window), pm.causal_average(r.wrench[:200], monitor.window)
+    b = monitor.initial_belief(model.free_state)
+    stepped = []
+    for x, w in zip(X, W):
+        b = monitor.step(model, b, x, w)
+        stepped.append(monitor.states[int(np.argmax(b))])
+    assert stepped == monitor.track(model, r.pose[:200], r.wrench[:200]).tolist()
+
+
+def test_held_out_demonstration_is_mostly_recognised(trained):
+    recordings, model, monitor = trained
+    r = recordings[5]                 # not in the training set
+    predicted = monitor.track(model, r.pose, r.wrench)
+    truth = r.sample_states()
+    assert predicted[0] == model.free_state
+    assert np.mean(predicted == truth) > 0.8
+    assert predicted[-1] == model.goal_state
+
+
+def test_score_run_counts_events_and_delays():
+    truth = np.array([2, 2, 5, 5, 5, 7, 7, 1, 1])
+    predicted = np.array([2, 2, 2, 5, 5, 5, 5, 5, 1])
+    t = np.arange(9) / 100.0
+    correct, events, recognised, delays, confusion = pm.score_run(truth, predicted, t)
+    assert correct == 5 and events == 3 and recognised == 2   # 7 never reported
+    assert delays == pytest.approx([0.01, 0.01])
+    assert confusion[(7, 5)] == 2 and confusion[(2, 2)] == 2
+
+
+def test_round_trip_and_bad_files(trained):
+    _, _, monitor = trained
+    again = pm.ProcessMonitorModel.from_dict(monitor.to_dict())
+    assert again == monitor
+    bad = monitor.to_dict()
+    bad["features"] = ["residual"]
+    with pytest.raises(InputError, match="process_monitor.features"):
+        pm.ProcessMonitorModel.from_dict(bad)
+    bad = monitor.to_dict()
+    bad["theta"] = [1.0]
+    with pytest.raises(InputError, match="wrong length"):
+        pm.ProcessMonitorModel.from_dict(bad)

@@ -1,0 +1,124 @@
+"""Chapter 5 strategy selection: costs of eqs. 5.1-5.5, least-cost paths, the claims of §5.4.1."""
+
+import networkx as nx
+import pytest
+
+from pbd_drake.demonstration.recording import load_recordings
+from pbd_drake.errors import InputError
+from pbd_drake.learning.partial_cspace import learn_cspace
+from pbd_drake.learning.paths import demonstration_spans
+from pbd_drake.learning.pipeline import automaton_from
+from pbd_drake.learning.strategy import (PRESETS, Automaton, StrategyError, Weights, build_automaton,
+                                         path_commands, select_path, select_presets)
+
+MM = 1e-3
+
+
+@pytest.fixture(scope="module")
+def bundled():
+    recordings = load_recordings()
+    cspace = learn_cspace(recordings)
+    return automaton_from(cspace, demonstration_spans(recordings, cspace.thesis.numbered.states))
+
+
+def brute_force(automaton: Automaton, weights: Weights):
+    g = automaton.graph(weights)
+    best = min(nx.all_simple_paths(g, automaton.start, automaton.goal),
+               key=lambda p: sum(g.edges[e]["cost"] for e in zip(p[:-1], p[1:])))
+    return sum(g.edges[e]["cost"] for e in zip(best[:-1], best[1:]))
+
+
+def test_presets_are_least_cost_paths_on_the_bundled_automaton(bundled):
+    assert len(bundled.states) > 40 and bundled.areas == ("time", "reliability", "effort", "demonstrations")
+    for name, w in {**PRESETS, "lopsided": Weights(0.3, 2.0, 0.0, 0.5)}.items():
+        path = select_path(bundled, w)
+        assert path.states[0] == bundled.start and path.states[-1] == bundled.goal
+        assert all(e in bundled.arcs for e in path.events), name
+        assert path.total == pytest.approx(brute_force(bundled, w), rel=1e-12), name
+
+
+def test_costs_follow_the_equations():
+    # two demonstrations: 1-2-3-4 and 1-2-1-3-4 (the event 1->2 twice, a loop back)
+    seqs = [[1, 2, 3, 4], [1, 2, 1, 3, 4]]
+    lengths = [[10 * MM, 20 * MM, 30 * MM, 0], [30 * MM, 5 * MM, 40 * MM, 10 * MM, 0]]
+    A = build_automaton(seqs, lengths=lengths, dofs={1: 4, 2: 3, 3: 1, 4: 0}, task_dof=4)
+    a12 = A.arcs[(1, 2)]
+    assert a12.count == 2 and a12.mean_length == pytest.approx(20 * MM)
+    assert a12.costs["time"] == pytest.approx(20.0)                       # eq. 5.1, in mm
+    # state 1 neighbours 2 and 3 (either direction): S = 2
+    assert a12.costs["reliability"] == pytest.approx(4 * 20.0 * 2 + 1)   # eq. 5.2
+    assert a12.costs["effort"] == 1.0                                    # eq. 5.3
+    assert A.arcs[(2, 3)].costs["demonstrations"] == (2 - 1) ** 4 + 1     # eq. 5.4, N_max = 2
+    assert a12.costs["demonstrations"] == 1.0
+    assert A.arcs[(3, 4)].costs["reliability"] == pytest.approx(1 * 20.0 * 3 + 1)  # 3 neighbours 1, 2, 4
+
+
+def test_time_prefers_the_short_direct_route():
+    seqs = [[1, 2, 9], [1, 3, 4, 9]]
+    lengths = [[100 * MM, 100 * MM, 0], [40 * MM, 40 * MM, 40 * MM, 0]]
+    A = build_automaton(seqs, lengths=lengths, dofs={1: 4, 2: 3, 3: 3, 4: 3})
+    assert select_path(A, PRESETS["time"]).states == [1, 3, 4, 9]
+    assert select_path(A, PRESETS["effort"]).states == [1, 2, 9]
+
+
+def test_reliability_prefers_moving_in_low_dof_states():
+    # route a moves far in the free state (dof 4); route b gets into a 1-DOF state early and moves there
+    seqs = [[1, 2, 9], [1, 3, 9]]
+    lengths = [[50 * MM, 10 * MM, 0], [10 * MM, 60 * MM, 0]]
+    A = build_automaton(seqs, lengths=lengths, dofs={1: 4, 2: 3, 3: 1})
+    assert select_path(A, PRESETS["time"]).states == [1, 2, 9]
+    assert select_path(A, PRESETS["reliability"]).states == [1, 3, 9]
+
+
+def test_effort_takes_the_fewest_events():
+    seqs = [[1, 2, 3, 4, 9], [1, 5, 9]]
+    lengths = [[1 * MM] * 5, [80 * MM, 80 * MM, 0]]
+    A = build_automaton(seqs, lengths=lengths, dofs={s: 2 for s in (1, 2, 3, 4, 5)})
+    assert select_path(A, PRESETS["time"]).states == [1, 2, 3, 4, 9]
+    assert select_path(A, PRESETS["effort"]).states == [1, 5, 9]
+
+
+def test_demonstrations_copies_what_was_shown_often():
+    seqs = [[1, 2, 9]] * 3 + [[1, 3, 9]]
+    lengths = [[30 * MM, 30 * MM, 0]] * 3 + [[5 * MM, 5 * MM, 0]]
+    A = build_automaton(seqs, lengths=lengths, dofs={1: 4, 2: 2, 3: 2})
+    assert select_path(A, PRESETS["time"]).states == [1, 3, 9]
+    assert select_path(A, PRESETS["demonstrations"]).states == [1, 2, 9]
+
+
+def test_plain_sequences_leave_out_areas_without_data():
+    A = build_automaton([[1, 2, 9], [1, 3, 4, 9], [1, 3, 4, 9]])
+    assert A.areas == ("effort", "demonstrations")
+    path = select_path(A, Weights(5.0, 5.0, 1.0, 0.0))  # time and reliability weights have nothing to act on
+    assert path.states == [1, 2, 9] and set(path.costs) == {"effort", "demonstrations"}
+    assert select_path(A, PRESETS["demonstrations"]).states == [1, 3, 4, 9]
+    A2 = build_automaton([[1, 2, 9]], lengths=[[1 * MM, 1 * MM, 0]])  # lengths without DOFs: no reliability
+    assert A2.areas == ("time", "effort", "demonstrations")
+
+
+def test_round_trip_and_presets():
+    A = build_automaton([[1, 2, 9], [1, 3, 9]], lengths=[[1 * MM, 2 * MM, 0], [3 * MM, 1 * MM, 0]],
+                        dofs={1: 4, 2: 1, 3: 2})
+    assert Automaton.from_dict(A.to_dict()) == A
+    assert set(select_presets(A)) == {"time", "reliability", "effort", "demonstrations", "even"}
+    assert path_commands([1, 3, 9]) == [(1, None, 3), (3, 1, 9)]
+
+
+def test_bad_input():
+    with pytest.raises(StrategyError, match="no demonstrated event path from state 1 to state 7"):
+        select_path(build_automaton([[1, 2, 9], [7, 1]]), PRESETS["even"], goal=7)
+    with pytest.raises(StrategyError, match="state 5 is not in"):
+        select_path(build_automaton([[1, 2, 9]]), PRESETS["even"], goal=5)
+    with pytest.raises(InputError, match="repeats state 2"):
+        build_automaton([[1, 2, 2, 9]])
+    with pytest.raises(InputError, match="dofs lack states \\[2\\]"):
+        build_automaton([[1, 2, 9]], lengths=[[0, 0, 0]], dofs={1: 4})
+    with pytest.raises(InputError, match="--weights: expected four numbers"):
+        Weights.parse("1,2")
+    with pytest.raises(InputError, match="--weights: expected four numbers"):
+        Weights.parse("1,a,0,0")
+    with pytest.raises(InputError, match="--weights: weights must be"):
+        Weights.parse("0,0,0,0")
+    with pytest.raises(InputError, match="--weights: weights must be"):
+        Weights.parse("1,-1,0,0")
+    assert Weights.parse(" 1, 0.5 ,0,2") == Weights(1.0, 0.5, 0.0, 2.0)
