@@ -18,7 +18,7 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(VENV)/bin/pbd-drake task --plot $(OUT)/task.png
 	$(VENV)/bin/pbd-drake demonstrate --out $(OUT)/demonstrations --html $(OUT)/replay.html
-	$(VENV)/bin/pbd-drake learn --stage commands --demos $(OUT)/demonstrations --out $(OUT)/cspace.json \
+	$(VENV)/bin/pbd-drake learn --demos $(OUT)/demonstrations --out $(OUT)/skill.json \
 		--commands $(OUT)/commands.json --plots $(OUT)
 
 ## test: the whole test suite

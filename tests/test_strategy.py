@@ -92,6 +92,8 @@ def test_plain_sequences_leave_out_areas_without_data():
     path = select_path(A, Weights(5.0, 5.0, 1.0, 0.0))  # time and reliability weights have nothing to act on
     assert path.states == [1, 2, 9] and set(path.costs) == {"effort", "demonstrations"}
     assert select_path(A, PRESETS["demonstrations"]).states == [1, 3, 4, 9]
+    with pytest.raises(StrategyError, match="nothing on the areas with data"):
+        select_path(A, Weights(1.0, 1.0, 0.0, 0.0))
     A2 = build_automaton([[1, 2, 9]], lengths=[[1 * MM, 1 * MM, 0]])  # lengths without DOFs: no reliability
     assert A2.areas == ("time", "effort", "demonstrations")
 

@@ -291,6 +291,9 @@ def select_path(automaton: Automaton, weights: Weights, start: int | None = None
     """The least-cost event path from ``start`` to ``goal`` (default: the automaton's)."""
     start = automaton.start if start is None else start
     goal = automaton.goal if goal is None else goal
+    if not any(weights.as_dict()[a] > 0 for a in automaton.areas):
+        raise StrategyError(f"the weights {weights.as_dict()} put nothing on the areas with data "
+                            f"({', '.join(automaton.areas)})")
     g = automaton.graph(weights)
     for s in (start, goal):
         if s not in g:
