@@ -9,7 +9,7 @@ from pbd_drake.learning.partial_cspace import learn_cspace
 from pbd_drake.learning.paths import demonstration_spans
 from pbd_drake.learning.pipeline import automaton_from
 from pbd_drake.learning.strategy import (PRESETS, Automaton, StrategyError, Weights, build_automaton,
-                                         path_commands, select_path, select_presets)
+                                         loop_erased, path_commands, select_path, select_presets)
 
 MM = 1e-3
 
@@ -104,6 +104,7 @@ def test_round_trip_and_presets():
     assert Automaton.from_dict(A.to_dict()) == A
     assert set(select_presets(A)) == {"time", "reliability", "effort", "demonstrations", "even"}
     assert path_commands([1, 3, 9]) == [(1, None, 3), (3, 1, 9)]
+    assert loop_erased([2, 78, 2, 13, 5, 916, 5, 1203, 1]) == [2, 13, 5, 1203, 1]
 
 
 def test_bad_input():

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..learning.process_monitor import causal_average
-from ..learning.strategy import AREAS, path_commands
+from ..learning.strategy import AREAS, loop_erased, path_commands
 
 
 def strategy_report(learning) -> dict:
@@ -26,7 +26,14 @@ def strategy_report(learning) -> dict:
         presets[name] = {"weights": p.weights.as_dict(), "path": p.path.states, "events": len(p.path.events),
                          "costs": p.path.costs, "total": p.path.total,
                          "commands_missing": missing}
+    demonstrated = []
+    for demo in learning.spans:
+        route = loop_erased([sp.state for sp in demo])
+        if route[0] == A.start and route[-1] == A.goal:
+            demonstrated.append({"demonstration": demo[0].demo, "path": route, "events": len(route) - 1,
+                                 "costs": A.path_costs(route)})
     doc = {
+        "demonstrated_routes": demonstrated,
         "automaton": {"states": len(A.states), "events": len(A.arcs), "areas": list(A.areas),
                       "start": A.start, "goal": A.goal, "scale": A.scale},
         "presets": presets,
@@ -64,6 +71,11 @@ def format_strategy_report(doc: dict) -> str:
         if p["commands_missing"]:
             out.append(f"  {'':<15} no command for (state, from, to) {p['commands_missing']}")
     out.append(f"  {doc['distinct_paths']} distinct paths (time and reliability costs use lengths in mm)")
+    if doc.get("demonstrated_routes"):
+        out.append("  each demonstration's own route, loops cut out, for comparison:")
+        for r in doc["demonstrated_routes"]:
+            costs = "  ".join(f"{r['costs'][a]:14.1f}" if a in r["costs"] else f"{'-':>14}" for a in AREAS)
+            out.append(f"  {r['demonstration']:<15} {r['events']:>6}  {costs}   {'-'.join(map(str, r['path']))}")
     pm = doc.get("process_monitor")
     if pm:
         delay = pm["max_event_delay_s"]

@@ -311,6 +311,22 @@ def select_presets(automaton: Automaton, presets: dict[str, Weights] | None = No
     return {name: select_path(automaton, w) for name, w in (presets or PRESETS).items()}
 
 
+def loop_erased(sequence) -> list[int]:
+    """A demonstration's state sequence with its loops cut out (chronological loop erasure).
+
+    Revisiting a state drops everything since its first visit, so the result is a simple
+    path made of the demonstration's own events.
+    """
+    out: list[int] = []
+    for s in sequence:
+        s = int(s)
+        if s in out:
+            del out[out.index(s) + 1:]
+        else:
+            out.append(s)
+    return out
+
+
 def path_commands(path: list[int]) -> list[tuple[int, int | None, int]]:
     """The ``(state, incoming, outgoing)`` of each state a path passes through (start included)."""
     out = []
