@@ -80,5 +80,5 @@ def test_round_trip_and_bad_files(trained):
         pm.ProcessMonitorModel.from_dict(bad)
     bad = monitor.to_dict()
     bad["theta"] = [1.0]
-    with pytest.raises(InputError, match="wrong length"):
+    with pytest.raises(InputError, match="process_monitor.theta: theta has the wrong length"):
         pm.ProcessMonitorModel.from_dict(bad)

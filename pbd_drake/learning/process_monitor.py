@@ -6,7 +6,7 @@ about the task, so that one small model serves every state, including states som
 demonstrations never visited:
 
 1. **Per-sample scores.** For a candidate state ``s`` with learned constraints ``Ω_s`` and
-   a sample ``(x, w)``, seven features (:data:`FEATURES`):
+   a sample ``(x, w)``, six features (:data:`FEATURES`):
 
    - ``residual``: ``−Σ_{k∈Ω_s} min(z_k², 100)``, ``z_k = φ_k(x) / σ_k`` (the C-surface
      residuals of Chapter 3, ``σ_k`` the fit's RMSE): the state's contacts should be closed;
@@ -18,10 +18,12 @@ demonstrations never visited:
    - ``pulling``: ``−Σ min(λ_k, 0)² / (|w̃|² + 9σ_w²)``: contacts push, never pull;
    - ``unloaded``: ``−Σ_{k∈Ω_s} exp(−λ_k / λ_0)``, ``λ_0`` a tenth of the load scale: a
      closed contact usually carries load;
-   - ``size``: ``|Ω_s|``;
-   - ``prior``: log of the fraction of training samples in ``s`` (``+1`` smoothed).
+   - ``size``: ``|Ω_s|``.
 
-   ``p(s | x, w) = softmax_s(θ · f(x, w, s))`` over the candidate states; ``θ`` (seven
+   No feature says how often a state was demonstrated: with one, a state that only the
+   held-out demonstration visited is all but ruled out (0.80 of held-out samples right
+   instead of 0.84 on the bundled set).
+   ``p(s | x, w) = softmax_s(θ · f(x, w, s))`` over the candidate states; ``θ`` (six
    numbers) maximises the likelihood of the demonstrations' PM labels (scipy L-BFGS).
    The pose and wrench are first averaged over the last :data:`WINDOW` samples (causal): a
    single 120 Hz pose sample's noise (0.25 mm) is as large as the contact tolerance.
@@ -44,7 +46,7 @@ from scipy.special import logsumexp
 from ..errors import InputError
 from .cspace import CSpaceModel
 
-FEATURES = ("residual", "unexplained", "force_residual", "pulling", "unloaded", "size", "prior")
+FEATURES = ("residual", "unexplained", "force_residual", "pulling", "unloaded", "size")
 
 #: Cap on a squared, normalised residual: one wild sample must not decide alone.
 CAP = 100.0
@@ -64,10 +66,8 @@ class ProcessMonitorModel:
     ----------
     states : list of int
         Candidate states (the C-space model's).
-    theta : ndarray, shape (7,)
+    theta : ndarray, shape (6,)
         Feature weights, in the order of :data:`FEATURES`.
-    log_prior : ndarray, shape (S,)
-        Log training-sample fraction of each candidate state.
     events : list of (int, int)
         Demonstrated events (arcs of A_D) the filter favours.
     switch_rate : float
@@ -80,7 +80,6 @@ class ProcessMonitorModel:
 
     states: list[int]
     theta: np.ndarray
-    log_prior: np.ndarray
     events: list[tuple[int, int]]
     switch_rate: float
     wrench_noise: np.ndarray
@@ -92,8 +91,8 @@ class ProcessMonitorModel:
 
     # ----- per-sample scores ----------------------------------------------------------
     def features(self, model: CSpaceModel, X, W) -> np.ndarray:
-        """Feature array ``(N, S, 7)`` of samples ``X`` ``(N, 4)`` [m, m, rad, m], ``W`` ``(N, 3)`` [N, N, N m]."""
-        return features(model, self.states, self.log_prior, self.wrench_noise, X, W)
+        """Feature array ``(N, S, 6)`` of samples ``X`` ``(N, 4)`` [m, m, rad, m], ``W`` ``(N, 3)`` [N, N, N m]."""
+        return features(model, self.states, self.wrench_noise, X, W)
 
     def log_posterior(self, model: CSpaceModel, X, W) -> np.ndarray:
         """``log p(s | x, w)`` per sample, shape ``(N, S)``."""
@@ -139,7 +138,7 @@ class ProcessMonitorModel:
     # ----- files ----------------------------------------------------------------------
     def to_dict(self) -> dict:
         return {"features": list(FEATURES), "states": list(self.states), "theta": self.theta.tolist(),
-                "log_prior": self.log_prior.tolist(), "events": [list(e) for e in self.events],
+                "events": [list(e) for e in self.events],
                 "switch_rate": self.switch_rate, "wrench_noise": self.wrench_noise.tolist(), "window": self.window}
 
     @classmethod
@@ -149,10 +148,9 @@ class ProcessMonitorModel:
                              field="process_monitor.features")
         states = [int(s) for s in d["states"]]
         theta = np.asarray(d["theta"], dtype=float)
-        log_prior = np.asarray(d["log_prior"], dtype=float)
-        if theta.shape != (len(FEATURES),) or log_prior.shape != (len(states),):
-            raise InputError("theta or log_prior has the wrong length", source=source, field="process_monitor")
-        return cls(states, theta, log_prior, [(int(a), int(b)) for a, b in d["events"]],
+        if theta.shape != (len(FEATURES),):
+            raise InputError("theta has the wrong length", source=source, field="process_monitor.theta")
+        return cls(states, theta, [(int(a), int(b)) for a, b in d["events"]],
                    float(d["switch_rate"]), np.asarray(d["wrench_noise"], dtype=float), int(d["window"]))
 
 
@@ -167,8 +165,8 @@ def causal_average(A, n: int) -> np.ndarray:
     return (c[i] - c[lo]) / (i - lo)[:, None]
 
 
-def features(model: CSpaceModel, states, log_prior, wrench_noise, X, W) -> np.ndarray:
-    """See the module docstring; shape ``(N, S, 7)``."""
+def features(model: CSpaceModel, states, wrench_noise, X, W) -> np.ndarray:
+    """See the module docstring; shape ``(N, S, 6)``."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
     W = np.atleast_2d(np.asarray(W, dtype=float))
     rho = model.characteristic_length
@@ -205,7 +203,6 @@ def features(model: CSpaceModel, states, log_prior, wrench_noise, X, W) -> np.nd
             res = Wd
         out[:, j, 2] = -(res ** 2).sum(axis=1) / scale2
         out[:, j, 5] = len(ks)
-        out[:, j, 6] = log_prior[j]
     return out
 
 
@@ -243,13 +240,11 @@ def train(model: CSpaceModel, recordings, *, l2: float = 1e-3, window: int = WIN
     X = np.vstack([causal_average(r.pose, window) for r in recordings])
     W = np.vstack([causal_average(r.wrench, window) for r in recordings])
     y = np.concatenate([r.sample_states() for r in recordings])
-    counts = np.array([np.sum(y == s) for s in states], dtype=float) + 1.0
-    log_prior = np.log(counts / counts.sum())
     noise = [r.metadata.wrench_noise for r in recordings if r.metadata.wrench_noise]
     wrench_noise = np.max(np.array(noise, dtype=float), axis=0) if noise else np.array([0.05, 0.05, 0.002])
     known = np.array([s in pos for s in y])
     target = np.array([pos[s] for s in y[known]])
-    F = features(model, states, log_prior, wrench_noise, X[known], W[known])
+    F = features(model, states, wrench_noise, X[known], W[known])
     rows = np.arange(len(target))
 
     def nll(theta):
@@ -265,7 +260,7 @@ def train(model: CSpaceModel, recordings, *, l2: float = 1e-3, window: int = WIN
                                                                              r.state_sequence()[1:])})
     n_events = sum(len(r.triple_states) for r in recordings)
     switch_rate = float(np.clip(n_events / len(y), 1e-4, 0.5))
-    return ProcessMonitorModel(states, result.x, log_prior, events, switch_rate, wrench_noise, window)
+    return ProcessMonitorModel(states, result.x, events, switch_rate, wrench_noise, window)
 
 
 @dataclass
