@@ -36,3 +36,19 @@ def test_resample_keeps_the_ends_and_fills_between():
     R = resample(X, 4)
     assert len(R) == 5 and np.allclose(R[0], X[0]) and np.allclose(R[-1], X[-1])
     assert np.allclose(np.diff(R[:, 0]), 0.25)
+
+
+def test_scoring_stops_at_the_event(task):
+    X, state = _single_contact_path(task)
+    ids = [task.oracle.state_id(task.oracle.active_contacts(x)) for x in X]
+    assert set(ids) == {state}
+    free = task.oracle.state_id(frozenset())
+    Y = X.copy()
+    Y[-10:, 1] -= 0.003             # the last quarter lifts off: the next state (free) is reached early
+    Z = np.vstack([Y, Y[-1:] + [0, 0.004, 0, 0]])  # ...and then the path would push into the support
+    r = check_command(task, Z, state, None, free)
+    assert r.obstacle_free and r.states_seen == (state, free)
+    r = check_command(task, Z, state, None, 999)     # toward another state, the same path fails
+    assert not r.obstacle_free
+    r = check_command(task, Y[-5:], state, None, free)  # already at the next state at its start
+    assert not r.obstacle_free

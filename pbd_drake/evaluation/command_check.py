@@ -1,10 +1,11 @@
 """Whether a position command is obstacle-free by ground truth (scoring only).
 
 A command passes when, on its points (already spaced at most a fraction of a millimetre
-apart, and resampled denser here), no body penetrates another and the oracle's state is the
-command's own state all the way, except that the first points may still be in the state it
-was entered from and the last ones already in the state it leads to (the ends lie on those
-states' boundaries).
+apart, and resampled denser here), no body penetrates another and the oracle's state stays
+the command's own state until the state it leads to is reached: the first points may still
+be in the state it was entered from (the start lies on that boundary), and once the next
+state is reached the event has happened, so the rest of the path (never executed: the
+controller switches commands on the event) is not scored.
 """
 
 from __future__ import annotations
@@ -18,8 +19,8 @@ import numpy as np
 class CheckResult:
     obstacle_free: bool
     penetration: float  # deepest overlap [m]
-    wrong_state_fraction: float  # of the points before the end
-    states_seen: tuple[int, ...]
+    wrong_state_fraction: float  # of the points scored
+    states_seen: tuple[int, ...]  # up to the event
 
 
 def resample(X: np.ndarray, factor: int = 4) -> np.ndarray:
@@ -35,15 +36,20 @@ def check_command(task, X: np.ndarray, state: int, incoming: int | None, outgoin
                   tail: float = 0.05) -> CheckResult:
     """Score a command path ``X`` ``(N, 4)`` in ``state`` from ``incoming`` toward ``outgoing``.
 
-    ``tail``: the fraction of the path at each end that may be in ``incoming`` (first) or
-    ``outgoing`` (last) instead.
+    ``tail``: the fraction of the path at its start that may be in ``incoming`` instead (and,
+    if ``outgoing`` is never reached, at its end, which lies on that boundary).
     """
     D = resample(np.asarray(X, dtype=float))
-    depth = float(task.oracle.penetration_many(D).max()) if len(D) else 0.0
     ids = np.array([task.oracle.state_id(task.oracle.active_contacts(x)) for x in D])
     n_tail = max(1, int(np.ceil(tail * len(D))))
-    head, body, end = ids[:n_tail], ids[n_tail:-n_tail], ids[-n_tail:]
+    reached = np.flatnonzero(ids[1:] == outgoing) + 1 if outgoing is not None else np.array([], dtype=int)
+    stop = int(reached[0]) if len(reached) else len(D)   # the event: scoring ends here
+    head = ids[:min(n_tail, stop)]
+    body = ids[min(n_tail, stop):stop]
+    if not len(reached):                                 # never reached: the end may lie on its boundary
+        body = body[:-n_tail] if len(body) > n_tail else body[:0]
+    depth = float(task.oracle.penetration_many(D[:stop + 1]).max()) if len(D) else 0.0
     wrong = float(np.mean(body != state)) if len(body) else 0.0
-    ok_end = bool(np.all((end == state) | (end == outgoing)) and np.all((head == state) | (head == incoming)))
-    seen = tuple(dict.fromkeys(int(i) for i in ids))
-    return CheckResult(depth == 0.0 and wrong == 0.0 and ok_end, depth, wrong, seen)
+    ok_head = bool(np.all((head == state) | (head == incoming))) and (ids[0] != outgoing or len(D) == 1)
+    seen = tuple(dict.fromkeys(int(i) for i in ids[:stop + 1]))
+    return CheckResult(depth == 0.0 and wrong == 0.0 and ok_head, depth, wrong, seen)
