@@ -47,7 +47,7 @@ def test_scoring_stops_at_the_event(task):
     Y[-10:, 1] -= 0.003             # the last quarter lifts off: the next state (free) is reached early
     Z = np.vstack([Y, Y[-1:] + [0, 0.004, 0, 0]])  # ...and then the path would push into the support
     r = check_command(task, Z, state, None, free)
-    assert r.obstacle_free and r.states_seen == (state, free)
+    assert r.obstacle_free is True and r.states_seen == (state, free)  # a plain bool: JSON-ready
     r = check_command(task, Z, state, None, 999)     # toward another state, the same path fails
     assert not r.obstacle_free
     r = check_command(task, Y[-5:], state, None, free)  # already at the next state at its start

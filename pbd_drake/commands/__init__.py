@@ -22,5 +22,5 @@ def add_json_option(parser, what: str = "the result") -> None:
 def print_json(document: dict) -> None:
     """Print ``document`` (with ``schema_version``) as JSON on stdout."""
     out = {"schema_version": JSON_SCHEMA_VERSION, **document}
-    json.dump(out, sys.stdout, indent=2, allow_nan=False)
-    sys.stdout.write("\n")
+    text = json.dumps(out, indent=2, allow_nan=False)  # all or nothing: no half-printed document
+    sys.stdout.write(text + "\n")

@@ -50,6 +50,6 @@ def check_command(task, X: np.ndarray, state: int, incoming: int | None, outgoin
         body = body[:-n_tail] if len(body) > n_tail else body[:0]
     depth = float(task.oracle.penetration_many(D[:stop + 1]).max()) if len(D) else 0.0
     wrong = float(np.mean(body != state)) if len(body) else 0.0
-    ok_head = bool(np.all((head == state) | (head == incoming))) and (ids[0] != outgoing or len(D) == 1)
+    ok_head = bool(np.all((head == state) | (head == incoming)) and (ids[0] != outgoing or len(D) == 1))
     seen = tuple(dict.fromkeys(int(i) for i in ids[:stop + 1]))
-    return CheckResult(depth == 0.0 and wrong == 0.0 and ok_head, depth, wrong, seen)
+    return CheckResult(bool(depth == 0.0 and wrong == 0.0 and ok_head), depth, wrong, seen)

@@ -1,0 +1,183 @@
+"""``DiscreteEventController``: the HDS's discrete event controller (thesis Fig. 2.3, Chapter 4).
+
+On each state change reported by the process monitor it picks the learned command
+``u(t) = [P(t), F(t)]`` for ``(γ_w, τ_w, τ_w+1)``: the state it is in, the state it came from
+and the next state on the desired event path; then it plays that command out, moving along
+``P(t)`` at a constant speed in the C-space metric and giving ``F(t)`` at the same point.
+
+It ends the run (``EventStatus.ReachedTermination``) when the goal is reached, when the
+process stays in a state that is neither the current nor the next one on the path for longer
+than ``unexpected_hold_s``, when a state has no command, or on a time-out. The reason is kept
+in its state (:meth:`outcome`).
+
+Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids).
+Output ports: ``setpoint`` (6: ``[y, z, θ]`` [m, m, rad] and ``[Fy, Fz, T]`` [N, N, N m]),
+``surface_state`` (1: the state whose C-surface the setpoint lies on, i.e. whose constraint
+normals the force acts along).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+from ..learning.command_set import CommandSet
+from ..task.metric import weights as metric_weights
+
+
+@dataclass(frozen=True)
+class Progress:
+    """Where the run is on its path.
+
+    Attributes
+    ----------
+    index : int
+        ``w``: position of the current state in the desired path.
+    since : float [s]
+        When the current command started.
+    off_path_since : float or None [s]
+        When the process left the path (a state neither current nor next), if it has.
+    visited : tuple of int
+        States reported so far, in order.
+    outcome : str or None
+        Why the run ended (``"goal"``, ``"unexpected state …"``, ``"time-out …"``, ``"no command …"``).
+    """
+
+    index: int = 0
+    since: float = 0.0
+    off_path_since: float | None = None
+    visited: tuple = ()
+    outcome: str | None = None
+
+
+@dataclass(frozen=True)
+class TimedCommand:
+    """A command's points with their arc length [m] (C-space metric) for playing it out."""
+
+    P: np.ndarray        # (N, 3) [y, z, θ]
+    F: np.ndarray        # (N, 3)
+    s: np.ndarray        # (N,) cumulative length
+
+    @classmethod
+    def of(cls, command, characteristic_length: float) -> "TimedCommand":
+        X = command.position.X
+        steps = np.linalg.norm(np.diff(X, axis=0) * metric_weights(characteristic_length), axis=1)
+        return cls(X[:, :3].copy(), command.force.F.copy(), np.concatenate([[0.0], np.cumsum(steps)]))
+
+    def at(self, s: float) -> np.ndarray:
+        """``[p, f]`` (6,) at arc length ``s`` (held at the ends)."""
+        if len(self.s) == 1 or self.s[-1] <= 0:
+            return np.concatenate([self.P[-1], self.F[-1]])
+        s = float(np.clip(s, 0.0, self.s[-1]))
+        return np.concatenate([[np.interp(s, self.s, self.P[:, i]) for i in range(3)],
+                               [np.interp(s, self.s, self.F[:, i]) for i in range(3)]])
+
+
+class DiscreteEventController(LeafSystem):
+    """See the module docstring.
+
+    Parameters
+    ----------
+    commands : CommandSet
+    characteristic_length : float [m]
+        ``ρ`` of the C-space metric.
+    speed : float [m/s]
+        Along ``P(t)`` in the C-space metric.
+    timeout_s : float [s]
+        Longest time in one state.
+    unexpected_hold_s : float [s]
+        How long an off-path state must persist to end the run.
+    rate : float [Hz]
+    """
+
+    def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
+                 timeout_s: float = 20.0, unexpected_hold_s: float = 0.1, rate: float = 120.0):
+        super().__init__()
+        timed = {key: TimedCommand.of(c, characteristic_length) for key, c in commands.commands.items()}
+        self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
+        self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
+        self._state_port = self.DeclareVectorInputPort(name="contact_state", size=1)
+        self._path_port = self.DeclareAbstractInputPort("desired_path", AbstractValue.Make(()))
+        self._progress = self.DeclareAbstractState(AbstractValue.Make(Progress()))
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._initialise)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._update)
+        self.DeclareVectorOutputPort(name="setpoint", size=6, calc=self._calc_setpoint)
+        self.DeclareVectorOutputPort(name="surface_state", size=1, calc=self._calc_surface)
+
+    # ----- what the runner reads --------------------------------------------------------
+    def progress(self, context) -> Progress:
+        return context.get_abstract_state(self._progress).get_value()
+
+    def outcome(self, context) -> str | None:
+        return self.progress(context).outcome
+
+    def command_key(self, context) -> tuple | None:
+        """``(state, incoming, outgoing)`` of the command being played out."""
+        return self.command_key_of(self._path_port.Eval(context), self.progress(context).index)
+
+    # ----- events -----------------------------------------------------------------------
+    def _initialise(self, context, state):
+        path = self._path_port.Eval(context)
+        state.get_mutable_abstract_state(self._progress).set_value(
+            Progress(0, context.get_time(), None, (int(path[0]),) if path else ()))
+
+    def _update(self, context, state):
+        t = context.get_time()
+        path = self._path_port.Eval(context)
+        p = self.progress(context)
+        if p.outcome is not None:
+            return EventStatus.ReachedTermination(self, p.outcome)
+        now = int(round(self._state_port.Eval(context)[0]))
+        visited = p.visited if p.visited and p.visited[-1] == now else p.visited + (now,)
+        current, following = path[p.index], path[p.index + 1] if p.index + 1 < len(path) else None
+        outcome = None
+        if now == current:
+            p = replace(p, off_path_since=None, visited=visited)
+        elif now == following:
+            p = replace(p, index=p.index + 1, since=t, off_path_since=None, visited=visited)
+            if p.index == len(path) - 1:
+                outcome = "goal"
+        else:
+            since = p.off_path_since if p.off_path_since is not None else t
+            p = replace(p, off_path_since=since, visited=visited)
+            if t - since >= self._hold - 1e-12:
+                outcome = f"unexpected state {now} in state {current} (expected {following})"
+        if outcome is None and t - p.since > self._timeout:
+            outcome = f"time-out: {self._timeout:.0f} s in state {path[p.index]}"
+        if outcome is None:
+            key = self.command_key_of(path, p.index)
+            if key is not None and key not in context.get_abstract_parameter(self._commands).get_value():
+                outcome = f"no command in state {key[0]} from {key[1]} to {key[2]}"
+        p = replace(p, outcome=outcome)
+        state.get_mutable_abstract_state(self._progress).set_value(p)
+        return EventStatus.ReachedTermination(self, outcome) if outcome else EventStatus.Succeeded()
+
+    @staticmethod
+    def command_key_of(path, w: int) -> tuple | None:
+        if w + 1 >= len(path):
+            return None
+        return (path[w], path[w - 1] if w > 0 else None, path[w + 1])
+
+    # ----- outputs ----------------------------------------------------------------------
+    def _timed(self, context) -> TimedCommand | None:
+        path = self._path_port.Eval(context)
+        p = self.progress(context)
+        key = self.command_key_of(path, p.index)
+        if key is None:  # at the goal: hold the last command's end
+            key = self.command_key_of(path, p.index - 1)
+        return context.get_abstract_parameter(self._commands).get_value().get(key)
+
+    def _calc_setpoint(self, context, output: BasicVector):
+        timed = self._timed(context)
+        if timed is None:
+            output.SetFromVector(np.full(6, np.nan))
+            return
+        p = self.progress(context)
+        output.SetFromVector(timed.at(self._speed * (context.get_time() - p.since)))
+
+    def _calc_surface(self, context, output: BasicVector):
+        path = self._path_port.Eval(context)
+        output.SetFromVector([float(path[min(self.progress(context).index, len(path) - 1)])])

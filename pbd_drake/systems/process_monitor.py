@@ -1,0 +1,158 @@
+"""``ProcessMonitor``: the HDS's process monitor (thesis Fig. 2.3, §5.4.2) as a Drake LeafSystem.
+
+Every ``1/rate`` s it reads one pose and wrench sample, updates its classifier and holds the
+contact state it reports. On each change it also reports the thesis triple
+``[γ, gl, ct]``: the new state, ``+1`` for a constraint gained or ``-1`` for one lost, and the
+constraint's type (for a jump of several constraints, the net size change and the first
+changed constraint's type).
+
+Two classifiers:
+
+- :class:`LearnedClassifier` (the default): the process monitor of the skill file
+  (:class:`..learning.process_monitor.ProcessMonitorModel`) on the learned C-space;
+- :class:`OracleClassifier`: the true geometry's contact oracle with the rig's debounce, for
+  diagnosis (wire the true pose to its ``pose`` port).
+
+Input ports: ``pose`` (4: ``[y, z, θ, δ]`` [m, m, rad, m]), ``wrench`` (3: ``[Fy, Fz, T]``
+[N, N, N m]). Output ports: ``contact_state`` (1: state id), ``triple`` (abstract
+:class:`PMTriple`, the last change; ``None`` before the first).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from ..learning.cspace import CSpaceModel
+from ..learning.identification import label_type
+from ..learning.process_monitor import ProcessMonitorModel
+
+
+@dataclass(frozen=True)
+class PMTriple:
+    """One reported change: time [s], new state, ``gl`` (+1/-1), constraint type."""
+
+    time: float
+    state: int
+    gl: int
+    ct: str
+
+
+class LearnedClassifier:
+    """The learned process monitor, one sample at a time (causal average, then the filter).
+
+    Stateless: the run's memory (the averaging window and the belief) is a memo that
+    :meth:`start` creates and :meth:`push` returns anew, kept in the system's state.
+    """
+
+    def __init__(self, cspace: CSpaceModel, monitor: ProcessMonitorModel):
+        self.cspace, self.monitor = cspace, monitor
+
+    def start(self, state: int):
+        return ((), (), self.monitor.initial_belief(state))
+
+    def push(self, memo, x, w):
+        """``(new memo, reported state)`` after one sample."""
+        X, W, belief = memo
+        n = self.monitor.window
+        X = (X + (np.asarray(x, dtype=float),))[-n:]
+        W = (W + (np.asarray(w, dtype=float),))[-n:]
+        belief = self.monitor.step(self.cspace, belief, np.mean(X, axis=0), np.mean(W, axis=0))
+        return (X, W, belief), int(self.monitor.states[int(np.argmax(belief))])
+
+    def constraints(self, state: int) -> dict[str, str]:
+        """Label → type of each constraint of ``state``."""
+        return {lab: label_type(lab) for lab in self.cspace.states.get(state, [])}
+
+
+class OracleClassifier:
+    """The contact oracle of the true geometry with the rig's debounce (stateless, like the above)."""
+
+    def __init__(self, oracle, debounce: int = 3):
+        self.oracle, self.debounce = oracle, debounce
+
+    def start(self, state: int):
+        from ..task.oracle import Debouncer
+
+        return Debouncer(self.oracle.contacts_of_state(state), self.debounce)
+
+    def push(self, memo, x, w):
+        memo = copy.deepcopy(memo)
+        reported, _ = memo.push(self.oracle.active_contacts(np.asarray(x, dtype=float)))
+        return memo, int(self.oracle.state_id(reported))
+
+    def constraints(self, state: int) -> dict[str, str]:
+        return {c: self.oracle.type_of(c) for c in self.oracle.contacts_of_state(state)}
+
+
+def change_triple(time: float, before: dict[str, str], after: dict[str, str], state: int) -> PMTriple:
+    """The triple of a change between two constraint sets (label → type)."""
+    gained, lost = sorted(set(after) - set(before)), sorted(set(before) - set(after))
+    gl = 1 if len(after) > len(before) or (len(after) == len(before) and gained and not lost) else -1
+    changed = (gained if gl > 0 else lost) or gained or lost
+    return PMTriple(time, state, gl, after[changed[0]] if changed and changed[0] in after
+                    else (before[changed[0]] if changed else ""))
+
+
+class ProcessMonitor(LeafSystem):
+    """See the module docstring.
+
+    Parameters
+    ----------
+    classifier : LearnedClassifier or OracleClassifier
+    start_state : int
+        Where every run starts (the free state).
+    rate : float [Hz]
+        Sample rate (the pose sensor's, 120 Hz).
+    """
+
+    def __init__(self, classifier, start_state: int, rate: float = 120.0):
+        super().__init__()
+        self._classifier_param = self.DeclareAbstractParameter(AbstractValue.Make(classifier))
+        self._start = int(start_state)
+        self._pose_port = self.DeclareVectorInputPort(name="pose", size=4)
+        self._wrench_port = self.DeclareVectorInputPort(name="wrench", size=3)
+        self._state_index = self.DeclareAbstractState(AbstractValue.Make(self._start))
+        self._memo_index = self.DeclareAbstractState(AbstractValue.Make(classifier.start(self._start)))
+        self._triple_index = self.DeclareAbstractState(AbstractValue.Make((None,)))
+        self.DeclareInitializationUnrestrictedUpdateEvent(self._initialise)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._sample)
+        self.DeclareVectorOutputPort(name="contact_state", size=1, calc=self._calc_state)
+        self.DeclareAbstractOutputPort("triple", lambda: AbstractValue.Make((None,)), self._calc_triple)
+
+    @classmethod
+    def learned(cls, cspace: CSpaceModel, monitor: ProcessMonitorModel, rate: float = 120.0) -> "ProcessMonitor":
+        return cls(LearnedClassifier(cspace, monitor), cspace.free_state, rate)
+
+    @classmethod
+    def oracle(cls, oracle, start_state: int, debounce: int = 3, rate: float = 120.0) -> "ProcessMonitor":
+        return cls(OracleClassifier(oracle, debounce), start_state, rate)
+
+    def _classifier(self, context):
+        return context.get_abstract_parameter(self._classifier_param).get_value()
+
+    def _initialise(self, context, state):
+        state.get_mutable_abstract_state(self._memo_index).set_value(self._classifier(context).start(self._start))
+        state.get_mutable_abstract_state(self._state_index).set_value(self._start)
+        state.get_mutable_abstract_state(self._triple_index).set_value((None,))
+
+    def _sample(self, context, state):
+        classifier = self._classifier(context)
+        before = context.get_abstract_state(self._state_index).get_value()
+        memo, now = classifier.push(context.get_abstract_state(self._memo_index).get_value(),
+                                    self._pose_port.Eval(context), self._wrench_port.Eval(context))
+        state.get_mutable_abstract_state(self._memo_index).set_value(memo)
+        if now != before:
+            triple = change_triple(context.get_time(), classifier.constraints(before), classifier.constraints(now), now)
+            state.get_mutable_abstract_state(self._triple_index).set_value((triple,))
+        state.get_mutable_abstract_state(self._state_index).set_value(now)
+
+    def _calc_state(self, context, output: BasicVector):
+        output.SetFromVector([float(context.get_abstract_state(self._state_index).get_value())])
+
+    def _calc_triple(self, context, output):
+        output.set_value(context.get_abstract_state(self._triple_index).get_value())

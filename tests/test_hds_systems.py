@@ -1,0 +1,168 @@
+"""The HDS's discrete elements as LeafSystems, each alone: fixed inputs, evaluated outputs, fired events."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from pbd_drake.demonstration.recording import load_recordings
+from pbd_drake.learning import process_monitor as pm
+from pbd_drake.learning.command_set import CommandSet, synthesise
+from pbd_drake.learning.partial_cspace import learn_cspace
+from pbd_drake.learning.paths import demonstration_spans
+from pbd_drake.learning.pipeline import automaton_from
+from pbd_drake.learning.strategy import PRESETS, select_path
+from pbd_drake.systems.discrete_event_controller import DiscreteEventController, TimedCommand
+from pbd_drake.systems.event_path_planner import EventPathPlanner
+from pbd_drake.systems.process_monitor import ProcessMonitor, change_triple
+
+RATE = 120.0
+
+
+@pytest.fixture(scope="module")
+def learned():
+    recordings = load_recordings()
+    cspace = learn_cspace(recordings)
+    spans = demonstration_spans(recordings, cspace.thesis.numbered.states)
+    monitor = pm.train(cspace.model, recordings[:5])
+    return recordings, cspace, spans, monitor
+
+
+def run_monitor(system, poses, wrenches):
+    """Feed one sample per period; the reported state and triple after each."""
+    simulator = Simulator(system)
+    context = simulator.get_mutable_context()
+    pose_in, wrench_in = system.GetInputPort("pose"), system.GetInputPort("wrench")
+    pose_in.FixValue(context, poses[0])
+    wrench_in.FixValue(context, wrenches[0])
+    simulator.Initialize()
+    states, triples = [], []
+    for i, (x, w) in enumerate(zip(poses, wrenches)):
+        pose_in.FixValue(context, x)
+        wrench_in.FixValue(context, w)
+        simulator.AdvanceTo(i / RATE + 1e-9)    # fires the update at i / RATE
+        states.append(int(system.GetOutputPort("contact_state").Eval(context)[0]))
+        triples.append(system.GetOutputPort("triple").Eval(context)[0])
+    return states, triples
+
+
+def test_learned_monitor_matches_the_batch_filter(learned):
+    recordings, cspace, _, monitor = learned
+    r = recordings[5]                       # held out of the monitor's training
+    n = 700
+    system = ProcessMonitor.learned(cspace.model, monitor, rate=RATE)
+    states, triples = run_monitor(system, r.pose[:n], r.wrench[:n])
+    assert states == monitor.track(cspace.model, r.pose[:n], r.wrench[:n]).tolist()
+    changes = [i for i in range(1, n) if states[i] != states[i - 1]]
+    assert changes, "no change in the first samples"
+    for i in changes:                       # a triple on every change, for the new state
+        t = triples[i]
+        assert t.state == states[i] and t.time == pytest.approx(i / RATE, abs=1e-6)
+        size = {s: len(cspace.model.states[s]) for s in (states[i - 1], states[i])}
+        assert t.gl == (1 if size[states[i]] > size[states[i - 1]] else -1) or size[states[i]] == size[states[i - 1]]
+    assert triples[0] is None or changes[0] == 0
+
+
+def test_oracle_monitor_reproduces_the_recorded_labels(learned, task):
+    recordings = learned[0]
+    r = recordings[1]
+    n = 900
+    system = ProcessMonitor.oracle(task.oracle, start_state=r.metadata.free_state, debounce=r.metadata.pm_debounce,
+                                   rate=RATE)
+    states, _ = run_monitor(system, r.true_pose[:n], r.wrench[:n])
+    recorded = r.sample_states()[:n]
+    dedup = lambda seq: [s for i, s in enumerate(seq) if i == 0 or s != seq[i - 1]]  # noqa: E731
+    assert dedup(states) == dedup(recorded.tolist())
+    assert np.mean(np.array(states) == recorded) > 0.98
+
+
+def test_change_triple():
+    before, after = {"hve-1": "hve"}, {"hve-1": "hve", "bve-3": "bve"}
+    t = change_triple(1.5, before, after, 42)
+    assert (t.time, t.state, t.gl, t.ct) == (1.5, 42, 1, "bve")
+    t = change_triple(2.0, after, before, 7)
+    assert (t.gl, t.ct) == (-1, "bve")
+
+
+def test_event_path_planner(learned):
+    _, cspace, spans, _ = learned
+    A = automaton_from(cspace, spans)
+    system = EventPathPlanner(A, PRESETS["time"])
+    context = system.CreateDefaultContext()
+    path = system.GetOutputPort("desired_path").Eval(context)
+    assert list(path) == select_path(A, PRESETS["time"]).states and path[0] == 2 and path[-1] == 1
+    system.set_weights(context, PRESETS["demonstrations"])
+    assert list(system.GetOutputPort("desired_path").Eval(context)) == select_path(A, PRESETS["demonstrations"]).states
+
+
+@pytest.fixture(scope="module")
+def two_commands(learned):
+    """Real learned commands for 916 (from 5, to 36634) and 36634 (from 916, to the goal)."""
+    _, cspace, spans, _ = learned
+    cs = synthesise(cspace.model, spans, only={(916, 5, 36634), (36634, 916, 1)})
+    a, b = cs.commands[(916, 5, 36634)], cs.commands[(36634, 916, 1)]
+    # as if the path started in 916: (916, None, 36634)
+    rekeyed = CommandSet({(916, None, 36634): a, (36634, 916, 1): b}, {}, cs.position_parameters,
+                         cs.force_parameters, cs.seed)
+    return cspace.model, rekeyed, a, b
+
+
+def make_dec(two_commands, **kw):
+    model, commands, a, b = two_commands
+    dec = DiscreteEventController(commands, model.characteristic_length, rate=RATE, **kw)
+    simulator = Simulator(dec)
+    context = simulator.get_mutable_context()
+    dec.GetInputPort("desired_path").FixValue(context, (916, 36634, 1))
+    dec.GetInputPort("contact_state").FixValue(context, [916.0])
+    simulator.Initialize()
+    return dec, simulator, context
+
+
+def test_dec_plays_out_the_command_and_switches_on_events(two_commands):
+    model, _, a, b = two_commands
+    speed = 0.002
+    dec, simulator, context = make_dec(two_commands, speed=speed)
+    setpoint = dec.GetOutputPort("setpoint")
+    timed_a, timed_b = TimedCommand.of(a, model.characteristic_length), TimedCommand.of(b, model.characteristic_length)
+    assert np.allclose(setpoint.Eval(context), np.concatenate([a.position.X[0, :3], a.force.F[0]]))
+    simulator.AdvanceTo(0.5)
+    assert np.allclose(setpoint.Eval(context), timed_a.at(speed * 0.5))
+    assert dec.GetOutputPort("surface_state").Eval(context)[0] == 916
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])   # the event (916, 36634)
+    simulator.AdvanceTo(0.6)
+    p = dec.progress(context)
+    assert p.index == 1 and dec.command_key(context) == (36634, 916, 1)
+    assert dec.GetOutputPort("surface_state").Eval(context)[0] == 36634
+    assert np.allclose(setpoint.Eval(context), timed_b.at(speed * (0.6 - p.since)))
+    dec.GetInputPort("contact_state").FixValue(context, [1.0])       # the goal
+    status = simulator.AdvanceTo(1.0)
+    assert status.reason() == status.ReturnReason.kReachedTerminationCondition
+    assert dec.outcome(context) == "goal" and dec.progress(context).visited == (916, 36634, 1)
+
+
+def test_dec_ends_on_an_unexpected_state_only_if_it_persists(two_commands):
+    dec, simulator, context = make_dec(two_commands, unexpected_hold_s=0.1)
+    dec.GetInputPort("contact_state").FixValue(context, [999.0])
+    simulator.AdvanceTo(0.05)                                    # a flicker: not yet
+    dec.GetInputPort("contact_state").FixValue(context, [916.0])
+    simulator.AdvanceTo(0.2)
+    assert dec.outcome(context) is None
+    dec.GetInputPort("contact_state").FixValue(context, [999.0])
+    status = simulator.AdvanceTo(1.0)
+    assert status.reason() == status.ReturnReason.kReachedTerminationCondition
+    assert dec.outcome(context).startswith("unexpected state 999 in state 916")
+    assert status.FormatMessage().find("unexpected state 999") >= 0
+
+
+def test_dec_times_out(two_commands):
+    dec, simulator, context = make_dec(two_commands, timeout_s=0.5)
+    status = simulator.AdvanceTo(2.0)
+    assert status.reason() == status.ReturnReason.kReachedTerminationCondition
+    assert dec.outcome(context).startswith("time-out") and context.get_time() < 0.6
+
+
+def test_dec_ends_when_a_state_has_no_command(two_commands):
+    dec, simulator, context = make_dec(two_commands)
+    dec.GetInputPort("desired_path").FixValue(context, (916, 5, 1))  # (916, None, 5) was never learned
+    status = simulator.AdvanceTo(1.0)
+    assert status.reason() == status.ReturnReason.kReachedTerminationCondition
+    assert dec.outcome(context) == "no command in state 916 from None to 5"
