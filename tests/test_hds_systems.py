@@ -113,6 +113,7 @@ def make_dec(two_commands, **kw):
     context = simulator.get_mutable_context()
     dec.GetInputPort("desired_path").FixValue(context, (916, 36634, 1))
     dec.GetInputPort("contact_state").FixValue(context, [916.0])
+    dec.GetInputPort("measured_pose").FixValue(context, a.position.X[0])
     simulator.Initialize()
     return dec, simulator, context
 
@@ -127,16 +128,22 @@ def test_dec_plays_out_the_command_and_switches_on_events(two_commands):
     simulator.AdvanceTo(0.5)
     assert np.allclose(setpoint.Eval(context), timed_a.at(speed * 0.5))
     assert dec.GetOutputPort("surface_state").Eval(context)[0] == 916
-    dec.GetInputPort("contact_state").FixValue(context, [36634.0])   # the event (916, 36634)
+    k = len(b.position.X) // 2
+    dec.GetInputPort("measured_pose").FixValue(context, b.position.X[k] + [1e-5, 0, 0, 0])
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])   # the event (916, 36634), met mid-way
     simulator.AdvanceTo(0.6)
     p = dec.progress(context)
     assert p.index == 1 and dec.command_key(context) == (36634, 916, 1)
     assert dec.GetOutputPort("surface_state").Eval(context)[0] == 36634
-    assert np.allclose(setpoint.Eval(context), timed_b.at(speed * (0.6 - p.since)))
+    assert p.joined == pytest.approx(timed_b.s[k])                   # joined at the nearest point
+    assert np.allclose(setpoint.Eval(context), timed_b.at(timed_b.s[k] + speed * (0.6 - p.since)))
+    dec.GetInputPort("contact_state").FixValue(context, [916.0])     # a brush back: not the end
+    simulator.AdvanceTo(0.9)
+    assert dec.outcome(context) is None and dec.progress(context).index == 1
     dec.GetInputPort("contact_state").FixValue(context, [1.0])       # the goal
     status = simulator.AdvanceTo(1.0)
     assert status.reason() == status.ReturnReason.kReachedTerminationCondition
-    assert dec.outcome(context) == "goal" and dec.progress(context).visited == (916, 36634, 1)
+    assert dec.outcome(context) == "goal" and dec.progress(context).visited == (916, 36634, 916, 1)
 
 
 def test_dec_ends_on_an_unexpected_state_only_if_it_persists(two_commands):

@@ -12,7 +12,8 @@ demonstrations never visited:
      residuals of Chapter 3, ``σ_k`` the fit's RMSE): the state's contacts should be closed;
    - ``unexplained``: ``−Σ_{k∉Ω_s} exp(−z_k² / 2)``: other learned contacts should be open;
    - ``force_residual``: ``−|w̃ − Ñ_sᵀ λ|² / (|w̃|² + 9σ_w²)``, the fraction of the
-     measured wrench (dual coordinates ``w̃ = [Fy, Fz, T/ρ]``) that the state's contact
+     supports' reaction (the recorded wrench is the push into the supports; its negation in
+     dual coordinates ``w̃ = −[Fy, Fz, T/ρ]``) that the state's contact
      normals ``Ñ_s`` (unit rows along ``[∂y φ, ∂z φ, ∂θ φ / ρ]``) cannot explain, ``λ`` [N]
      by least squares;
    - ``pulling``: ``−Σ min(λ_k, 0)² / (|w̃|² + 9σ_w²)``: contacts push, never pull;
@@ -178,7 +179,7 @@ def features(model: CSpaceModel, states, wrench_noise, X, W) -> np.ndarray:
     Z = np.column_stack([phi(model.constraints[lab].params, X) for lab in labels]) / sigma  # (N, K)
     G = np.stack([phi_gradient(model.constraints[lab].params, X)[:, :3] for lab in labels], axis=1)  # (N, K, 3)
     G[:, :, 2] /= rho
-    Wd = W * np.array([1.0, 1.0, 1.0 / rho])
+    Wd = -W * np.array([1.0, 1.0, 1.0 / rho])   # the supports' reaction: the recordings hold the push
     sw = float(np.mean(np.asarray(wrench_noise, dtype=float)[:2]))
     scale2 = (Wd ** 2).sum(axis=1) + (3.0 * sw) ** 2           # |w̃|² + (3σ_w)², per sample
     load0 = 0.1 * np.sqrt(scale2)                              # a contact carries ≳ 10 % of the load

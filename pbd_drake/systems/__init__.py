@@ -6,3 +6,20 @@
 
 Each takes what it learned from the skill file as parameters and is unit-testable alone.
 """
+
+import functools
+import time
+
+
+def timed(method):
+    """Add the wall time spent in a callback to ``self.compute_s`` (instrumentation, not state)."""
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        start = time.perf_counter()
+        try:
+            return method(self, *args, **kwargs)
+        finally:
+            self.compute_s = getattr(self, "compute_s", 0.0) + time.perf_counter() - start
+
+    return wrapper

@@ -3,14 +3,19 @@
 On each state change reported by the process monitor it picks the learned command
 ``u(t) = [P(t), F(t)]`` for ``(γ_w, τ_w, τ_w+1)``: the state it is in, the state it came from
 and the next state on the desired event path; then it plays that command out, moving along
-``P(t)`` at a constant speed in the C-space metric and giving ``F(t)`` at the same point.
+``P(t)`` at a constant speed in the C-space metric and giving ``F(t)`` at the same point. A
+command is joined where it passes closest to the measured pose at the event (the process
+seldom changes state exactly at the demonstrated boundary point the command starts from),
+so the setpoint does not jump.
 
 It ends the run (``EventStatus.ReachedTermination``) when the goal is reached, when the
-process stays in a state that is neither the current nor the next one on the path for longer
-than ``unexpected_hold_s``, when a state has no command, or on a time-out. The reason is kept
-in its state (:meth:`outcome`).
+process stays for longer than ``unexpected_hold_s`` in a state that is not the current one,
+the next one, or the one it just came from (a brush back across the boundary is not an
+error), when a state has no command, or on a time-out. The reason is kept in its state
+(:meth:`outcome`).
 
-Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids).
+Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids),
+``measured_pose`` (4).
 Output ports: ``setpoint`` (6: ``[y, z, θ]`` [m, m, rad] and ``[Fy, Fz, T]`` [N, N, N m]),
 ``surface_state`` (1: the state whose C-surface the setpoint lies on, i.e. whose constraint
 normals the force acts along).
@@ -22,6 +27,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from . import timed
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from ..learning.command_set import CommandSet
@@ -38,6 +44,8 @@ class Progress:
         ``w``: position of the current state in the desired path.
     since : float [s]
         When the current command started.
+    joined : float [m]
+        Arc length along the command where it was joined.
     off_path_since : float or None [s]
         When the process left the path (a state neither current nor next), if it has.
     visited : tuple of int
@@ -48,6 +56,7 @@ class Progress:
 
     index: int = 0
     since: float = 0.0
+    joined: float = 0.0
     off_path_since: float | None = None
     visited: tuple = ()
     outcome: str | None = None
@@ -66,6 +75,11 @@ class TimedCommand:
         X = command.position.X
         steps = np.linalg.norm(np.diff(X, axis=0) * metric_weights(characteristic_length), axis=1)
         return cls(X[:, :3].copy(), command.force.F.copy(), np.concatenate([[0.0], np.cumsum(steps)]))
+
+    def nearest(self, p, characteristic_length: float) -> float:
+        """Arc length [m] of the command's point nearest to ``p = [y, z, θ]``."""
+        w = np.array([1.0, 1.0, characteristic_length])
+        return float(self.s[int(np.argmin(np.linalg.norm((self.P - np.asarray(p)[:3]) * w, axis=1)))])
 
     def at(self, s: float) -> np.ndarray:
         """``[p, f]`` (6,) at arc length ``s`` (held at the ends)."""
@@ -99,8 +113,10 @@ class DiscreteEventController(LeafSystem):
         timed = {key: TimedCommand.of(c, characteristic_length) for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
+        self._rho = float(characteristic_length)
         self._state_port = self.DeclareVectorInputPort(name="contact_state", size=1)
         self._path_port = self.DeclareAbstractInputPort("desired_path", AbstractValue.Make(()))
+        self._pose_port = self.DeclareVectorInputPort(name="measured_pose", size=4)
         self._progress = self.DeclareAbstractState(AbstractValue.Make(Progress()))
         self.DeclareInitializationUnrestrictedUpdateEvent(self._initialise)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._update)
@@ -122,8 +138,9 @@ class DiscreteEventController(LeafSystem):
     def _initialise(self, context, state):
         path = self._path_port.Eval(context)
         state.get_mutable_abstract_state(self._progress).set_value(
-            Progress(0, context.get_time(), None, (int(path[0]),) if path else ()))
+            Progress(index=0, since=context.get_time(), visited=(int(path[0]),) if path else ()))
 
+    @timed
     def _update(self, context, state):
         t = context.get_time()
         path = self._path_port.Eval(context)
@@ -133,13 +150,19 @@ class DiscreteEventController(LeafSystem):
         now = int(round(self._state_port.Eval(context)[0]))
         visited = p.visited if p.visited and p.visited[-1] == now else p.visited + (now,)
         current, following = path[p.index], path[p.index + 1] if p.index + 1 < len(path) else None
+        previous = path[p.index - 1] if p.index > 0 else None
         outcome = None
-        if now == current:
+        if now in (current, previous):
             p = replace(p, off_path_since=None, visited=visited)
         elif now == following:
-            p = replace(p, index=p.index + 1, since=t, off_path_since=None, visited=visited)
+            p = replace(p, index=p.index + 1, since=t, joined=0.0, off_path_since=None, visited=visited)
             if p.index == len(path) - 1:
                 outcome = "goal"
+            else:
+                timed = context.get_abstract_parameter(self._commands).get_value().get(
+                    self.command_key_of(path, p.index))
+                if timed is not None:
+                    p = replace(p, joined=timed.nearest(self._pose_port.Eval(context), self._rho))
         else:
             since = p.off_path_since if p.off_path_since is not None else t
             p = replace(p, off_path_since=since, visited=visited)
@@ -170,14 +193,16 @@ class DiscreteEventController(LeafSystem):
             key = self.command_key_of(path, p.index - 1)
         return context.get_abstract_parameter(self._commands).get_value().get(key)
 
+    @timed
     def _calc_setpoint(self, context, output: BasicVector):
         timed = self._timed(context)
         if timed is None:
             output.SetFromVector(np.full(6, np.nan))
             return
         p = self.progress(context)
-        output.SetFromVector(timed.at(self._speed * (context.get_time() - p.since)))
+        output.SetFromVector(timed.at(p.joined + self._speed * (context.get_time() - p.since)))
 
+    @timed
     def _calc_surface(self, context, output: BasicVector):
         path = self._path_port.Eval(context)
         output.SetFromVector([float(path[min(self.progress(context).index, len(path) - 1)])])

@@ -11,6 +11,7 @@ Output port: ``desired_path`` (abstract ``tuple`` of state ids, start to goal).
 from __future__ import annotations
 
 from pydrake.common.value import AbstractValue
+from . import timed
 from pydrake.systems.framework import LeafSystem
 
 from ..learning.strategy import Automaton, Weights, select_path
@@ -24,12 +25,14 @@ class EventPathPlanner(LeafSystem):
         self._automaton = self.DeclareAbstractParameter(AbstractValue.Make(automaton))
         self._weights = self.DeclareAbstractParameter(AbstractValue.Make(weights))
         select_path(automaton, weights)  # fail here, at construction, if there is no path
-        self.DeclareAbstractOutputPort("desired_path", lambda: AbstractValue.Make(()), self._calc)
+        self.DeclareAbstractOutputPort("desired_path", lambda: AbstractValue.Make(()), self._calc,
+                                       prerequisites_of_calc={self.all_parameters_ticket()})  # cached until they change
 
     def set_weights(self, context, weights: Weights) -> None:
         """Use other weights in ``context``."""
         context.get_mutable_abstract_parameter(self._weights).set_value(weights)
 
+    @timed
     def _calc(self, context, output):
         automaton = context.get_abstract_parameter(self._automaton).get_value()
         weights = context.get_abstract_parameter(self._weights).get_value()

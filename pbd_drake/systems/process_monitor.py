@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from . import timed
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from ..learning.cspace import CSpaceModel
@@ -140,6 +141,7 @@ class ProcessMonitor(LeafSystem):
         state.get_mutable_abstract_state(self._state_index).set_value(self._start)
         state.get_mutable_abstract_state(self._triple_index).set_value((None,))
 
+    @timed
     def _sample(self, context, state):
         classifier = self._classifier(context)
         before = context.get_abstract_state(self._state_index).get_value()
@@ -151,8 +153,10 @@ class ProcessMonitor(LeafSystem):
             state.get_mutable_abstract_state(self._triple_index).set_value((triple,))
         state.get_mutable_abstract_state(self._state_index).set_value(now)
 
+    @timed
     def _calc_state(self, context, output: BasicVector):
         output.SetFromVector([float(context.get_abstract_state(self._state_index).get_value())])
 
+    @timed
     def _calc_triple(self, context, output):
         output.set_value(context.get_abstract_state(self._triple_index).get_value())

@@ -1,0 +1,185 @@
+"""``MakeExecutionDiagram``: the execution cell of thesis Fig. 2.3 as one Drake diagram.
+
+::
+
+    EventPathPlanner ─► DiscreteEventController ─► HybridForcePositionController ─► plant
+           (σ)               ▲  (setpoint, surface)        ▲ (arm state, pose, wrench)   │
+                             └──── ProcessMonitor ◄────────┴──── sensors ◄──────────────┘
+
+The plant holds the supports, the spindle on the base-board (planar joint, sprung head),
+and the arm (``models/scorbot``) holding the spindle's block through a compliant grasp
+(:mod:`.arm`). The sensors are the rig's: the pose sensor and the two support force/torque
+sensors with their noise, combined into the spindle wrench. The spindle slides on the
+base-board with the rig's friction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..demonstration.hand import BaseBoardFriction
+from ..demonstration.rig import GRAVITY, RigConfig
+from ..demonstration.sensors import PoseSensor, SpindleWrench, SupportForceSensor
+from ..systems.discrete_event_controller import DiscreteEventController
+from ..systems.event_path_planner import EventPathPlanner
+from ..systems.hybrid_controller import HybridForcePositionController, HybridGains
+from ..systems.process_monitor import ProcessMonitor
+from .arm import ArmConfig, ArmModels, AddArm
+
+
+@dataclass(frozen=True)
+class ExecutionConfig:
+    """The execution cell.
+
+    Attributes
+    ----------
+    preset : str
+        Which of the skill's presets gives the event path.
+    monitor : str
+        ``"learned"`` (the skill's process monitor) or ``"oracle"`` (true geometry, true pose).
+    speed : float [m/s]
+        Along each ``P(t)``, in the C-space metric.
+    timeout_s : float [s]
+        Longest time in one state.
+    max_duration_s : float [s]
+        Longest run.
+    rig : RigConfig
+        Plant step, sensor rate and noise, base-board friction (as on the demonstration rig).
+    arm : ArmConfig
+    gains : HybridGains
+    """
+
+    preset: str = "even"
+    monitor: str = "learned"
+    speed: float = 0.01
+    timeout_s: float = 15.0
+    max_duration_s: float = 120.0
+    rig: RigConfig = field(default_factory=RigConfig)
+    arm: ArmConfig = field(default_factory=ArmConfig)
+    gains: HybridGains = field(default_factory=HybridGains)
+
+
+@dataclass
+class ExecutionDiagram:
+    """What :func:`MakeExecutionDiagram` returns: the diagram and handles into it."""
+
+    diagram: object
+    plant: object
+    models: object       # SpindleTaskModels
+    arm: ArmModels
+    systems: dict        # name → the HDS LeafSystem
+    visualizer: object | None = None
+
+
+def _arm_only_plant(config: ArmConfig):
+    """A plant of the arm alone (base welded as in the cell) for the controller's kinematics."""
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from .arm import ARM_SDF
+
+    plant = MultibodyPlant(0.0)
+    (instance,) = Parser(plant).AddModels(str(ARM_SDF))
+    y, z = config.base_position
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", instance), RigidTransform([y, z, 0.0]))
+    plant.Finalize()
+    return plant
+
+
+def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(), meshcat=None) -> ExecutionDiagram:
+    """Build the execution cell for ``skill`` (a :class:`..learning.skill.Skill`) on ``task``."""
+    from pydrake.multibody.plant import AddMultibodyPlant
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import Demultiplexer, MatrixGain, RandomSource
+    from pydrake.common import RandomDistribution
+
+    from ..task.drake_models import AddSpindleTask, plant_config
+
+    rig = config.rig
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(plant_config(rig.time_step), builder)
+    plant.set_name("plant")
+    models = AddSpindleTask(plant, task)
+    arm = AddArm(plant, models.body, models.spindle_height, config.arm)
+    plant.Finalize()
+
+    def add(system, name):
+        system.set_name(name)
+        return builder.AddSystem(system)
+
+    g = task.geometry
+    mass = g.drake.body_mass + g.drake.head_mass
+    period = 1.0 / rig.sample_rate
+    spindle_state = plant.get_state_output_port(models.spindle)
+
+    # the base-board's friction on the spindle's planar joint and head
+    friction = add(BaseBoardFriction(rig.board_friction, mass * GRAVITY, rig.block_radius), "base_board_friction")
+    select = np.zeros((plant.num_velocities(), 4))
+    for i in range(3):
+        select[models.planar_joint.velocity_start() + i, i] = 1.0
+    select[models.head_joint.velocity_start(), 3] = 1.0
+    to_plant = add(MatrixGain(select), "friction_to_plant")
+    builder.Connect(spindle_state, friction.GetInputPort("spindle_state"))
+    builder.Connect(friction.GetOutputPort("generalized_force"), to_plant.get_input_port())
+    builder.Connect(to_plant.get_output_port(), plant.get_applied_generalized_force_input_port())
+
+    # sensors, as on the demonstration rig
+    pose_noise = add(RandomSource(RandomDistribution.kGaussian, 4, period), "polhemus_noise")
+    pose = add(PoseSensor(rig.pose_sigma), "pose_sensor")
+    builder.Connect(spindle_state, pose.GetInputPort("spindle_state"))
+    builder.Connect(pose_noise.get_output_port(0), pose.GetInputPort("noise"))
+    from ..demonstration.rig import _weld_joint_index
+
+    wrench = add(SpindleWrench(), "spindle_wrench")
+    for side, body in (("left", models.left_support), ("right", models.right_support)):
+        noise = add(RandomSource(RandomDistribution.kGaussian, 3, period), f"{side}_jr3_noise")
+        jr3 = add(SupportForceSensor(_weld_joint_index(plant, body), rig.wrench_sigma), f"{side}_jr3")
+        builder.Connect(plant.get_reaction_forces_output_port(), jr3.GetInputPort("reaction_forces"))
+        builder.Connect(noise.get_output_port(0), jr3.GetInputPort("noise"))
+        builder.Connect(jr3.GetOutputPort("wrench"), wrench.GetInputPort(f"{side}_wrench"))
+    builder.Connect(pose.GetOutputPort("measured_pose"), wrench.GetInputPort("measured_pose"))
+
+    # the four HDS systems
+    if config.monitor == "learned":
+        pm = add(ProcessMonitor.learned(skill.cspace, skill.process_monitor, rate=rig.sample_rate), "process_monitor")
+        builder.Connect(pose.GetOutputPort("measured_pose"), pm.GetInputPort("pose"))
+    elif config.monitor == "oracle":
+        pm = add(ProcessMonitor.oracle(task.oracle, skill.cspace.free_state, debounce=rig.pm_debounce,
+                                       rate=rig.sample_rate), "process_monitor")
+        true_pose = add(Demultiplexer([4, 4]), "true_pose")
+        builder.Connect(spindle_state, true_pose.get_input_port(0))
+        builder.Connect(true_pose.get_output_port(0), pm.GetInputPort("pose"))
+    else:
+        raise ValueError(f"monitor must be 'learned' or 'oracle', not {config.monitor!r}")
+    builder.Connect(wrench.GetOutputPort("measured_wrench"), pm.GetInputPort("wrench"))
+    weights = skill.presets[config.preset].weights
+    epp = add(EventPathPlanner(skill.automaton, weights), "event_path_planner")
+    dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, speed=config.speed,
+                                      timeout_s=config.timeout_s, rate=rig.sample_rate), "discrete_event_controller")
+    grasp_height = models.spindle_height + config.arm.block_height
+    cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),
+             "hybrid_controller")
+    builder.Connect(pm.GetOutputPort("contact_state"), dec.GetInputPort("contact_state"))
+    builder.Connect(epp.GetOutputPort("desired_path"), dec.GetInputPort("desired_path"))
+    builder.Connect(pose.GetOutputPort("measured_pose"), dec.GetInputPort("measured_pose"))
+    builder.Connect(dec.GetOutputPort("setpoint"), cc.GetInputPort("setpoint"))
+    builder.Connect(dec.GetOutputPort("surface_state"), cc.GetInputPort("surface_state"))
+    builder.Connect(pose.GetOutputPort("measured_pose"), cc.GetInputPort("measured_pose"))
+    builder.Connect(wrench.GetOutputPort("measured_wrench"), cc.GetInputPort("measured_wrench"))
+    builder.Connect(plant.get_state_output_port(arm.instance), cc.GetInputPort("arm_state"))
+    builder.Connect(cc.GetOutputPort("joint_torques"), plant.get_actuation_input_port(arm.instance))
+
+    visualizer = None
+    if meshcat is not None:
+        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+
+        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
+                                                    MeshcatVisualizerParams(role=Role.kIllustration))
+    diagram = builder.Build()
+    diagram.set_name("execution_cell")
+    systems = {"process_monitor": pm, "event_path_planner": epp, "discrete_event_controller": dec,
+               "hybrid_controller": cc}
+    return ExecutionDiagram(diagram, plant, models, arm, systems, visualizer)

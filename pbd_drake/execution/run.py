@@ -1,0 +1,89 @@
+"""One whole simulated execution: ``simulate_execution(skill, preset=..., seed=...)``."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from .arm import solve_grasp
+from .diagram import ExecutionConfig, MakeExecutionDiagram
+
+
+@dataclass
+class ExecutionResult:
+    """How one execution went.
+
+    Attributes
+    ----------
+    success : bool
+        The goal was reached.
+    task_time_s : float [s]
+        Simulated time to the goal (or to the stop).
+    state_sequence : list of int
+        States the process monitor reported, in order.
+    stop_reason : str
+        ``"goal"``, or why the discrete event controller ended the run, or ``"max duration"``.
+    path : list of int
+        The desired event path.
+    wall_time_s : float [s]
+    real_time_factor : float
+        Simulated seconds per wall-clock second.
+    computation_s : dict of str → float [s]
+        Wall time spent in each HDS system's callbacks.
+    """
+
+    success: bool
+    task_time_s: float
+    state_sequence: list[int]
+    stop_reason: str
+    path: list[int]
+    wall_time_s: float
+    real_time_factor: float
+    computation_s: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0, config: ExecutionConfig | None = None,
+                       meshcat=None) -> ExecutionResult:
+    """Run one execution of ``skill`` along ``preset``'s event path, from the first command's start."""
+    from pydrake.common import RandomGenerator
+    from pydrake.systems.analysis import Simulator
+
+    from ..task import load_task
+
+    task = task or load_task()
+    config = replace(config or ExecutionConfig(), preset=preset)
+    cell = MakeExecutionDiagram(task, skill, config, meshcat=meshcat)
+    path = skill.path(preset).states
+    first = skill.commands.get(path[0], None, path[1])
+    simulator = Simulator(cell.diagram)
+    context = simulator.get_mutable_context()
+    cell.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    plant_context = cell.plant.GetMyMutableContextFromRoot(context)
+    x0 = np.array(first.position.X[0], dtype=float)
+    cell.models.set_configuration(cell.plant, plant_context, x0)
+    for joint, q in zip(cell.arm.joints, solve_grasp(cell.plant, plant_context, cell.arm)):
+        joint.set_angle(plant_context, float(q))
+    if cell.visualizer is not None:
+        cell.visualizer.StartRecording()
+    start = time.perf_counter()
+    simulator.Initialize()
+    status = simulator.AdvanceTo(config.max_duration_s)
+    wall = time.perf_counter() - start
+    if cell.visualizer is not None:
+        cell.visualizer.StopRecording()
+        cell.visualizer.PublishRecording()
+    dec = cell.systems["discrete_event_controller"]
+    dec_context = dec.GetMyContextFromRoot(context)
+    progress = dec.progress(dec_context)
+    t = context.get_time()
+    reason = progress.outcome or ("max duration" if status.reason() == status.ReturnReason.kReachedBoundaryTime
+                                  else status.FormatMessage())
+    return ExecutionResult(
+        success=progress.outcome == "goal", task_time_s=float(t), state_sequence=list(progress.visited),
+        stop_reason=reason, path=list(path), wall_time_s=wall, real_time_factor=float(t / wall) if wall > 0 else 0.0,
+        computation_s={name: float(getattr(s, "compute_s", 0.0)) for name, s in cell.systems.items()})

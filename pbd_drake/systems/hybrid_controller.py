@@ -1,0 +1,154 @@
+"""``HybridForcePositionController``: the HDS's continuous controller (Raibert and Craig; thesis §2.3, §4.2).
+
+In the current state, the learned C-surface's gradients at the measured pose span the
+force-control directions (:func:`..learning.force_commands.force_basis`, dual coordinates
+``[Fy, Fz, T/ρ]``); position is controlled in the orthogonal complement, the surface's
+tangent space, so the two never fight. The planar generalized force the arm is to apply
+to the spindle is
+
+    u = P_t K_p (p* − p) − D ṗ_g + P_f (f* + K_f (f* − w))
+
+with ``p`` the measured pose ``[y, z, ρθ]``, ``p*`` and ``f*`` the setpoint of ``u(t)``
+(``f*``, like the measured ``w``, is the push of the spindle into the supports, the wrench
+the demonstrator applied), ``ṗ_g`` the gripper's planar velocity from the arm's joints, ``P_f``
+and ``P_t = I − P_f`` the projectors. The out-of-plane freedoms (the gripper's height and
+tilt) are held stiffly at the grasp. The joint torques are ``τ = Jᵀ F − τ_g`` with ``J`` the
+tool frame's spatial Jacobian and ``τ_g`` gravity (an arm-only plant), clipped to the
+actuators' limits.
+
+Input ports: ``measured_pose`` (4), ``measured_wrench`` (3), ``setpoint`` (6: ``[y, z, θ]``,
+``[Fy, Fz, T]``), ``surface_state`` (1), ``arm_state`` (10: joint angles and rates).
+Output port: ``joint_torques`` (5) [N m].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from . import timed
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from ..learning.cspace import CSpaceModel
+from ..learning.force_commands import force_basis
+
+
+@dataclass(frozen=True)
+class HybridGains:
+    """Gains of the hybrid controller (dual coordinates: ``θ`` scaled by ``ρ``).
+
+    Attributes
+    ----------
+    position : float [N/m]
+        Stiffness along the tangent space.
+    damping : float [N s/m]
+        On the gripper's planar velocity, every direction.
+    force : float
+        Proportional force-error gain ``K_f`` (dimensionless).
+    height, height_damping : float [N/m], [N s/m]
+        On the gripper's height.
+    tilt, tilt_damping : float [N m/rad], [N m s/rad]
+        On the tool axis's tilt from the vertical.
+    """
+
+    position: float = 1500.0
+    damping: float = 60.0
+    force: float = 0.5
+    height: float = 4000.0
+    height_damping: float = 80.0
+    tilt: float = 40.0
+    tilt_damping: float = 0.8
+
+
+class HybridForcePositionController(LeafSystem):
+    """See the module docstring.
+
+    Parameters
+    ----------
+    cspace : CSpaceModel
+        The learned C-space (gradients of each state's constraints).
+    arm_plant : MultibodyPlant
+        A finalized plant of the arm alone (its base welded where the cell has it), for the
+        Jacobian and gravity.
+    tool_frame_name : str
+    grasp_height : float [m]
+        Height of the tool frame over the base-board when grasping.
+    gains : HybridGains
+    """
+
+    def __init__(self, cspace: CSpaceModel, arm_plant, grasp_height: float, gains: HybridGains = HybridGains(),
+                 tool_frame_name: str = "tool"):
+        super().__init__()
+        self._cspace = self.DeclareAbstractParameter(AbstractValue.Make(cspace))
+        self._gains = gains
+        self._plant = arm_plant
+        self._plant_context = arm_plant.CreateDefaultContext()
+        self._tool = arm_plant.GetFrameByName(tool_frame_name)
+        self._n = arm_plant.num_positions()
+        self._limit = np.array([arm_plant.get_joint_actuator(i).effort_limit()
+                                for i in arm_plant.GetJointActuatorIndices()])
+        self._height = float(grasp_height)
+        self._pose_port = self.DeclareVectorInputPort(name="measured_pose", size=4)
+        self._wrench_port = self.DeclareVectorInputPort(name="measured_wrench", size=3)
+        self._setpoint_port = self.DeclareVectorInputPort(name="setpoint", size=6)
+        self._surface_port = self.DeclareVectorInputPort(name="surface_state", size=1)
+        self._arm_port = self.DeclareVectorInputPort(name="arm_state", size=2 * self._n)
+        self.DeclareVectorOutputPort(name="joint_torques", size=self._n, calc=self._calc)
+
+    # ----- pieces, public for tests -----------------------------------------------------
+    def projectors(self, cspace: CSpaceModel, state: int, x) -> tuple[np.ndarray, np.ndarray]:
+        """``(P_f, P_t)``, each ``(3, 3)``, dual coordinates, at configuration ``x`` (4,)."""
+        Q = force_basis(cspace, state, x) if state in cspace.states else np.zeros((3, 0))
+        Pf = Q @ Q.T
+        return Pf, np.eye(3) - Pf
+
+    def planar_force(self, context) -> np.ndarray:
+        """``u`` of the module docstring in physical units ``[Fy, Fz, T]`` [N, N, N m]."""
+        cspace = context.get_abstract_parameter(self._cspace).get_value()
+        rho = cspace.characteristic_length
+        scale = np.array([1.0, 1.0, rho])
+        x = self._pose_port.Eval(context)
+        sp = self._setpoint_port.Eval(context)
+        state = int(round(self._surface_port.Eval(context)[0]))
+        g = self._gains
+        if not np.all(np.isfinite(sp)):
+            sp = np.concatenate([x[:3], np.zeros(3)])     # no command: hold still
+        Pf, Pt = self.projectors(cspace, state, x)
+        p_err = (sp[:3] - x[:3]) * scale
+        f_d = sp[3:] / scale
+        w = self._wrench_port.Eval(context) / scale
+        v_g = self._gripper_velocity(context)[:3] * scale
+        u = Pt @ (g.position * p_err) - g.damping * v_g + Pf @ (f_d + g.force * (f_d - w))
+        return u * scale
+
+    def _gripper_velocity(self, context) -> np.ndarray:
+        """The tool frame's planar velocity ``[ẏ, ż, θ̇]`` from the arm's joints."""
+        J = self._jacobian(context)
+        v = self._arm_port.Eval(context)[self._n:]
+        V = J @ v                                       # [ω; v] in world
+        return np.array([V[3], V[4], V[2]])
+
+    def _jacobian(self, context) -> np.ndarray:
+        from pydrake.multibody.tree import JacobianWrtVariable
+
+        q = self._arm_port.Eval(context)[:self._n]
+        self._plant.SetPositions(self._plant_context, q)
+        return self._plant.CalcJacobianSpatialVelocity(
+            self._plant_context, JacobianWrtVariable.kV, self._tool, np.zeros(3),
+            self._plant.world_frame(), self._plant.world_frame())
+
+    @timed
+    def _calc(self, context, output: BasicVector):
+        g = self._gains
+        u = self.planar_force(context)
+        J = self._jacobian(context)                     # sets the arm plant's positions too
+        v = self._arm_port.Eval(context)[self._n:]
+        V = J @ v
+        X_WG = self._tool.CalcPoseInWorld(self._plant_context)
+        axis = X_WG.rotation().matrix()[:, 0]           # the tool axis, wanted along -Z
+        tilt = np.cross(axis, [0.0, 0.0, -1.0])         # rotation taking it there (small angles)
+        torque = np.array([g.tilt * tilt[0] - g.tilt_damping * V[0], g.tilt * tilt[1] - g.tilt_damping * V[1], u[2]])
+        force = np.array([u[0], u[1], g.height * (self._height - X_WG.translation()[2]) - g.height_damping * V[5]])
+        tau = J.T @ np.concatenate([torque, force]) - self._plant.CalcGravityGeneralizedForces(self._plant_context)
+        output.SetFromVector(np.clip(tau, -self._limit, self._limit))
