@@ -87,8 +87,10 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     timings["commands"] = time.perf_counter() - t0
 
     t0 = stage("process monitor")
-    monitor = pm.train(cspace.model, recordings)
-    score = pm.cross_validate(cspace.model, recordings) if cross_validate and len(recordings) > 1 else None
+    support = pm.support_points(cspace.data)
+    monitor = pm.train(cspace.model, recordings, support=support)
+    score = (pm.cross_validate(cspace.model, recordings, data=cspace.data)
+             if cross_validate and len(recordings) > 1 else None)
     timings["process_monitor"] = time.perf_counter() - t0
 
     shas = {r.metadata.geometry_sha256 for r in recordings} - {None}

@@ -6,7 +6,7 @@ about the task, so that one small model serves every state, including states som
 demonstrations never visited:
 
 1. **Per-sample scores.** For a candidate state ``s`` with learned constraints ``Ω_s`` and
-   a sample ``(x, w)``, six features (:data:`FEATURES`):
+   a sample ``(x, w)``, seven features (:data:`FEATURES`):
 
    - ``residual``: ``−Σ_{k∈Ω_s} min(z_k², 100)``, ``z_k = φ_k(x) / σ_k`` (the C-surface
      residuals of Chapter 3, ``σ_k`` the fit's RMSE): the state's contacts should be closed;
@@ -19,19 +19,23 @@ demonstrations never visited:
    - ``pulling``: ``−Σ min(λ_k, 0)² / (|w̃|² + 9σ_w²)``: contacts push, never pull;
    - ``unloaded``: ``−Σ_{k∈Ω_s} exp(−λ_k / λ_0)``, ``λ_0`` a tenth of the load scale: a
      closed contact usually carries load;
-   - ``size``: ``|Ω_s|``.
+   - ``size``: ``|Ω_s|``;
+   - ``extent``: ``−Σ_{k∈Ω_s} min((d_k / d_0)², 100)``, ``d_k`` the C-space distance to the
+     nearest of constraint ``k``'s own data (a learned C-surface is an infinite line or
+     surface; the contact exists only where it was seen), ``d_0`` = :data:`EXTENT_SCALE`.
 
    No feature says how often a state was demonstrated: with one, a state that only the
    held-out demonstration visited is all but ruled out (0.80 of held-out samples right
    instead of 0.84 on the bundled set).
-   ``p(s | x, w) = softmax_s(θ · f(x, w, s))`` over the candidate states; ``θ`` (six
+   ``p(s | x, w) = softmax_s(θ · f(x, w, s))`` over the candidate states; ``θ`` (seven
    numbers) maximises the likelihood of the demonstrations' PM labels (scipy L-BFGS).
    The pose and wrench are first averaged over the last :data:`WINDOW` samples (causal): a
    single 120 Hz pose sample's noise (0.25 mm) is as large as the contact tolerance.
 2. **Filtering over A_D.** A causal forward filter over the states: it stays with
    probability ``1 − ε``, moves along a demonstrated event or to a state one learned
    constraint away with the rest, and elsewhere only with ``ε_other``. ``ε`` is the training
-   data's event rate. The output is the most probable state at each sample.
+   data's event rate. Only the states within a beam of the most probable one are scored
+   (:data:`BEAM`). The output is the most probable state at each sample.
 
 Every step reads only the learned C-space model and the recordings.
 """
@@ -42,18 +46,30 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import minimize
+from scipy.spatial import cKDTree
 from scipy.special import logsumexp
 
 from ..errors import InputError
 from .cspace import CSpaceModel
 
-FEATURES = ("residual", "unexplained", "force_residual", "pulling", "unloaded", "size")
+FEATURES = ("residual", "unexplained", "force_residual", "pulling", "unloaded", "size", "extent")
 
 #: Cap on a squared, normalised residual: one wild sample must not decide alone.
 CAP = 100.0
 
+#: ``d_0`` of the extent feature [m] (held-out samples right on the bundled set: 0.849 with 20 mm,
+#: 0.847 with 10 mm, 0.794 with 3 mm, 0.840 without the feature).
+EXTENT_SCALE = 0.02
+
+#: Most data points kept per constraint for the extent feature.
+SUPPORT_POINTS = 400
+
 #: Samples in the causal moving average of pose and wrench (67 ms at 120 Hz).
 WINDOW = 8
+
+#: Beam [nats]: a state is scored only if its predicted log belief is within this of the best
+#: (a change the demonstrations never showed, ``ε_other``, falls outside it).
+BEAM = 12.0
 
 #: Probability per sample of a change the demonstrations never showed, relative to ``ε``.
 OTHER_FRACTION = 1e-3
@@ -67,7 +83,7 @@ class ProcessMonitorModel:
     ----------
     states : list of int
         Candidate states (the C-space model's).
-    theta : ndarray, shape (6,)
+    theta : ndarray, shape (7,)
         Feature weights, in the order of :data:`FEATURES`.
     events : list of (int, int)
         Demonstrated events (arcs of A_D) the filter favours.
@@ -77,6 +93,8 @@ class ProcessMonitorModel:
         ``[σFy, σFz, σT]`` [N, N, N m].
     window : int
         Samples in the causal moving average of the inputs.
+    support : dict of label → ndarray, shape (M, 4)
+        Up to :data:`SUPPORT_POINTS` of each constraint's data configurations (the extent feature).
     """
 
     states: list[int]
@@ -85,15 +103,24 @@ class ProcessMonitorModel:
     switch_rate: float
     wrench_noise: np.ndarray
     window: int = WINDOW
+    support: dict = field(default_factory=dict)
     _transition: np.ndarray | None = field(default=None, repr=False, compare=False)
+    _trees: dict | None = field(default=None, repr=False, compare=False)
 
     def __eq__(self, other) -> bool:
         return isinstance(other, ProcessMonitorModel) and self.to_dict() == other.to_dict()
 
     # ----- per-sample scores ----------------------------------------------------------
     def features(self, model: CSpaceModel, X, W) -> np.ndarray:
-        """Feature array ``(N, S, 6)`` of samples ``X`` ``(N, 4)`` [m, m, rad, m], ``W`` ``(N, 3)`` [N, N, N m]."""
-        return features(model, self.states, self.wrench_noise, X, W)
+        """Feature array ``(N, S, 7)`` of samples ``X`` ``(N, 4)`` [m, m, rad, m], ``W`` ``(N, 3)`` [N, N, N m]."""
+        return features(model, self.states, self.wrench_noise, X, W, self.trees(model))
+
+    def trees(self, model: CSpaceModel) -> dict:
+        """KD-trees of the support points (metric-scaled), built once."""
+        if self._trees is None:
+            w = np.array([1.0, 1.0, model.characteristic_length, 1.0])
+            self._trees = {lab: cKDTree(P * w) for lab, P in self.support.items() if len(P)}
+        return self._trees
 
     def log_posterior(self, model: CSpaceModel, X, W) -> np.ndarray:
         """``log p(s | x, w)`` per sample, shape ``(N, S)``."""
@@ -115,9 +142,17 @@ class ProcessMonitorModel:
         return b
 
     def step(self, model: CSpaceModel, log_belief: np.ndarray, x, w) -> np.ndarray:
-        """One filter update with one sample; returns the new normalised log belief ``(S,)``."""
-        lp = self.log_posterior(model, np.atleast_2d(x), np.atleast_2d(w))[0]
-        b = lp + logsumexp(log_belief[:, None] + self.log_transition(model), axis=0)
+        """One filter update with one sample; returns the new normalised log belief ``(S,)``.
+
+        Only the states in the beam (:data:`BEAM`) are scored, which keeps the monitor cheap
+        enough to run live; :meth:`track` gives the same result in one batch.
+        """
+        predicted = logsumexp(log_belief[:, None] + self.log_transition(model), axis=0)
+        keep = np.flatnonzero(predicted >= predicted.max() - BEAM)
+        f = features(model, [self.states[i] for i in keep], self.wrench_noise, np.atleast_2d(x), np.atleast_2d(w),
+                     self.trees(model))
+        b = np.full(len(self.states), -np.inf)
+        b[keep] = (f[0] @ self.theta) + predicted[keep]
         return b - logsumexp(b)
 
     def track(self, model: CSpaceModel, X, W, start: int | None = None) -> np.ndarray:
@@ -131,7 +166,8 @@ class ProcessMonitorModel:
         out = np.empty(len(lp), dtype=np.int64)
         states = np.array(self.states)
         for i in range(len(lp)):
-            b = lp[i] + logsumexp(b[:, None] + T, axis=0)
+            predicted = logsumexp(b[:, None] + T, axis=0)
+            b = np.where(predicted >= predicted.max() - BEAM, lp[i] + predicted, -np.inf)
             b -= logsumexp(b)
             out[i] = states[int(np.argmax(b))]
         return out
@@ -140,7 +176,8 @@ class ProcessMonitorModel:
     def to_dict(self) -> dict:
         return {"features": list(FEATURES), "states": list(self.states), "theta": self.theta.tolist(),
                 "events": [list(e) for e in self.events],
-                "switch_rate": self.switch_rate, "wrench_noise": self.wrench_noise.tolist(), "window": self.window}
+                "switch_rate": self.switch_rate, "wrench_noise": self.wrench_noise.tolist(), "window": self.window,
+                "support": {lab: P.tolist() for lab, P in sorted(self.support.items())}}
 
     @classmethod
     def from_dict(cls, d: dict, source="(process monitor)") -> "ProcessMonitorModel":
@@ -152,7 +189,8 @@ class ProcessMonitorModel:
         if theta.shape != (len(FEATURES),):
             raise InputError("theta has the wrong length", source=source, field="process_monitor.theta")
         return cls(states, theta, [(int(a), int(b)) for a, b in d["events"]],
-                   float(d["switch_rate"]), np.asarray(d["wrench_noise"], dtype=float), int(d["window"]))
+                   float(d["switch_rate"]), np.asarray(d["wrench_noise"], dtype=float), int(d["window"]),
+                   {lab: np.asarray(P, dtype=float).reshape(-1, 4) for lab, P in d["support"].items()})
 
 
 def causal_average(A, n: int) -> np.ndarray:
@@ -166,8 +204,8 @@ def causal_average(A, n: int) -> np.ndarray:
     return (c[i] - c[lo]) / (i - lo)[:, None]
 
 
-def features(model: CSpaceModel, states, wrench_noise, X, W) -> np.ndarray:
-    """See the module docstring; shape ``(N, S, 6)``."""
+def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None = None) -> np.ndarray:
+    """See the module docstring; shape ``(N, S, 7)``. ``trees``: label → KD-tree of its support."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
     W = np.atleast_2d(np.asarray(W, dtype=float))
     rho = model.characteristic_length
@@ -185,6 +223,12 @@ def features(model: CSpaceModel, states, wrench_noise, X, W) -> np.ndarray:
     load0 = 0.1 * np.sqrt(scale2)                              # a contact carries ≳ 10 % of the load
     near = np.exp(-0.5 * Z ** 2)
     sq = np.minimum(Z ** 2, CAP)
+    far = np.zeros_like(Z)
+    if trees:
+        Xw = X * np.array([1.0, 1.0, rho, 1.0])
+        for lab, tree in trees.items():
+            if lab in index:
+                far[:, index[lab]] = np.minimum((tree.query(Xw)[0] / EXTENT_SCALE) ** 2, CAP)
     out = np.zeros((len(X), len(states), len(FEATURES)))
     for j, s in enumerate(states):
         ks = [index[lab] for lab in model.states[s]]
@@ -204,6 +248,7 @@ def features(model: CSpaceModel, states, wrench_noise, X, W) -> np.ndarray:
             res = Wd
         out[:, j, 2] = -(res ** 2).sum(axis=1) / scale2
         out[:, j, 5] = len(ks)
+        out[:, j, 6] = -far[:, ks].sum(axis=1)
     return out
 
 
@@ -234,8 +279,33 @@ def log_transition(model: CSpaceModel, states, events, switch_rate: float) -> np
         return np.log(T)
 
 
-def train(model: CSpaceModel, recordings, *, l2: float = 1e-3, window: int = WINDOW) -> ProcessMonitorModel:
-    """Fit the process monitor to ``recordings`` (their PM labels are the targets)."""
+def support_points(data: dict, exclude: int | None = None) -> dict:
+    """Up to :data:`SUPPORT_POINTS` evenly spread rows of each constraint's data ``X`` (label → DataSet).
+
+    ``exclude``: leave out the rows from that recording (by index), for leave-one-out scoring.
+    """
+    out = {}
+    for lab, d in data.items():
+        X = np.asarray(d.X, dtype=float)
+        if exclude is not None:
+            X = X[np.asarray(d.source)[:, 0] != exclude] if len(X) else X
+        if not len(X):
+            continue
+        step = max(1, int(np.ceil(len(X) / SUPPORT_POINTS)))
+        out[lab] = X[::step].copy()
+    return out
+
+
+def train(model: CSpaceModel, recordings, *, support: dict | None = None, l2: float = 1e-3,
+          window: int = WINDOW) -> ProcessMonitorModel:
+    """Fit the process monitor to ``recordings`` (their PM labels are the targets).
+
+    ``support``: label → ``(M, 4)`` data configurations of each learned constraint
+    (:func:`support_points`); without it the extent feature is zero.
+    """
+    support = {lab: P for lab, P in (support or {}).items() if lab in model.constraints}
+    w = np.array([1.0, 1.0, model.characteristic_length, 1.0])
+    trees = {lab: cKDTree(P * w) for lab, P in support.items() if len(P)}
     states = sorted(model.states)
     pos = {s: i for i, s in enumerate(states)}
     X = np.vstack([causal_average(r.pose, window) for r in recordings])
@@ -245,7 +315,7 @@ def train(model: CSpaceModel, recordings, *, l2: float = 1e-3, window: int = WIN
     wrench_noise = np.max(np.array(noise, dtype=float), axis=0) if noise else np.array([0.05, 0.05, 0.002])
     known = np.array([s in pos for s in y])
     target = np.array([pos[s] for s in y[known]])
-    F = features(model, states, wrench_noise, X[known], W[known])
+    F = features(model, states, wrench_noise, X[known], W[known], trees)
     rows = np.arange(len(target))
 
     def nll(theta):
@@ -261,7 +331,7 @@ def train(model: CSpaceModel, recordings, *, l2: float = 1e-3, window: int = WIN
                                                                              r.state_sequence()[1:])})
     n_events = sum(len(r.triple_states) for r in recordings)
     switch_rate = float(np.clip(n_events / len(y), 1e-4, 0.5))
-    return ProcessMonitorModel(states, result.x, events, switch_rate, wrench_noise, window)
+    return ProcessMonitorModel(states, result.x, events, switch_rate, wrench_noise, window, support)
 
 
 @dataclass
@@ -319,11 +389,13 @@ def score_run(truth: np.ndarray, predicted: np.ndarray, t: np.ndarray):
     return int(np.sum(truth == predicted)), len(changes), len(delays), delays, confusion
 
 
-def cross_validate(model: CSpaceModel, recordings, *, window: int = WINDOW, progress=None) -> MonitorScore:
+def cross_validate(model: CSpaceModel, recordings, *, data: dict | None = None, window: int = WINDOW,
+                   progress=None) -> MonitorScore:
     """Train on all recordings but one, track the one left out; for each in turn.
 
     The C-space model (states, C-surfaces) is the one learned from all of them, as the skill
-    holds it; only the monitor's own parameters are refitted without the held-out run.
+    holds it; the monitor's parameters and its support points (from ``data``, label →
+    DataSet of the recordings in this order) are refitted without the held-out run.
     ``progress(i, n, name)`` is called after each fold.
     """
     recordings = list(recordings)
@@ -334,7 +406,8 @@ def cross_validate(model: CSpaceModel, recordings, *, window: int = WINDOW, prog
     confusion: dict[tuple[int, int], int] = {}
     per_demo = {}
     for i, held in enumerate(recordings):
-        monitor = train(model, recordings[:i] + recordings[i + 1:], window=window)
+        support = support_points(data, exclude=i) if data is not None else None
+        monitor = train(model, recordings[:i] + recordings[i + 1:], support=support, window=window)
         truth = held.sample_states()
         predicted = monitor.track(model, held.pose, held.wrench, start=int(held.metadata.free_state))
         c, e, r, d, conf = score_run(truth, predicted, held.t)

@@ -14,7 +14,8 @@ the demonstrator applied), ``ṗ_g`` the gripper's planar velocity from the arm'
 and ``P_t = I − P_f`` the projectors. The out-of-plane freedoms (the gripper's height and
 tilt) are held stiffly at the grasp. The joint torques are ``τ = Jᵀ F − τ_g`` with ``J`` the
 tool frame's spatial Jacobian and ``τ_g`` gravity (an arm-only plant), clipped to the
-actuators' limits.
+actuators' limits. The torques are computed at ``rate`` (250 Hz by default, a rate an
+educational arm's controller runs at) and held between updates.
 
 Input ports: ``measured_pose`` (4), ``measured_wrench`` (3), ``setpoint`` (6: ``[y, z, θ]``,
 ``[Fy, Fz, T]``), ``surface_state`` (1), ``arm_state`` (10: joint angles and rates).
@@ -28,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.common.value import AbstractValue
 from . import timed
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
 from ..learning.cspace import CSpaceModel
 from ..learning.force_commands import force_basis
@@ -75,10 +76,12 @@ class HybridForcePositionController(LeafSystem):
     grasp_height : float [m]
         Height of the tool frame over the base-board when grasping.
     gains : HybridGains
+    rate : float [Hz]
+        Control rate.
     """
 
     def __init__(self, cspace: CSpaceModel, arm_plant, grasp_height: float, gains: HybridGains = HybridGains(),
-                 tool_frame_name: str = "tool"):
+                 tool_frame_name: str = "tool", rate: float = 250.0):
         super().__init__()
         self._cspace = self.DeclareAbstractParameter(AbstractValue.Make(cspace))
         self._gains = gains
@@ -94,7 +97,10 @@ class HybridForcePositionController(LeafSystem):
         self._setpoint_port = self.DeclareVectorInputPort(name="setpoint", size=6)
         self._surface_port = self.DeclareVectorInputPort(name="surface_state", size=1)
         self._arm_port = self.DeclareVectorInputPort(name="arm_state", size=2 * self._n)
-        self.DeclareVectorOutputPort(name="joint_torques", size=self._n, calc=self._calc)
+        self._torques = self.DeclareDiscreteState(self._n)
+        self.DeclareInitializationDiscreteUpdateEvent(self._update)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._update)
+        self.DeclareStateOutputPort("joint_torques", self._torques)
 
     # ----- pieces, public for tests -----------------------------------------------------
     def projectors(self, cspace: CSpaceModel, state: int, x) -> tuple[np.ndarray, np.ndarray]:
@@ -139,7 +145,11 @@ class HybridForcePositionController(LeafSystem):
             self._plant.world_frame(), self._plant.world_frame())
 
     @timed
-    def _calc(self, context, output: BasicVector):
+    def _update(self, context, discrete_state):
+        discrete_state.get_mutable_vector(self._torques).SetFromVector(self.torques(context))
+
+    def torques(self, context) -> np.ndarray:
+        """The joint torques ``(5,)`` [N m] for the inputs in ``context`` (what the next update holds)."""
         g = self._gains
         u = self.planar_force(context)
         J = self._jacobian(context)                     # sets the arm plant's positions too
@@ -151,4 +161,4 @@ class HybridForcePositionController(LeafSystem):
         torque = np.array([g.tilt * tilt[0] - g.tilt_damping * V[0], g.tilt * tilt[1] - g.tilt_damping * V[1], u[2]])
         force = np.array([u[0], u[1], g.height * (self._height - X_WG.translation()[2]) - g.height_damping * V[5]])
         tau = J.T @ np.concatenate([torque, force]) - self._plant.CalcGravityGeneralizedForces(self._plant_context)
-        output.SetFromVector(np.clip(tau, -self._limit, self._limit))
+        return np.clip(tau, -self._limit, self._limit)
