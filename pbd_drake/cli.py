@@ -5,7 +5,9 @@ Each subcommand is one stage of the system (thesis chapter in brackets):
   task         the spindle-assembly task: labelled geometry, goal formation [Ch. 2, §3.3]
   demonstrate  the simulated demonstrator on the rig; writes recordings [§2.5, Table 5.1]
   import-csv   a recording of your own, from CSV to the .npz format
-  learn        learn constraints and C-surfaces from the recordings [Ch. 3] (in progress)
+  learn        learn the skill from the recordings: C-space [Ch. 3], commands [Ch. 4],
+               strategy presets and the process monitor [Ch. 5]; writes the skill file
+  execute      run a learned skill on the simulated arm [Fig. 2.3, §5.4.2] (in progress)
   diagrams     graphviz of the Drake diagrams into diagrams/
   models       regenerate the Drake models under models/ from the geometry file
 
@@ -22,13 +24,14 @@ import sys
 
 from .commands import demonstrate as demonstrate_cmd
 from .commands import diagrams as diagrams_cmd
+from .commands import execute as execute_cmd
 from .commands import import_csv as import_csv_cmd
 from .commands import learn as learn_cmd
 from .commands import models as models_cmd
 from .commands import task as task_cmd
 from .errors import InputError
 
-COMMANDS = (task_cmd, demonstrate_cmd, import_csv_cmd, learn_cmd, diagrams_cmd, models_cmd)
+COMMANDS = (task_cmd, demonstrate_cmd, import_csv_cmd, learn_cmd, execute_cmd, diagrams_cmd, models_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:

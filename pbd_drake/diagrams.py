@@ -48,9 +48,41 @@ def rig_graphviz(task) -> str:
     return normalise_graphviz(diagram.GetGraphvizString(max_depth=1))
 
 
+def structure_skill(task):
+    """A skill learned from the bundled demonstrations without commands or cross-validation.
+
+    The execution diagram's structure does not depend on what was learned; this keeps
+    drawing it to a few seconds.
+    """
+    from .demonstration.recording import load_recordings
+    from .learning import process_monitor as pm
+    from .learning.command_set import synthesise
+    from .learning.partial_cspace import learn_cspace
+    from .learning.paths import demonstration_spans
+    from .learning.pipeline import automaton_from
+    from .learning.skill import Preset, Provenance, Skill
+    from .learning.strategy import PRESETS, select_path
+
+    recordings = load_recordings()
+    cspace = learn_cspace(recordings, characteristic_length=task.geometry.characteristic_length)
+    spans = demonstration_spans(recordings, cspace.thesis.numbered.states)
+    automaton = automaton_from(cspace, spans)
+    presets = {name: Preset(w, select_path(automaton, w)) for name, w in PRESETS.items()}
+    return Skill(cspace.model, synthesise(cspace.model, spans, only=set()), automaton, presets,
+                 pm.train(cspace.model, recordings[:1]), Provenance([], None))
+
+
+def execution_graphviz(task) -> str:
+    """Graphviz of the execution cell: the top level, with every HDS system's ports."""
+    from .execution.diagram import MakeExecutionDiagram
+
+    cell = MakeExecutionDiagram(task, structure_skill(task))
+    return normalise_graphviz(cell.diagram.GetGraphvizString(max_depth=1))
+
+
 def all_graphviz(task) -> dict[str, str]:
     """Every diagram's graphviz, by file stem."""
-    return {"demonstration_rig": rig_graphviz(task)}
+    return {"demonstration_rig": rig_graphviz(task), "execution_cell": execution_graphviz(task)}
 
 
 def write_diagrams(task, out: str | Path, svg: bool = True) -> list[Path]:

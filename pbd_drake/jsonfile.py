@@ -10,10 +10,15 @@ from .errors import InputError
 
 def write_json(path: str | Path, document: dict, indent: int | None = None) -> Path:
     """Write ``document`` to ``path`` through a temporary file, so nothing is half-written."""
+    return write_text(path, json.dumps(document, indent=indent))
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file (atomic, like :func:`write_json`)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(document, indent=indent))
+    tmp.write_text(text)
     tmp.replace(path)
     return path
 

@@ -12,8 +12,9 @@ from pbd_drake.learning.partial_cspace import learn_cspace
 @pytest.fixture(scope="module")
 def trained():
     recordings = load_recordings()
-    model = learn_cspace(recordings).model
-    return recordings, model, pm.train(model, recordings[:5])
+    learning = learn_cspace(recordings)
+    support = pm.support_points(learning.data, exclude=5)   # as the leave-one-out scoring does
+    return recordings, learning.model, pm.train(learning.model, recordings[:5], support=support)
 
 
 def test_causal_average_uses_only_the_past():
@@ -70,10 +71,18 @@ def test_score_run_counts_events_and_delays():
     assert confusion[(7, 5)] == 2 and confusion[(2, 2)] == 2
 
 
+def test_support_points_leave_out_a_recording():
+    learning = learn_cspace(load_recordings())
+    full, without = pm.support_points(learning.data), pm.support_points(learning.data, exclude=4)
+    assert all(len(P) <= pm.SUPPORT_POINTS for P in full.values())
+    only_d5 = [lab for lab, d in learning.data.items() if set(d.source[:, 0]) == {4}]
+    assert only_d5 and all(lab in full and lab not in without for lab in only_d5)
+
+
 def test_round_trip_and_bad_files(trained):
     _, _, monitor = trained
     again = pm.ProcessMonitorModel.from_dict(monitor.to_dict())
-    assert again == monitor
+    assert again == monitor and set(again.support) == set(monitor.support)
     bad = monitor.to_dict()
     bad["features"] = ["residual"]
     with pytest.raises(InputError, match="process_monitor.features"):

@@ -12,16 +12,6 @@ from pbd_drake.learning.strategy import PRESETS, select_path
 from pbd_drake.task import load_task
 
 
-@pytest.fixture(scope="module")
-def learned(tmp_path_factory):
-    """One `pbd-drake learn --out FILE --json` run on the bundled demonstrations."""
-    folder = tmp_path_factory.mktemp("skill")
-    out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "learn", "--out", str(folder / "skill"),
-                          "--weights", "1,1,0,0", "--json"], capture_output=True, text=True)
-    assert out.returncode == 0, out.stderr
-    return folder / "skill", json.loads(out.stdout), out.stderr
-
-
 def test_learn_json(learned):
     path, d, stderr = learned
     assert set(d["presets"]) == set(PRESETS) | {"custom"}

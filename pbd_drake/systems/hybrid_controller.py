@@ -55,7 +55,7 @@ class HybridGains:
 
     position: float = 1500.0
     damping: float = 60.0
-    force: float = 0.5
+    force: float = 1.0
     height: float = 4000.0
     height_damping: float = 80.0
     tilt: float = 40.0

@@ -1,0 +1,79 @@
+"""``pbd-drake execute``: one whole simulated execution of a learned skill (thesis Fig. 2.3, §5.4.2)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from ..errors import InputError
+from . import add_geometry_option, add_json_option, print_json
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "execute", help="run the learned skill on the simulated arm (process monitor, event path planner, "
+                        "discrete event controller, hybrid force/position controller)",
+        description="Load a skill file (from `pbd-drake learn --out FILE`) and run one whole execution: the "
+                    "event path planner gives the preset's event path, the process monitor (learned, or the "
+                    "true-geometry oracle with --monitor oracle) reports contact states from the noisy pose and "
+                    "wrench sensors, the discrete event controller plays out the learned P(t), F(t) of each state "
+                    "on the path, and the Raibert-Craig hybrid controller drives a 5-DOF Scorbot-like arm holding "
+                    "the spindle through a compliant grasp. Prints whether the goal was reached, the task time, "
+                    "the visited states, why the run stopped, and the computation time per HDS system.")
+    add_geometry_option(p)
+    p.add_argument("--skill", metavar="FILE", type=Path, default=Path("out/skill.json"),
+                   help="skill file (default: out/skill.json, as `make run` writes it)")
+    p.add_argument("--preset", default="even",
+                   help="which preset's event path to follow: time, reliability, effort, demonstrations, even "
+                        "(default), or custom if the skill was learned with --weights")
+    p.add_argument("--monitor", choices=("learned", "oracle"), default="learned",
+                   help="the process monitor: the skill's learned one (default) or the true geometry's oracle")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default: 0)")
+    p.add_argument("--max-duration", type=float, default=120.0, metavar="S",
+                   help="longest simulated run [s] (default: 120)")
+    p.add_argument("--html", metavar="FILE", type=Path, default=None,
+                   help="write a self-contained Meshcat replay of the run (opens with no network)")
+    add_json_option(p, "the result")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..execution.diagram import ExecutionConfig
+    from ..execution.run import simulate_execution
+    from ..learning.skill import Skill
+    from ..task import load_task
+
+    if args.max_duration <= 0:
+        raise InputError("must be positive", source="--max-duration")
+    task = load_task(args.geometry)
+    skill = Skill.load(args.skill, geometry_sha256=task.geometry.sha256)
+    if args.preset not in skill.presets:
+        raise InputError(f"no preset {args.preset!r} in this skill (it has {', '.join(skill.presets)})",
+                         source="--preset")
+    meshcat = None
+    if args.html is not None:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+        meshcat.SetProperty("/Axes", "visible", False)
+        meshcat.SetCameraPose(camera_in_world=[-0.55, -0.35, 0.55], target_in_world=[0.0, 0.0, 0.0])
+    config = ExecutionConfig(monitor=args.monitor, max_duration_s=args.max_duration)
+    print(f"executing preset {args.preset} ({args.monitor} process monitor) ...", file=sys.stderr, flush=True)
+    result = simulate_execution(skill, task, preset=args.preset, seed=args.seed, config=config, meshcat=meshcat)
+    doc = {"preset": args.preset, "monitor": args.monitor, "seed": args.seed, **result.to_dict()}
+    if meshcat is not None:
+        from ..jsonfile import write_text
+
+        doc["html"] = str(write_text(args.html, meshcat.StaticHtml()))
+    if args.json:
+        print_json(doc)
+        return 0
+    print(f"preset {args.preset}: path {'-'.join(map(str, result.path))}")
+    print(f"  {'reached the goal' if result.success else 'did not reach the goal'} after {result.task_time_s:.1f} s "
+          f"({result.stop_reason})")
+    print(f"  states reported: {'-'.join(map(str, result.state_sequence))}")
+    print(f"  wall time {result.wall_time_s:.1f} s, real-time factor {result.real_time_factor:.2f}")
+    print("  computation: " + ", ".join(f"{k} {v:.2f} s" for k, v in result.computation_s.items()))
+    if "html" in doc:
+        print(f"wrote {doc['html']}")
+    return 0

@@ -1,0 +1,155 @@
+"""The execution cell: the arm, the hybrid controller alone, a closed-loop contact, whole executions, the CLI."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from pbd_drake.execution.arm import ARM_JOINTS, solve_grasp
+from pbd_drake.execution.diagram import ExecutionConfig, MakeExecutionDiagram, _arm_only_plant
+from pbd_drake.execution.run import simulate_execution
+from pbd_drake.learning.force_commands import force_basis
+from pbd_drake.learning.skill import Skill
+from pbd_drake.systems.hybrid_controller import HybridForcePositionController, HybridGains
+
+
+@pytest.fixture(scope="module")
+def skill(learned):
+    return Skill.load(learned[0])
+
+
+def start(cell, skill, preset):
+    """A simulator at the first command's start, the arm grasping the block."""
+    path = skill.path(preset).states
+    first = skill.commands.get(path[0], None, path[1])
+    simulator = Simulator(cell.diagram)
+    context = simulator.get_mutable_context()
+    pc = cell.plant.GetMyMutableContextFromRoot(context)
+    cell.models.set_configuration(cell.plant, pc, first.position.X[0])
+    for joint, q in zip(cell.arm.joints, solve_grasp(cell.plant, pc, cell.arm)):
+        joint.set_angle(pc, float(q))
+    simulator.Initialize()
+    return simulator, context, pc
+
+
+def test_the_arm_reaches_the_task_with_the_tool_down(task, skill):
+    cell = MakeExecutionDiagram(task, skill, ExecutionConfig(monitor="oracle"))
+    plant = cell.plant
+    assert [j.name() for j in cell.arm.joints] == list(ARM_JOINTS)
+    gear = [plant.get_joint_actuator(i).default_gear_ratio() for i in plant.GetJointActuatorIndices(cell.arm.instance)]
+    assert gear == [127.1, 127.1, 127.1, 65.5, 65.5]
+    context = plant.CreateDefaultContext()
+    for x in ([-0.12, 0.0, -0.25, 0.0], [0.04, 0.0, 0.0, 0.01], [-0.05, 0.04, 0.4, 0.0], [0.0, -0.05, -0.5, 0.0]):
+        cell.models.set_configuration(plant, context, np.array(x))
+        q = solve_grasp(plant, context, cell.arm)
+        for joint, value in zip(cell.arm.joints, q):
+            assert joint.position_lower_limits()[0] <= value <= joint.position_upper_limits()[0]
+            joint.set_angle(context, float(value))
+        X_WG = cell.arm.tool.CalcPoseInWorld(context)
+        X_WK = cell.arm.block.CalcPoseInWorld(context)
+        assert np.linalg.norm(X_WG.translation() - X_WK.translation()) < 1e-4
+        assert X_WG.rotation().matrix()[:, 0] @ [0, 0, -1] > 1 - 1e-6      # the tool points down
+
+
+def test_controller_splits_force_and_position(task, skill):
+    """Position error acts only in the tangent space, force only along the normals; gravity is compensated."""
+    state = next(s for s, labels in skill.cspace.states.items() if len(labels) == 1)
+    arm_plant = _arm_only_plant(ExecutionConfig().arm)
+    cc = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=HybridGains())
+    context = cc.CreateDefaultContext()
+    x = skill.cspace.project(state, np.array([0.0, 0.0, -0.2, 0.0]))   # a configuration on its C-surface
+    Q = force_basis(skill.cspace, state, x)
+    rho = skill.cspace.characteristic_length
+    cc.GetInputPort("measured_pose").FixValue(context, x)
+    cc.GetInputPort("surface_state").FixValue(context, [float(state)])
+    cc.GetInputPort("arm_state").FixValue(context, np.concatenate([[0.0, 0.6, -1.3, -0.87, 0.0], np.zeros(5)]))
+    cc.GetInputPort("measured_wrench").FixValue(context, np.zeros(3))
+    # a position error, no force: u is tangent
+    cc.GetInputPort("setpoint").FixValue(context, np.concatenate([x[:3] + [0.002, -0.001, 0.01], np.zeros(3)]))
+    u = cc.planar_force(context) / [1, 1, rho]
+    assert np.linalg.norm(u) > 1.0 and abs(Q[:, 0] @ u) < 1e-9 * np.linalg.norm(u)
+    # no position error, a force: u is normal, f* + K_f (f* - w)
+    f = 2.0 * Q[:, 0] * [1, 1, rho]
+    cc.GetInputPort("setpoint").FixValue(context, np.concatenate([x[:3], f]))
+    u = cc.planar_force(context)
+    assert np.allclose(u, (1 + HybridGains().force) * f, atol=1e-9)
+    # nothing commanded at the grasp height and level: the torques are gravity compensation
+    cc.GetInputPort("setpoint").FixValue(context, np.concatenate([x[:3], np.zeros(3)]))
+    pc = arm_plant.CreateDefaultContext()
+    arm_plant.SetPositions(pc, [0.0, 0.6, -1.3, -0.87, 0.0])
+    height = cc._tool.CalcPoseInWorld(pc).translation()[2]
+    cc2 = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=height, gains=HybridGains())
+    c2 = cc2.CreateDefaultContext()
+    for name in ("measured_pose", "surface_state", "arm_state", "measured_wrench", "setpoint"):
+        cc2.GetInputPort(name).FixValue(c2, cc.GetInputPort(name).Eval(context))
+    tilt = cc2._tool.CalcPoseInWorld(pc).rotation().matrix()[:, 0]
+    expected = -arm_plant.CalcGravityGeneralizedForces(pc)
+    tau = cc2.torques(c2)
+    J = cc2._jacobian(c2)
+    residual_tilt = J[:2].T @ (HybridGains().tilt * np.cross(tilt, [0, 0, -1])[:2])
+    assert np.allclose(tau, np.clip(expected + residual_tilt, -cc2._limit, cc2._limit), atol=1e-9)
+
+
+def test_a_contact_is_held_while_its_command_is_traversed(task, skill):
+    """In state 13 (the head on the left support) of the time path: the contact holds and the force follows F(t)."""
+    path = skill.path("time").states
+    assert 13 in path
+    cell = MakeExecutionDiagram(task, skill, ExecutionConfig(monitor="oracle", preset="time"))
+    simulator, context, pc = start(cell, skill, "time")
+    dec, cc = cell.systems["discrete_event_controller"], cell.systems["hybrid_controller"]
+    dc, ccx = dec.GetMyContextFromRoot(context), cc.GetMyContextFromRoot(context)
+    rho = skill.cspace.characteristic_length
+    rows, t = [], 0.0
+    while t < 25.0 and dec.outcome(dc) is None:
+        t += 1 / 120
+        simulator.AdvanceTo(t)
+        if int(dec.GetOutputPort("surface_state").Eval(dc)[0]) != 13:
+            if rows:
+                break
+            continue
+        x, w = cc.GetInputPort("measured_pose").Eval(ccx), cc.GetInputPort("measured_wrench").Eval(ccx)
+        n = force_basis(skill.cspace, 13, x)[:, 0]
+        f_d = dec.GetOutputPort("setpoint").Eval(dc)[3:]
+        true = task.oracle.active_contacts(cell.models.configuration(cell.plant, pc))
+        rows.append((t, n @ (w / [1, 1, rho]), n @ (f_d / [1, 1, rho]), "b-11" in true))
+    rows = np.array(rows, dtype=float)
+    assert rows[-1, 0] - rows[0, 0] > 3.0, "state 13 was left too soon"
+    # the desired contact (b-11) is never lost while P(t) is traversed, up to the event into the next state
+    assert rows[:-2, 3].all()
+    # after 0.5 s of settling, the normal force stays within ±30 % of F(t) (0.25 s means: the sensor is noisy)
+    settled = rows[rows[:, 0] >= rows[0, 0] + 0.5][:-3]
+    for k in range(0, len(settled) - 30, 30):
+        seg = settled[k:k + 30]
+        assert 0.7 <= seg[:, 1].mean() / seg[:, 2].mean() <= 1.3, seg[0, 0]
+
+
+def test_a_whole_execution_runs(task, skill):
+    result = simulate_execution(skill, task, preset="time", seed=0,
+                                config=ExecutionConfig(monitor="oracle", max_duration_s=20.0))
+    assert result.path == skill.path("time").states
+    assert result.state_sequence[:4] == result.path[:4]      # free, head on the support, into the rebate
+    assert result.stop_reason and (result.success == (result.stop_reason == "goal"))
+    assert 0 < result.task_time_s <= 20.0 and result.wall_time_s > 0 and result.real_time_factor > 0
+    assert set(result.computation_s) == {"process_monitor", "event_path_planner", "discrete_event_controller",
+                                         "hybrid_controller"}
+    assert all(v >= 0 for v in result.computation_s.values())
+
+
+def test_execute_cli(learned, tmp_path):
+    out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "execute", "--skill", str(learned[0]),
+                          "--preset", "time", "--max-duration", "4", "--html", str(tmp_path / "run.html"),
+                          "--json"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    for key in ("success", "task_time_s", "state_sequence", "stop_reason", "wall_time_s", "real_time_factor",
+                "computation_s"):
+        assert key in d
+    assert d["stop_reason"] == "max duration" and d["task_time_s"] == pytest.approx(4.0)
+    html = (tmp_path / "run.html").read_text()
+    assert len(html) > 100_000 and "meshcat" in html.lower()
+    bad = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "execute", "--skill", str(learned[0]),
+                          "--preset", "fastest"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--preset" in bad.stderr and "Traceback" not in bad.stderr
