@@ -46,7 +46,8 @@ class ExecutionConfig:
     max_duration_s : float [s]
         Longest run.
     rig : RigConfig
-        Plant step, sensor rate and noise, base-board friction (as on the demonstration rig).
+        Plant step, sensor rate and noise, base-board friction: the demonstration rig's, with
+        a 2 ms plant step (the arm's reflected inertia keeps it stable; 1 ms halves the speed).
     arm : ArmConfig
     gains : HybridGains
     """
@@ -56,7 +57,7 @@ class ExecutionConfig:
     speed: float = 0.01
     timeout_s: float = 15.0
     max_duration_s: float = 120.0
-    rig: RigConfig = field(default_factory=RigConfig)
+    rig: RigConfig = field(default_factory=lambda: RigConfig(time_step=2e-3))
     arm: ArmConfig = field(default_factory=ArmConfig)
     gains: HybridGains = field(default_factory=HybridGains)
 

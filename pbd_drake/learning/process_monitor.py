@@ -147,13 +147,13 @@ class ProcessMonitorModel:
         Only the states in the beam (:data:`BEAM`) are scored, which keeps the monitor cheap
         enough to run live; :meth:`track` gives the same result in one batch.
         """
-        predicted = logsumexp(log_belief[:, None] + self.log_transition(model), axis=0)
+        predicted = _lse(log_belief[:, None] + self.log_transition(model), axis=0)
         keep = np.flatnonzero(predicted >= predicted.max() - BEAM)
         f = features(model, [self.states[i] for i in keep], self.wrench_noise, np.atleast_2d(x), np.atleast_2d(w),
                      self.trees(model))
         b = np.full(len(self.states), -np.inf)
         b[keep] = (f[0] @ self.theta) + predicted[keep]
-        return b - logsumexp(b)
+        return b - _lse(b)
 
     def track(self, model: CSpaceModel, X, W, start: int | None = None) -> np.ndarray:
         """Most probable state at each sample of one run, shape ``(N,)`` (causal: uses only the past).
@@ -193,6 +193,31 @@ class ProcessMonitorModel:
                    {lab: np.asarray(P, dtype=float).reshape(-1, 4) for lab, P in d["support"].items()})
 
 
+def phi_and_gradients(params, X) -> tuple[np.ndarray, np.ndarray]:
+    """``φ_k`` ``(N, K)`` [m] and ``∂φ_k/∂[y, z, θ]`` ``(N, K, 3)`` of many C-surfaces at once.
+
+    The formulas of :func:`..task.contacts.phi` and :func:`..task.contacts.phi_gradient`,
+    broadcast over the constraints (a test checks they agree).
+    """
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    y, z, th, dl = (X[:, i:i + 1] for i in range(4))
+    ve = np.array([p.type[1:3] == "ve" for p in params])
+    head = np.array([p.type.startswith("h") for p in params])
+    c, d, e, f, b = (np.array([getattr(p, k) for p in params], dtype=float) for k in "cdefb")
+    ct, st = np.cos(th), np.sin(th)
+    s_z = np.where(head, -dl, 0.0)
+    qz = d + s_z                                            # *ve: the moving vertex
+    phi_ve = e * (y + ct * c - st * qz) + f * (z + st * c + ct * qz) - b
+    ry, rz = c - y, d - z                                   # *ev: the support vertex in M
+    phi_ev = e * (ct * ry + st * rz) + f * (-st * ry + ct * rz - s_z) - b
+    G = np.empty((len(X), len(params), 3))
+    G[:, :, 0] = np.where(ve, e, -(e * ct - f * st))
+    G[:, :, 1] = np.where(ve, f, -(e * st + f * ct))
+    G[:, :, 2] = np.where(ve, e * (-st * c - ct * qz) + f * (ct * c - st * qz),
+                          e * (-st * ry + ct * rz) + f * (-ct * ry - st * rz))
+    return np.where(ve, phi_ve, phi_ev), G
+
+
 def causal_average(A, n: int) -> np.ndarray:
     """Mean of the last ``n`` rows at each row of ``A`` ``(N, m)`` (fewer at the start)."""
     A = np.atleast_2d(np.asarray(A, dtype=float))
@@ -204,18 +229,37 @@ def causal_average(A, n: int) -> np.ndarray:
     return (c[i] - c[lo]) / (i - lo)[:, None]
 
 
+_PREPARED: dict[int, tuple] = {}
+
+
+def _prepared(model: CSpaceModel):
+    """``(labels, label → column, σ_k, params)`` of a model, computed once per model object."""
+    entry = _PREPARED.get(id(model))
+    if entry is None or entry[0] is not model:
+        labels = sorted(model.constraints)
+        entry = (model, labels, {lab: i for i, lab in enumerate(labels)},
+                 np.array([max(model.constraints[lab].rmse, 1e-5) for lab in labels]),
+                 [model.constraints[lab].params for lab in labels])
+        _PREPARED[id(model)] = entry
+    return entry[1:]
+
+
+def _lse(a, axis=None):
+    """``log Σ exp(a)`` (plain numpy: scipy's is slow on the small arrays of one filter step)."""
+    m = np.max(a, axis=axis, keepdims=True)
+    m = np.where(np.isfinite(m), m, 0.0)
+    out = np.log(np.sum(np.exp(a - m), axis=axis, keepdims=True)) + m
+    return out.squeeze(axis) if axis is not None else out.item()
+
+
 def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None = None) -> np.ndarray:
     """See the module docstring; shape ``(N, S, 7)``. ``trees``: label → KD-tree of its support."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
     W = np.atleast_2d(np.asarray(W, dtype=float))
     rho = model.characteristic_length
-    labels = sorted(model.constraints)
-    index = {lab: i for i, lab in enumerate(labels)}
-    sigma = np.array([max(model.constraints[lab].rmse, 1e-5) for lab in labels])
-    from ..task.contacts import phi, phi_gradient
-
-    Z = np.column_stack([phi(model.constraints[lab].params, X) for lab in labels]) / sigma  # (N, K)
-    G = np.stack([phi_gradient(model.constraints[lab].params, X)[:, :3] for lab in labels], axis=1)  # (N, K, 3)
+    labels, index, sigma, params = _prepared(model)
+    Z, G = phi_and_gradients(params, X)                       # (N, K), (N, K, 3)
+    Z = Z / sigma
     G[:, :, 2] /= rho
     Wd = -W * np.array([1.0, 1.0, 1.0 / rho])   # the supports' reaction: the recordings hold the push
     sw = float(np.mean(np.asarray(wrench_noise, dtype=float)[:2]))
@@ -226,16 +270,15 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
     far = np.zeros_like(Z)
     if trees:
         Xw = X * np.array([1.0, 1.0, rho, 1.0])
-        for lab, tree in trees.items():
-            if lab in index:
-                far[:, index[lab]] = np.minimum((tree.query(Xw)[0] / EXTENT_SCALE) ** 2, CAP)
+        used = {lab for s in states for lab in model.states[s]}   # only the candidates' own constraints
+        for lab in used & set(trees):
+            far[:, index[lab]] = np.minimum((trees[lab].query(Xw)[0] / EXTENT_SCALE) ** 2, CAP)
     out = np.zeros((len(X), len(states), len(FEATURES)))
+    near_all = near.sum(axis=1)
     for j, s in enumerate(states):
         ks = [index[lab] for lab in model.states[s]]
-        others = np.ones(len(labels), dtype=bool)
-        others[ks] = False
         out[:, j, 0] = -sq[:, ks].sum(axis=1)
-        out[:, j, 1] = -near[:, others].sum(axis=1)
+        out[:, j, 1] = -(near_all - near[:, ks].sum(axis=1))
         if ks:
             N = G[:, ks, :]                                     # (N, k, 3)
             A = N @ np.swapaxes(N, 1, 2) + 1e-9 * np.eye(len(ks))

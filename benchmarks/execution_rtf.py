@@ -1,0 +1,54 @@
+"""Benchmark: the real-time factor of whole executions at the default time step.
+
+Learns the skill from the bundled demonstrations (or loads ``--skill``), then runs one
+execution per preset with the learned process monitor (and, with ``--oracle``, also with the
+oracle) and prints, per run, the simulated time, the wall time, their ratio and the
+computation time of each HDS system. Figures are measured in this run.
+
+    python benchmarks/execution_rtf.py [--skill FILE] [--presets time even] [--max-duration 40] [--oracle]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--skill", default=None, help="skill file (default: learn one now, about a minute)")
+    parser.add_argument("--presets", nargs="+", default=["time", "reliability", "effort", "demonstrations", "even"])
+    parser.add_argument("--max-duration", type=float, default=40.0)
+    parser.add_argument("--oracle", action="store_true", help="also run with the oracle process monitor")
+    args = parser.parse_args()
+
+    from pbd_drake.demonstration.recording import load_recordings
+    from pbd_drake.execution.diagram import ExecutionConfig
+    from pbd_drake.execution.run import simulate_execution
+    from pbd_drake.learning.pipeline import learn_skill
+    from pbd_drake.learning.skill import Skill
+    from pbd_drake.task import load_task
+
+    task = load_task()
+    if args.skill:
+        skill = Skill.load(args.skill, geometry_sha256=task.geometry.sha256)
+    else:
+        print("learning the skill ...", file=sys.stderr, flush=True)
+        skill = learn_skill(load_recordings(), characteristic_length=task.geometry.characteristic_length,
+                            cross_validate=False).skill
+    monitors = ["learned"] + (["oracle"] if args.oracle else [])
+    print(f"{'preset':<15} {'monitor':<8} {'sim s':>6} {'wall s':>7} {'RTF':>5}  stop reason; computation [s] "
+          "PM / EPP / DEC / CC")
+    for preset in args.presets:
+        for monitor in monitors:
+            r = simulate_execution(skill, task, preset=preset, seed=0,
+                                   config=ExecutionConfig(monitor=monitor, max_duration_s=args.max_duration))
+            c = r.computation_s
+            print(f"{preset:<15} {monitor:<8} {r.task_time_s:6.1f} {r.wall_time_s:7.1f} {r.real_time_factor:5.2f}  "
+                  f"{r.stop_reason}; {c['process_monitor']:.2f} / {c['event_path_planner']:.3f} / "
+                  f"{c['discrete_event_controller']:.2f} / {c['hybrid_controller']:.2f}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
