@@ -20,6 +20,7 @@ run: $(STAMP)
 	$(VENV)/bin/pbd-drake demonstrate --out $(OUT)/demonstrations --html $(OUT)/replay.html
 	$(VENV)/bin/pbd-drake learn --demos $(OUT)/demonstrations --out $(OUT)/skill.json \
 		--commands $(OUT)/commands.json --plots $(OUT)
+	$(VENV)/bin/pbd-drake execute --skill $(OUT)/skill.json --preset time --html $(OUT)/execution.html
 
 ## test: the whole test suite
 test: $(STAMP)

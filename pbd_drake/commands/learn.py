@@ -115,7 +115,7 @@ def _learn(args, recordings, task, weights):
                        pairs=args.pairs, seed=args.seed, refine_with_poses=not args.thesis_only,
                        cross_validate=args.stage == "skill" and not args.no_cross_validation,
                        progress=lambda stage: _progress(f"stage {stage} ..."), command_progress=command_progress,
-                       keep_roadmaps=args.plots is not None)
+                       keep_roadmaps=True)  # the report measures smoothing on the roadmaps' segments
 
 
 def _chapters_4_5(args, learning, recordings, task, doc: dict, has_truth: bool) -> list[str]:

@@ -92,7 +92,7 @@ class DemonstrationDiagram:
     meshcat_visualizer: object | None = None
 
 
-def _weld_joint_index(plant, body) -> int:
+def weld_joint_index(plant, body) -> int:
     for index in plant.GetJointIndices():
         joint = plant.get_joint(index)
         if joint.child_body().index() == body.index():
@@ -132,7 +132,7 @@ def MakeDemonstrationDiagram(task: Task, config: DemonstrationConfig, meshcat=No
     jr3 = {}
     for side, body in (("left", models.left_support), ("right", models.right_support)):
         noise = add(RandomSource(RandomDistribution.kGaussian, 3, period), f"{side}_jr3_noise")
-        jr3[side] = add(SupportForceSensor(_weld_joint_index(plant, body), rig.wrench_sigma), f"{side}_jr3")
+        jr3[side] = add(SupportForceSensor(weld_joint_index(plant, body), rig.wrench_sigma), f"{side}_jr3")
         builder.Connect(plant.get_reaction_forces_output_port(), jr3[side].GetInputPort("reaction_forces"))
         builder.Connect(noise.get_output_port(0), jr3[side].GetInputPort("noise"))
     wrench = add(SpindleWrench(), "spindle_wrench")

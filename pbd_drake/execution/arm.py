@@ -88,7 +88,6 @@ def solve_grasp(plant, context, arm: ArmModels, q_guess=None) -> np.ndarray:
     Least squares (scipy) on the tool-to-block position [m] and rotation-vector [rad] errors;
     raises ``RuntimeError`` if the arm cannot reach the block within 0.1 mm and 1 mrad.
     """
-    from pydrake.math import RollPitchYaw  # noqa: F401  (pydrake.math is imported for RotationMatrix)
     from scipy.optimize import least_squares
 
     X_WK = arm.block.CalcPoseInWorld(context)

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..demonstration.hand import BaseBoardFriction
-from ..demonstration.rig import GRAVITY, RigConfig
+from ..demonstration.rig import GRAVITY, RigConfig, weld_joint_index
 from ..demonstration.sensors import PoseSensor, SpindleWrench, SupportForceSensor
 from ..systems.discrete_event_controller import DiscreteEventController
 from ..systems.event_path_planner import EventPathPlanner
@@ -132,12 +132,11 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     pose = add(PoseSensor(rig.pose_sigma), "pose_sensor")
     builder.Connect(spindle_state, pose.GetInputPort("spindle_state"))
     builder.Connect(pose_noise.get_output_port(0), pose.GetInputPort("noise"))
-    from ..demonstration.rig import _weld_joint_index
 
     wrench = add(SpindleWrench(), "spindle_wrench")
     for side, body in (("left", models.left_support), ("right", models.right_support)):
         noise = add(RandomSource(RandomDistribution.kGaussian, 3, period), f"{side}_jr3_noise")
-        jr3 = add(SupportForceSensor(_weld_joint_index(plant, body), rig.wrench_sigma), f"{side}_jr3")
+        jr3 = add(SupportForceSensor(weld_joint_index(plant, body), rig.wrench_sigma), f"{side}_jr3")
         builder.Connect(plant.get_reaction_forces_output_port(), jr3.GetInputPort("reaction_forces"))
         builder.Connect(noise.get_output_port(0), jr3.GetInputPort("noise"))
         builder.Connect(jr3.GetOutputPort("wrench"), wrench.GetInputPort(f"{side}_wrench"))
