@@ -149,6 +149,7 @@ def test_execute_cli(learned, tmp_path):
                           "--preset", "time", "--max-duration", "4", "--html", str(tmp_path / "run.html"),
                           "--json"], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
+    assert len(out.stdout.strip().splitlines()) == 1          # one line per run
     d = json.loads(out.stdout)
     for key in ("success", "task_time_s", "state_sequence", "stop_reason", "wall_time_s", "real_time_factor",
                 "computation_s"):

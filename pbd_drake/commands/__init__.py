@@ -19,8 +19,8 @@ def add_json_option(parser, what: str = "the result") -> None:
     parser.add_argument("--json", action="store_true", help=f"print {what} as JSON on stdout")
 
 
-def print_json(document: dict) -> None:
-    """Print ``document`` (with ``schema_version``) as JSON on stdout."""
+def print_json(document: dict, indent: int | None = 2) -> None:
+    """Print ``document`` (with ``schema_version``) as JSON on stdout (``indent=None``: one line)."""
     out = {"schema_version": JSON_SCHEMA_VERSION, **document}
-    text = json.dumps(out, indent=2, allow_nan=False)  # all or nothing: no half-printed document
+    text = json.dumps(out, indent=indent, allow_nan=False)  # all or nothing: no half-printed document
     sys.stdout.write(text + "\n")

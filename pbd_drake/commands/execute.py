@@ -33,7 +33,7 @@ def add_parser(sub) -> None:
                    help="longest simulated run [s] (default: 120)")
     p.add_argument("--html", metavar="FILE", type=Path, default=None,
                    help="write a self-contained Meshcat replay of the run (opens with no network)")
-    add_json_option(p, "the result")
+    add_json_option(p, "the result on one line (so that several runs make a JSON Lines file)")
     p.set_defaults(run=run)
 
 
@@ -66,7 +66,7 @@ def run(args) -> int:
 
         doc["html"] = str(write_text(args.html, meshcat.StaticHtml()))
     if args.json:
-        print_json(doc)
+        print_json(doc, indent=None)
         return 0
     print(f"preset {args.preset}: path {'-'.join(map(str, result.path))}")
     print(f"  {'reached the goal' if result.success else 'did not reach the goal'} after {result.task_time_s:.1f} s "
