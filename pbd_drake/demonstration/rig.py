@@ -24,7 +24,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput, RandomSource
 
 from ..task.load import Task
-from ..task.drake_models import AddSpindleTask, plant_config
+from ..task.drake_models import AddIllustration, AddSpindleTask, plant_config
 from .features import TaskFeatures
 from .hand import BaseBoardFriction, Hand, HandConfig
 from .person import Demonstrator, DemonstratorConfig, Person
@@ -162,12 +162,7 @@ def MakeDemonstrationDiagram(task: Task, config: DemonstrationConfig, meshcat=No
         loggers[name] = LogVectorOutput(port, builder, period)
         loggers[name].set_name(f"log_{name}")
 
-    visualizer = None
-    if meshcat is not None:
-        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
-
-        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
-                                                    MeshcatVisualizerParams(role=Role.kIllustration))
+    visualizer = AddIllustration(builder, scene_graph, meshcat)
     diagram = builder.Build()
     diagram.set_name("demonstration_rig")
     return DemonstrationDiagram(diagram, plant, models, demonstrator, loggers, x0, visualizer)

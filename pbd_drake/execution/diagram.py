@@ -97,7 +97,7 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     from pydrake.systems.primitives import Demultiplexer, MatrixGain, RandomSource
     from pydrake.common import RandomDistribution
 
-    from ..task.drake_models import AddSpindleTask, plant_config
+    from ..task.drake_models import AddIllustration, AddSpindleTask, plant_config
 
     rig = config.rig
     builder = DiagramBuilder()
@@ -172,12 +172,7 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     builder.Connect(plant.get_state_output_port(arm.instance), cc.GetInputPort("arm_state"))
     builder.Connect(cc.GetOutputPort("joint_torques"), plant.get_actuation_input_port(arm.instance))
 
-    visualizer = None
-    if meshcat is not None:
-        from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
-
-        visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
-                                                    MeshcatVisualizerParams(role=Role.kIllustration))
+    visualizer = AddIllustration(builder, scene_graph, meshcat)
     diagram = builder.Build()
     diagram.set_name("execution_cell")
     systems = {"process_monitor": pm, "event_path_planner": epp, "discrete_event_controller": dec,

@@ -2,9 +2,11 @@
 
 - :mod:`.process_monitor`: measured pose and wrench → the current contact state and triples;
 - :mod:`.event_path_planner`: A_D, costs and weights → the desired event path σ;
-- :mod:`.discrete_event_controller`: contact state and σ → the setpoints of ``u(t) = [P(t), F(t)]``.
+- :mod:`.discrete_event_controller`: contact state and σ → the setpoints of ``u(t) = [P(t), F(t)]``;
+- :mod:`.hybrid_controller`: setpoints, pose, wrench and the arm's state → joint torques.
 
 Each takes what it learned from the skill file as parameters and is unit-testable alone.
+:func:`timed` records the wall time each spends in its callbacks (``compute_s``).
 """
 
 import functools

@@ -266,6 +266,15 @@ def AddSpindleTask(plant, task: Task, *, parser=None) -> SpindleTaskModels:
     )
 
 
+def AddIllustration(builder, scene_graph, meshcat):
+    """A ``MeshcatVisualizer`` of the illustration geometry on ``meshcat``; ``None`` when ``meshcat`` is."""
+    if meshcat is None:
+        return None
+    from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
+
+    return MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration))
+
+
 def plant_config(time_step: float):
     """The ``MultibodyPlantConfig`` every diagram of the project uses.
 
