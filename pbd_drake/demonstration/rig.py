@@ -100,6 +100,44 @@ def weld_joint_index(plant, body) -> int:
     raise RuntimeError(f"no joint holds {body.name()}")
 
 
+@dataclass
+class RigSensors:
+    """What :func:`AddRigSensors` added: the pose sensor, each support's JR3, the spindle wrench."""
+
+    pose: PoseSensor
+    jr3: dict
+    wrench: SpindleWrench
+
+
+def AddRigSensors(builder, plant, models, rig: RigConfig) -> RigSensors:
+    """The rig's sensors, wired to the plant and to each other (thesis Fig. 2.5).
+
+    The Polhemus-like pose sensor and its noise, a JR3-like sensor with noise under each
+    support, and the spindle wrench computed from both and the measured pose. The
+    execution cell uses the same sensors.
+    """
+    def add(system, name):
+        system.set_name(name)
+        return builder.AddSystem(system)
+
+    period = 1.0 / rig.sample_rate
+    pose_noise = add(RandomSource(RandomDistribution.kGaussian, 4, period), "polhemus_noise")
+    pose = add(PoseSensor(rig.pose_sigma), "pose_sensor")
+    jr3 = {}
+    for side, body in (("left", models.left_support), ("right", models.right_support)):
+        noise = add(RandomSource(RandomDistribution.kGaussian, 3, period), f"{side}_jr3_noise")
+        jr3[side] = add(SupportForceSensor(weld_joint_index(plant, body), rig.wrench_sigma), f"{side}_jr3")
+        builder.Connect(plant.get_reaction_forces_output_port(), jr3[side].GetInputPort("reaction_forces"))
+        builder.Connect(noise.get_output_port(0), jr3[side].GetInputPort("noise"))
+    wrench = add(SpindleWrench(), "spindle_wrench")
+    builder.Connect(plant.get_state_output_port(models.spindle), pose.GetInputPort("spindle_state"))
+    builder.Connect(pose_noise.get_output_port(0), pose.GetInputPort("noise"))
+    for side in ("left", "right"):
+        builder.Connect(jr3[side].GetOutputPort("wrench"), wrench.GetInputPort(f"{side}_wrench"))
+    builder.Connect(pose.GetOutputPort("measured_pose"), wrench.GetInputPort("measured_pose"))
+    return RigSensors(pose, jr3, wrench)
+
+
 def MakeDemonstrationDiagram(task: Task, config: DemonstrationConfig, meshcat=None) -> DemonstrationDiagram:
     """Build the rig for one demonstration (see the module docstring)."""
     rig = config.rig
@@ -127,28 +165,17 @@ def MakeDemonstrationDiagram(task: Task, config: DemonstrationConfig, meshcat=No
     friction = add(BaseBoardFriction(rig.board_friction, mass * GRAVITY, rig.block_radius), "base_board_friction")
     forces = add(Adder(2, 4), "applied_forces")
     period = 1.0 / rig.sample_rate
-    pose_noise = add(RandomSource(RandomDistribution.kGaussian, 4, period), "polhemus_noise")
-    pose = add(PoseSensor(rig.pose_sigma), "pose_sensor")
-    jr3 = {}
-    for side, body in (("left", models.left_support), ("right", models.right_support)):
-        noise = add(RandomSource(RandomDistribution.kGaussian, 3, period), f"{side}_jr3_noise")
-        jr3[side] = add(SupportForceSensor(weld_joint_index(plant, body), rig.wrench_sigma), f"{side}_jr3")
-        builder.Connect(plant.get_reaction_forces_output_port(), jr3[side].GetInputPort("reaction_forces"))
-        builder.Connect(noise.get_output_port(0), jr3[side].GetInputPort("noise"))
-    wrench = add(SpindleWrench(), "spindle_wrench")
+    sensors = AddRigSensors(builder, plant, models, rig)
+    pose, jr3, wrench = sensors.pose, sensors.jr3, sensors.wrench
     pm = add(LiveContactMonitor(task.oracle, rig.sample_rate, rig.pm_debounce), "pm")
 
     state = plant.get_state_output_port(models.spindle)
-    for sink in (demonstrator, hand, friction, pose, pm):
+    for sink in (demonstrator, hand, friction, pm):
         builder.Connect(state, sink.GetInputPort("spindle_state"))
     builder.Connect(demonstrator.GetOutputPort("hand_command"), hand.GetInputPort("hand_command"))
     builder.Connect(hand.GetOutputPort("generalized_force"), forces.get_input_port(0))
     builder.Connect(friction.GetOutputPort("generalized_force"), forces.get_input_port(1))
     builder.Connect(forces.get_output_port(0), plant.get_applied_generalized_force_input_port())
-    builder.Connect(pose_noise.get_output_port(0), pose.GetInputPort("noise"))
-    builder.Connect(jr3["left"].GetOutputPort("wrench"), wrench.GetInputPort("left_wrench"))
-    builder.Connect(jr3["right"].GetOutputPort("wrench"), wrench.GetInputPort("right_wrench"))
-    builder.Connect(pose.GetOutputPort("measured_pose"), wrench.GetInputPort("measured_pose"))
     builder.Connect(wrench.GetOutputPort("measured_wrench"), demonstrator.GetInputPort("felt_wrench"))
     builder.Connect(pm.GetOutputPort("contact_state"), demonstrator.GetInputPort("pm_state"))
 

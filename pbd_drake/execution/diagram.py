@@ -20,8 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..demonstration.hand import BaseBoardFriction
-from ..demonstration.rig import GRAVITY, RigConfig, weld_joint_index
-from ..demonstration.sensors import PoseSensor, SpindleWrench, SupportForceSensor
+from ..demonstration.rig import GRAVITY, AddRigSensors, RigConfig
 from ..systems.discrete_event_controller import DiscreteEventController
 from ..systems.event_path_planner import EventPathPlanner
 from ..systems.hybrid_controller import HybridForcePositionController, HybridGains
@@ -94,8 +93,7 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     """Build the execution cell for ``skill`` (a :class:`..learning.skill.Skill`) on ``task``."""
     from pydrake.multibody.plant import AddMultibodyPlant
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import Demultiplexer, MatrixGain, RandomSource
-    from pydrake.common import RandomDistribution
+    from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
     from ..task.drake_models import AddIllustration, AddSpindleTask, plant_config
 
@@ -113,7 +111,6 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
 
     g = task.geometry
     mass = g.drake.body_mass + g.drake.head_mass
-    period = 1.0 / rig.sample_rate
     spindle_state = plant.get_state_output_port(models.spindle)
 
     # the base-board's friction on the spindle's planar joint and head
@@ -128,19 +125,8 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     builder.Connect(to_plant.get_output_port(), plant.get_applied_generalized_force_input_port())
 
     # sensors, as on the demonstration rig
-    pose_noise = add(RandomSource(RandomDistribution.kGaussian, 4, period), "polhemus_noise")
-    pose = add(PoseSensor(rig.pose_sigma), "pose_sensor")
-    builder.Connect(spindle_state, pose.GetInputPort("spindle_state"))
-    builder.Connect(pose_noise.get_output_port(0), pose.GetInputPort("noise"))
-
-    wrench = add(SpindleWrench(), "spindle_wrench")
-    for side, body in (("left", models.left_support), ("right", models.right_support)):
-        noise = add(RandomSource(RandomDistribution.kGaussian, 3, period), f"{side}_jr3_noise")
-        jr3 = add(SupportForceSensor(weld_joint_index(plant, body), rig.wrench_sigma), f"{side}_jr3")
-        builder.Connect(plant.get_reaction_forces_output_port(), jr3.GetInputPort("reaction_forces"))
-        builder.Connect(noise.get_output_port(0), jr3.GetInputPort("noise"))
-        builder.Connect(jr3.GetOutputPort("wrench"), wrench.GetInputPort(f"{side}_wrench"))
-    builder.Connect(pose.GetOutputPort("measured_pose"), wrench.GetInputPort("measured_pose"))
+    sensors = AddRigSensors(builder, plant, models, rig)
+    pose, wrench = sensors.pose, sensors.wrench
 
     # the four HDS systems
     if config.monitor == "learned":
