@@ -56,11 +56,14 @@ def test_the_arm_reaches_the_task_with_the_tool_down(task, skill):
 
 def test_controller_splits_force_and_position(task, skill):
     """Position error acts only in the tangent space, force only along the normals; gravity is compensated."""
-    state = next(s for s, labels in skill.cspace.states.items() if len(labels) == 1)
     arm_plant = _arm_only_plant(ExecutionConfig().arm)
     cc = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=HybridGains())
+    # a state of one body constraint (rigid: its φ does not depend on the head's compression)
+    state = next(s for s, labels in skill.cspace.states.items()
+                 if len(labels) == 1 and skill.cspace.constraints[labels[0]].params.type.startswith("b"))
     context = cc.CreateDefaultContext()
     x = skill.cspace.project(state, np.array([0.0, 0.0, -0.2, 0.0]))   # a configuration on its C-surface
+    assert cc.rigid(skill.cspace, state, x).tolist() == [True]
     Q = force_basis(skill.cspace, state, x)
     rho = skill.cspace.characteristic_length
     cc.GetInputPort("measured_pose").FixValue(context, x)
@@ -93,6 +96,30 @@ def test_controller_splits_force_and_position(task, skill):
     assert np.allclose(tau, np.clip(expected + residual_tilt, -cc2._limit, cc2._limit), atol=1e-9)
 
 
+def test_controller_position_controls_compliant_contacts(task, skill):
+    """A head constraint is held through the spring: position control along its normal, F(t) fed forward."""
+    arm_plant = _arm_only_plant(ExecutionConfig().arm)
+    gains = HybridGains(compliant_ratio=0.5)
+    cc = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=gains)
+    state = 13
+    x = skill.cspace.project(state, np.array([0.0, -0.01, -0.25, 0.01]))
+    assert cc.rigid(skill.cspace, state, x).tolist() == [False]
+    Pf, Pt = cc.projectors(skill.cspace, state, x)
+    assert np.allclose(Pf, 0) and np.allclose(Pt, np.eye(3))
+    context = cc.CreateDefaultContext()
+    for name, value in (("measured_pose", x), ("surface_state", [13.0]), ("measured_wrench", np.zeros(3)),
+                        ("arm_state", np.concatenate([[0.0, 0.6, -1.3, -0.87, 0.0], np.zeros(5)]))):
+        cc.GetInputPort(name).FixValue(context, value)
+    rho = skill.cspace.characteristic_length
+    error, f = np.array([0.001, -0.002, 0.01]), np.array([0.3, 2.0, 0.02])
+    cc.GetInputPort("setpoint").FixValue(context, np.concatenate([x[:3] + error, f]))
+    expected = gains.position * error * [1, 1, rho * rho] + f       # K_p (p* - p) + f*, physical units
+    assert np.allclose(cc.planar_force(context), expected, atol=1e-9)
+    # by default every constraint is force-controlled (the plain Raibert-Craig split)
+    plain = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=HybridGains())
+    assert plain.rigid(skill.cspace, state, x).tolist() == [True]
+
+
 def test_a_contact_is_held_while_its_command_is_traversed(task, skill):
     """In state 13 (the head on the left support) of the time path: the contact holds and the force follows F(t)."""
     path = skill.path("time").states
@@ -115,12 +142,12 @@ def test_a_contact_is_held_while_its_command_is_traversed(task, skill):
         f_d = dec.GetOutputPort("setpoint").Eval(dc)[3:]
         true = task.oracle.active_contacts(cell.models.configuration(cell.plant, pc))
         rows.append((t, n @ (w / [1, 1, rho]), n @ (f_d / [1, 1, rho]), "b-11" in true,
-                     task.oracle.state_id(true) == path[path.index(13) + 1]))
+                     task.oracle.state_id(true) in path[path.index(13) + 1:]))
     rows = np.array(rows, dtype=float)
     assert rows[-1, 0] - rows[0, 0] > 3.0, "state 13 was left too soon"
     # the desired contact (b-11) is not lost while P(t) is traversed. At the very end the head may rock
-    # from vertex b onto vertex a a few samples before both touch (13 -> 5 -> 258 instead of 13 -> 258):
-    # the last 0.2 s before the controller switched commands are not held to it.
+    # from vertex b onto vertex a a few samples before both touch (13 -> 5, passing 258 within a sample,
+    # which the controller accepts): the last 0.2 s before it switched commands are not held to it.
     event = int(np.flatnonzero(rows[:, 4])[0])
     assert rows[rows[:, 0] < rows[-1, 0] - 0.2, 3].all()
     assert rows[-1, 0] - rows[event, 0] < 0.1                              # the event is reported in 0.1 s
@@ -135,8 +162,11 @@ def test_a_whole_execution_runs(task, skill):
     result = simulate_execution(skill, task, preset="time", seed=0,
                                 config=ExecutionConfig(monitor="oracle", max_duration_s=20.0))
     assert result.path == skill.path("time").states
-    seen = iter(result.state_sequence)                        # free, head on the support, into the rebate, in order
-    assert all(state in seen for state in result.path[:4]), result.state_sequence
+    # free, head on the support, into the rebate, in order (258, both head vertices on the support, may
+    # pass within a sample)
+    seen = iter(result.state_sequence)
+    assert result.path[:4] == [2, 13, 258, 5]
+    assert all(state in seen for state in (2, 13, 5)), result.state_sequence
     assert result.stop_reason and (result.success == (result.stop_reason == "goal"))
     assert 0 < result.task_time_s <= 20.0 and result.wall_time_s > 0 and result.real_time_factor > 0
     assert set(result.computation_s) == {"process_monitor", "event_path_planner", "discrete_event_controller",

@@ -173,3 +173,51 @@ def test_dec_ends_when_a_state_has_no_command(two_commands):
     status = simulator.AdvanceTo(1.0)
     assert status.reason() == status.ReturnReason.kReachedTerminationCondition
     assert dec.outcome(context) == "no command in state 916 from None to 5"
+
+
+def test_dec_accepts_a_later_state_of_the_path(two_commands):
+    """A state further along the path (the ones between passed within a sample) is reached, not unexpected."""
+    model, commands, a, b = two_commands
+    via5 = CommandSet({(916, None, 5): a, (36634, 5, 1): b}, {}, commands.position_parameters,
+                      commands.force_parameters, commands.seed)
+    dec = DiscreteEventController(via5, model.characteristic_length, rate=RATE)
+    simulator = Simulator(dec)
+    context = simulator.get_mutable_context()
+    dec.GetInputPort("desired_path").FixValue(context, (916, 5, 36634, 1))
+    dec.GetInputPort("contact_state").FixValue(context, [916.0])
+    dec.GetInputPort("measured_pose").FixValue(context, a.position.X[0])
+    simulator.Initialize()
+    simulator.AdvanceTo(0.05)
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])   # 5 passed unseen
+    simulator.AdvanceTo(0.5)
+    assert dec.outcome(context) is None and dec.progress(context).index == 2
+    assert dec.command_key(context) == (36634, 5, 1)
+
+
+def test_dec_accepts_the_next_contacts_plus_one_but_not_for_the_goal(two_commands):
+    model = two_commands[0]
+    sets = {916: {"bve-4", "hve-2"}, 36634: {"bve-3", "bve-4", "hve-2"}, 1: {"bve-3", "bve-4", "hev-3", "hve-2"},
+            189094: {"bev-5", "bve-4", "hve-2"}, 777: {"bve-3", "bve-4", "hev-3", "hve-2", "bev-5"}}
+    dec, simulator, context = make_dec(two_commands, constraint_sets=sets)
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+    simulator.AdvanceTo(0.1)
+    assert dec.progress(context).index == 1
+    dec.GetInputPort("contact_state").FixValue(context, [777.0])     # the goal's contacts and one more:
+    simulator.AdvanceTo(1.0)                                         # not the goal, a brush in 36634
+    assert dec.outcome(context) is None and dec.progress(context).index == 1
+    # from 916 (next: 36634), a state holding 36634's contacts and one more is the event
+    sets[888] = sets[36634] | {"bev-5"}
+    dec, simulator, context = make_dec(two_commands, constraint_sets=sets)
+    dec.GetInputPort("contact_state").FixValue(context, [888.0])
+    simulator.AdvanceTo(0.5)
+    assert dec.outcome(context) is None and dec.progress(context).index == 1
+    # a state with some of the next one's contacts but not all is not; one losing a current contact ends the run
+    sets[999] = {"bve-4"}
+    dec, simulator, context = make_dec(two_commands, constraint_sets=sets)
+    dec.GetInputPort("contact_state").FixValue(context, [189094.0])   # 916's contacts and a brush: still 916
+    simulator.AdvanceTo(0.5)
+    assert dec.outcome(context) is None and dec.progress(context).index == 0
+    dec.GetInputPort("contact_state").FixValue(context, [999.0])
+    simulator.AdvanceTo(1.0)
+    assert dec.outcome(context).startswith("unexpected state 999 in state 916")
+    assert model.states[916] == ["bve-4", "hve-2"]

@@ -42,6 +42,8 @@ class ExecutionConfig:
         Along each ``P(t)``, in the C-space metric.
     timeout_s : float [s]
         Longest time in one state.
+    unexpected_hold_s : float [s]
+        How long an off-path state must persist to end the run.
     max_duration_s : float [s]
         Longest run.
     rig : RigConfig
@@ -55,6 +57,7 @@ class ExecutionConfig:
     monitor: str = "learned"
     speed: float = 0.01
     timeout_s: float = 15.0
+    unexpected_hold_s: float = 0.1
     max_duration_s: float = 120.0
     rig: RigConfig = field(default_factory=lambda: RigConfig(time_step=2e-3))
     arm: ArmConfig = field(default_factory=ArmConfig)
@@ -71,6 +74,7 @@ class ExecutionDiagram:
     arm: ArmModels
     systems: dict        # name → the HDS LeafSystem
     visualizer: object | None = None
+    loggers: dict = field(default_factory=dict)   # name → VectorLogSink, at the sensor rate
 
 
 def _arm_only_plant(config: ArmConfig):
@@ -93,7 +97,7 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     """Build the execution cell for ``skill`` (a :class:`..learning.skill.Skill`) on ``task``."""
     from pydrake.multibody.plant import AddMultibodyPlant
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import Demultiplexer, MatrixGain
+    from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, MatrixGain
 
     from ..task.drake_models import AddIllustration, AddSpindleTask, plant_config
 
@@ -128,6 +132,10 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     sensors = AddRigSensors(builder, plant, models, rig)
     pose, wrench = sensors.pose, sensors.wrench
 
+    # the spindle's true configuration [y, z, θ, δ] (the oracle monitor's input, and the trace)
+    configuration = add(Demultiplexer([4, 4]), "spindle_configuration")
+    builder.Connect(spindle_state, configuration.get_input_port(0))
+
     # the four HDS systems
     if config.monitor == "learned":
         pm = add(ProcessMonitor.learned(skill.cspace, skill.process_monitor, rate=rig.sample_rate), "process_monitor")
@@ -135,16 +143,15 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     elif config.monitor == "oracle":
         pm = add(ProcessMonitor.oracle(task.oracle, skill.cspace.free_state, debounce=rig.pm_debounce,
                                        rate=rig.sample_rate), "process_monitor")
-        true_pose = add(Demultiplexer([4, 4]), "true_pose")
-        builder.Connect(spindle_state, true_pose.get_input_port(0))
-        builder.Connect(true_pose.get_output_port(0), pm.GetInputPort("pose"))
+        builder.Connect(configuration.get_output_port(0), pm.GetInputPort("pose"))
     else:
         raise ValueError(f"monitor must be 'learned' or 'oracle', not {config.monitor!r}")
     builder.Connect(wrench.GetOutputPort("measured_wrench"), pm.GetInputPort("wrench"))
     weights = skill.presets[config.preset].weights
     epp = add(EventPathPlanner(skill.automaton, weights), "event_path_planner")
     dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, speed=config.speed,
-                                      timeout_s=config.timeout_s, rate=rig.sample_rate), "discrete_event_controller")
+                                      timeout_s=config.timeout_s, unexpected_hold_s=config.unexpected_hold_s,
+                                      rate=rig.sample_rate, constraint_sets=skill.cspace.states), "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),
              "hybrid_controller")
@@ -158,9 +165,19 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     builder.Connect(plant.get_state_output_port(arm.instance), cc.GetInputPort("arm_state"))
     builder.Connect(cc.GetOutputPort("joint_torques"), plant.get_actuation_input_port(arm.instance))
 
+    # the trace of the run: true spindle configuration, setpoint, contact state, measured wrench
+    period = 1.0 / rig.sample_rate
+    loggers = {name: LogVectorOutput(port, builder, period) for name, port in (
+        ("configuration", configuration.get_output_port(0)),
+        ("setpoint", dec.GetOutputPort("setpoint")),
+        ("contact_state", pm.GetOutputPort("contact_state")),
+        ("measured_wrench", wrench.GetOutputPort("measured_wrench")))}
+    for name, logger in loggers.items():
+        logger.set_name(f"log_{name}")
+
     visualizer = AddIllustration(builder, scene_graph, meshcat)
     diagram = builder.Build()
     diagram.set_name("execution_cell")
     systems = {"process_monitor": pm, "event_path_planner": epp, "discrete_event_controller": dec,
                "hybrid_controller": cc}
-    return ExecutionDiagram(diagram, plant, models, arm, systems, visualizer)
+    return ExecutionDiagram(diagram, plant, models, arm, systems, visualizer, loggers)

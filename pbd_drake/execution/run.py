@@ -32,6 +32,8 @@ class ExecutionResult:
         Simulated seconds per wall-clock second.
     computation_s : dict of str → float [s]
         Wall time spent in each HDS system's callbacks.
+    trace : ExecutionTrace or None
+        The run sampled at the sensor rate (not part of :meth:`to_dict`).
     """
 
     success: bool
@@ -42,9 +44,43 @@ class ExecutionResult:
     wall_time_s: float
     real_time_factor: float
     computation_s: dict[str, float] = field(default_factory=dict)
+    trace: "ExecutionTrace | None" = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        return {k: v for k, v in asdict(self).items() if k != "trace"}
+
+
+@dataclass(frozen=True)
+class ExecutionTrace:
+    """One execution sampled at the sensor rate.
+
+    Attributes
+    ----------
+    t : (N,) [s]
+    configuration : (N, 4)
+        The spindle's true ``[y, z, θ, δ]`` [m, m, rad, m].
+    setpoint : (N, 6)
+        The discrete event controller's ``[y, z, θ, Fy, Fz, T]`` (NaN with no command).
+    contact_state : (N,) int
+        The process monitor's state.
+    measured_wrench : (N, 3)
+        ``[Fy, Fz, T]`` [N, N, N m] as the sensors give it.
+    """
+
+    t: np.ndarray
+    configuration: np.ndarray
+    setpoint: np.ndarray
+    contact_state: np.ndarray
+    measured_wrench: np.ndarray
+
+    @classmethod
+    def of(cls, loggers: dict, context) -> "ExecutionTrace":
+        logs = {name: logger.FindLog(context) for name, logger in loggers.items()}
+        n = min(log.num_samples() for log in logs.values())
+        data = {name: log.data()[:, :n].T for name, log in logs.items()}
+        return cls(t=logs["configuration"].sample_times()[:n], configuration=data["configuration"],
+                   setpoint=data["setpoint"], contact_state=np.rint(data["contact_state"][:, 0]).astype(int),
+                   measured_wrench=data["measured_wrench"])
 
 
 def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0, config: ExecutionConfig | None = None,
@@ -86,4 +122,5 @@ def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0,
     return ExecutionResult(
         success=progress.outcome == "goal", task_time_s=float(t), state_sequence=list(progress.visited),
         stop_reason=reason, path=list(path), wall_time_s=wall, real_time_factor=float(t / wall) if wall > 0 else 0.0,
-        computation_s={name: float(getattr(s, "compute_s", 0.0)) for name, s in cell.systems.items()})
+        computation_s={name: float(getattr(s, "compute_s", 0.0)) for name, s in cell.systems.items()},
+        trace=ExecutionTrace.of(cell.loggers, context))

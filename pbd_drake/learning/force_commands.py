@@ -68,16 +68,19 @@ class ForceCommand:
     projected: np.ndarray
 
 
-def force_basis(model: CSpaceModel, state: int, x) -> np.ndarray:
+def force_basis(model: CSpaceModel, state: int, x, only=None) -> np.ndarray:
     """Orthonormal basis ``(3, k)`` of the force-control space at ``x``, dual coordinates.
 
     Gram–Schmidt (a QR factorisation) of the state's gradients ``∂φ_j/∂(y, z, ρθ)``; gradients
-    that depend on the others add nothing.
+    that depend on the others add nothing. ``only``, a boolean mask over the state's
+    constraints, keeps just those.
     """
-    if not model.states[state]:
+    if not model.states[state] or (only is not None and not np.any(only)):
         return np.zeros((3, 0))
     rho = model.characteristic_length
     G = model.gradient(state, x)[:, :3] / np.array([1.0, 1.0, rho])
+    if only is not None:
+        G = G[np.asarray(only, dtype=bool)]
     Q, R = np.linalg.qr(G.T)
     keep = np.abs(np.diag(R)) > 1e-9 * max(np.abs(R).max(), 1e-300)
     return Q[:, keep]

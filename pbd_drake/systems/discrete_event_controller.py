@@ -8,6 +8,16 @@ command is joined where it passes closest to the measured pose at the event (the
 seldom changes state exactly at the demonstrated boundary point the command starts from),
 so the setpoint does not jump.
 
+A state further along the path than the next one is accepted as well: the states between
+were passed too quickly for the monitor to report them (e.g. the head's two vertices
+meeting an edge at once, across a state that exists only at an instant). So is a state
+whose learned constraint set strictly contains the next state's (when ``constraint_sets``
+is given): every contact the event was to make is made, and one more brushes (e.g. the
+body's bottom edge resting on a support's lip as its corner lands in the rebate); the
+next command then plays out from there, and while the extra contact lasts the process
+counts as in that state. Likewise a state containing the current one's contacts and more,
+off the path, is a brush, not an unexpected state. The goal itself must be reached exactly.
+
 It ends the run (``EventStatus.ReachedTermination``) when the goal is reached, when the
 process stays for longer than ``unexpected_hold_s`` in a state that is not the current one,
 the next one, or the one it just came from (a brush back across the boundary is not an
@@ -105,11 +115,16 @@ class DiscreteEventController(LeafSystem):
     unexpected_hold_s : float [s]
         How long an off-path state must persist to end the run.
     rate : float [Hz]
+    constraint_sets : dict of int → collection of str, optional
+        The learned constraint labels of each state (``CSpaceModel.states``), for accepting a
+        state that contains the next one's contacts (module docstring).
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
-                 timeout_s: float = 20.0, unexpected_hold_s: float = 0.1, rate: float = 120.0):
+                 timeout_s: float = 20.0, unexpected_hold_s: float = 0.1, rate: float = 120.0,
+                 constraint_sets: dict | None = None):
         super().__init__()
+        self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
         timed = {key: TimedCommand.of(c, characteristic_length) for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
@@ -152,10 +167,14 @@ class DiscreteEventController(LeafSystem):
         current, following = path[p.index], path[p.index + 1] if p.index + 1 < len(path) else None
         previous = path[p.index - 1] if p.index > 0 else None
         outcome = None
-        if now in (current, previous):
+        ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, following, path))
+        if not ahead and (now in (current, previous) or (now not in path and self._contains(now, current, path))):
             p = replace(p, off_path_since=None, visited=visited)
-        elif now == following:
-            p = replace(p, index=p.index + 1, since=t, joined=0.0, off_path_since=None, visited=visited)
+        elif ahead:
+            # the next state, a later one when the states between were passed within a sample,
+            # or the next one's contacts and one more
+            index = p.index + 1 + path[p.index + 1:].index(now) if now in path[p.index + 1:] else p.index + 1
+            p = replace(p, index=index, since=t, joined=0.0, off_path_since=None, visited=visited)
             if p.index == len(path) - 1:
                 outcome = "goal"
             else:
@@ -177,6 +196,12 @@ class DiscreteEventController(LeafSystem):
         p = replace(p, outcome=outcome)
         state.get_mutable_abstract_state(self._progress).set_value(p)
         return EventStatus.ReachedTermination(self, outcome) if outcome else EventStatus.Succeeded()
+
+    def _contains(self, now: int, state: int | None, path) -> bool:
+        """``now``'s learned constraints strictly contain ``state``'s (never for the goal)."""
+        if state is None or state == path[-1] or now not in self._sets or state not in self._sets:
+            return False
+        return bool(self._sets[state]) and self._sets[state] < self._sets[now]
 
     @staticmethod
     def command_key_of(path, w: int) -> tuple | None:

@@ -1,12 +1,17 @@
 """``HybridForcePositionController``: the HDS's continuous controller (Raibert and Craig; thesis §2.3, §4.2).
 
-In the current state, the learned C-surface's gradients at the measured pose span the
-force-control directions (:func:`..learning.force_commands.force_basis`, dual coordinates
+In the current state, the gradients of the learned C-surface's rigid constraints at the
+measured pose span the force-control directions (Gram–Schmidt, dual coordinates
 ``[Fy, Fz, T/ρ]``); position is controlled in the orthogonal complement, the surface's
-tangent space, so the two never fight. The planar generalized force the arm is to apply
-to the spindle is
+tangent space, so the two never fight. A constraint is *compliant* when it is held through
+the head's spring: its ``φ`` changes with the head's compression ``δ`` at least
+``compliant_ratio`` times as fast as with the pose (the head's vertices on an edge across
+the slide). Along such a normal the arm cannot push against a rigid wall: it sets the
+spring's compression, so the pose is controlled there too, and the commanded force is
+fed forward (it is what the spring needs at the planned pose). The planar generalized
+force the arm is to apply to the spindle is
 
-    u = P_t K_p (p* − p) − D ṗ_g + P_f (f* + K_f (f* − w))
+    u = P_t K_p (p* − p) − D ṗ_g + P_f (f* + K_f (f* − w)) + P_t f*
 
 with ``p`` the measured pose ``[y, z, ρθ]``, ``p*`` and ``f*`` the setpoint of ``u(t)``
 (``f*``, like the measured ``w``, is the push of the spindle into the supports, the wrench
@@ -51,6 +56,11 @@ class HybridGains:
         On the gripper's height.
     tilt, tilt_damping : float [N m/rad], [N m s/rad]
         On the tool axis's tilt from the vertical.
+    compliant_ratio : float
+        A constraint with ``|∂φ/∂δ| ≥ compliant_ratio · |∂φ/∂(y, z, ρθ)|`` is compliant
+        (module docstring). The default, ``inf``, force-controls every constraint (the plain
+        Raibert–Craig split); 0.5 position-controls the head's contacts, which wants stiffer
+        position gains (4000 N/m, 100 N s/m; README, Execution).
     """
 
     position: float = 1500.0
@@ -60,6 +70,7 @@ class HybridGains:
     height_damping: float = 80.0
     tilt: float = 40.0
     tilt_damping: float = 0.8
+    compliant_ratio: float = float("inf")
 
 
 class HybridForcePositionController(LeafSystem):
@@ -103,9 +114,21 @@ class HybridForcePositionController(LeafSystem):
         self.DeclareStateOutputPort("joint_torques", self._torques)
 
     # ----- pieces, public for tests -----------------------------------------------------
+    def rigid(self, cspace: CSpaceModel, state: int, x) -> np.ndarray:
+        """Which of the state's constraints are rigid (not compliant), ``(k,)`` bool, at ``x`` (4,)."""
+        if state not in cspace.states or not cspace.states[state]:
+            return np.zeros(0, dtype=bool)
+        G = cspace.gradient(state, x) / np.array([1.0, 1.0, cspace.characteristic_length, 1.0])
+        return np.abs(G[:, 3]) < self._gains.compliant_ratio * np.linalg.norm(G[:, :3], axis=1)
+
     def projectors(self, cspace: CSpaceModel, state: int, x) -> tuple[np.ndarray, np.ndarray]:
-        """``(P_f, P_t)``, each ``(3, 3)``, dual coordinates, at configuration ``x`` (4,)."""
-        Q = force_basis(cspace, state, x) if state in cspace.states else np.zeros((3, 0))
+        """``(P_f, P_t)``, each ``(3, 3)``, dual coordinates, at configuration ``x`` (4,).
+
+        ``P_f`` projects onto the span of the rigid constraints' gradients
+        (:func:`..learning.force_commands.force_basis` restricted to them).
+        """
+        Q = force_basis(cspace, state, x, only=self.rigid(cspace, state, x)) if state in cspace.states \
+            else np.zeros((3, 0))
         Pf = Q @ Q.T
         return Pf, np.eye(3) - Pf
 
@@ -125,7 +148,7 @@ class HybridForcePositionController(LeafSystem):
         f_d = sp[3:] / scale
         w = self._wrench_port.Eval(context) / scale
         v_g = self._gripper_velocity(context)[:3] * scale
-        u = Pt @ (g.position * p_err) - g.damping * v_g + Pf @ (f_d + g.force * (f_d - w))
+        u = Pt @ (g.position * p_err + f_d) - g.damping * v_g + Pf @ (f_d + g.force * (f_d - w))
         return u * scale
 
     def _gripper_velocity(self, context) -> np.ndarray:
