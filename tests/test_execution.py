@@ -99,7 +99,8 @@ def test_controller_splits_force_and_position(task, skill):
 def test_controller_position_controls_compliant_contacts(task, skill):
     """A head constraint is held through the spring: position control along its normal, F(t) fed forward."""
     arm_plant = _arm_only_plant(ExecutionConfig().arm)
-    gains = HybridGains(compliant_ratio=0.5)
+    gains = HybridGains()
+    assert gains.compliant_ratio == 0.5
     cc = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=gains)
     state = 13
     x = skill.cspace.project(state, np.array([0.0, -0.01, -0.25, 0.01]))
@@ -115,8 +116,9 @@ def test_controller_position_controls_compliant_contacts(task, skill):
     cc.GetInputPort("setpoint").FixValue(context, np.concatenate([x[:3] + error, f]))
     expected = gains.position * error * [1, 1, rho * rho] + f       # K_p (p* - p) + f*, physical units
     assert np.allclose(cc.planar_force(context), expected, atol=1e-9)
-    # by default every constraint is force-controlled (the plain Raibert-Craig split)
-    plain = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=HybridGains())
+    # with compliant_ratio = inf every constraint is force-controlled (the plain Raibert-Craig split)
+    plain = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042,
+                                          gains=HybridGains(compliant_ratio=float("inf")))
     assert plain.rigid(skill.cspace, state, x).tolist() == [True]
 
 
@@ -168,6 +170,8 @@ def test_a_whole_execution_runs(task, skill):
     assert result.path[:4] == [2, 13, 258, 5]
     assert all(state in seen for state in (2, 13, 5)), result.state_sequence
     assert result.stop_reason and (result.success == (result.stop_reason == "goal"))
+    # with the oracle monitor and this seed the time preset's path is executed to the goal, truly
+    assert result.success and result.true_state == 1 and result.state_sequence[-1] == 1, result.stop_reason
     assert 0 < result.task_time_s <= 20.0 and result.wall_time_s > 0 and result.real_time_factor > 0
     assert set(result.computation_s) == {"process_monitor", "event_path_planner", "discrete_event_controller",
                                          "hybrid_controller"}

@@ -51,6 +51,14 @@ class ExecutionConfig:
         a 2 ms plant step (the arm's reflected inertia keeps it stable; 1 ms halves the speed).
     arm : ArmConfig
     gains : HybridGains
+    contact : str
+        ``"hydroelastic"`` (compliant spindle, rigid supports: pressure fields,
+        :func:`..task.drake_models.UseHydroelasticContact`) or ``"point"`` (the demonstration
+        rig's contact). Point contact between the convex pieces reports a wrong normal when a
+        spindle corner sits in a support's rebate just past a piece's corner (the penetration
+        solver's direction, not the geometry's), which holds the spindle back with tens of
+        newtons; the pressure fields do not.
+    hydroelastic_modulus : float [Pa]
     """
 
     preset: str = "even"
@@ -62,6 +70,8 @@ class ExecutionConfig:
     rig: RigConfig = field(default_factory=lambda: RigConfig(time_step=2e-3))
     arm: ArmConfig = field(default_factory=ArmConfig)
     gains: HybridGains = field(default_factory=HybridGains)
+    contact: str = "hydroelastic"
+    hydroelastic_modulus: float = 1e8
 
 
 @dataclass
@@ -99,13 +109,18 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, MatrixGain
 
-    from ..task.drake_models import AddIllustration, AddSpindleTask, plant_config
+    from ..task.drake_models import AddIllustration, AddSpindleTask, UseHydroelasticContact, plant_config
 
     rig = config.rig
+    if config.contact not in ("point", "hydroelastic"):
+        raise ValueError(f"contact must be 'point' or 'hydroelastic', not {config.contact!r}")
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(plant_config(rig.time_step), builder)
+    contact_model = "point" if config.contact == "point" else "hydroelastic_with_fallback"
+    plant, scene_graph = AddMultibodyPlant(plant_config(rig.time_step, contact_model), builder)
     plant.set_name("plant")
     models = AddSpindleTask(plant, task)
+    if config.contact == "hydroelastic":
+        UseHydroelasticContact(plant, scene_graph, models, config.hydroelastic_modulus)
     arm = AddArm(plant, models.body, models.spindle_height, config.arm)
     plant.Finalize()
 

@@ -18,15 +18,20 @@ class ExecutionResult:
     Attributes
     ----------
     success : bool
-        The goal was reached.
+        The discrete event controller reached the goal (its process monitor reported it) and
+        the spindle is truly there (the contact-state oracle agrees, ``true_state``).
     task_time_s : float [s]
         Simulated time to the goal (or to the stop).
     state_sequence : list of int
         States the process monitor reported, in order.
     stop_reason : str
-        ``"goal"``, or why the discrete event controller ended the run, or ``"max duration"``.
+        ``"goal"``, or why the discrete event controller ended the run, ``"max duration"``, or
+        ``"simulation failed …"`` when the plant's contact solver did not converge.
     path : list of int
         The desired event path.
+    true_state : int
+        The contact state of the spindle's true configuration at the stop (ground truth, for
+        scoring only).
     wall_time_s : float [s]
     real_time_factor : float
         Simulated seconds per wall-clock second.
@@ -41,6 +46,7 @@ class ExecutionResult:
     state_sequence: list[int]
     stop_reason: str
     path: list[int]
+    true_state: int
     wall_time_s: float
     real_time_factor: float
     computation_s: dict[str, float] = field(default_factory=dict)
@@ -108,7 +114,11 @@ def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0,
         cell.visualizer.StartRecording()
     start = time.perf_counter()
     simulator.Initialize()
-    status = simulator.AdvanceTo(config.max_duration_s)
+    failure = None
+    try:
+        status = simulator.AdvanceTo(config.max_duration_s)
+    except RuntimeError as exc:   # the contact solver gave up: the run ends there, reported, not raised
+        status, failure = None, f"simulation failed at {context.get_time():.3f} s: {str(exc).splitlines()[0]}"
     wall = time.perf_counter() - start
     if cell.visualizer is not None:
         cell.visualizer.StopRecording()
@@ -117,10 +127,15 @@ def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0,
     dec_context = dec.GetMyContextFromRoot(context)
     progress = dec.progress(dec_context)
     t = context.get_time()
-    reason = progress.outcome or ("max duration" if status.reason() == status.ReturnReason.kReachedBoundaryTime
-                                  else status.FormatMessage())
+    true_state = int(task.oracle.read(cell.models.configuration(cell.plant, plant_context)).state)
+    if failure is not None:
+        reason = failure
+    else:
+        reason = progress.outcome or ("max duration" if status.reason() == status.ReturnReason.kReachedBoundaryTime
+                                      else status.FormatMessage())
     return ExecutionResult(
-        success=progress.outcome == "goal", task_time_s=float(t), state_sequence=list(progress.visited),
-        stop_reason=reason, path=list(path), wall_time_s=wall, real_time_factor=float(t / wall) if wall > 0 else 0.0,
+        success=progress.outcome == "goal" and true_state == path[-1], task_time_s=float(t),
+        state_sequence=list(progress.visited), stop_reason=reason, path=list(path), true_state=true_state,
+        wall_time_s=wall, real_time_factor=float(t / wall) if wall > 0 else 0.0,
         computation_s={name: float(getattr(s, "compute_s", 0.0)) for name, s in cell.systems.items()},
         trace=ExecutionTrace.of(cell.loggers, context))

@@ -58,19 +58,19 @@ class HybridGains:
         On the tool axis's tilt from the vertical.
     compliant_ratio : float
         A constraint with ``|∂φ/∂δ| ≥ compliant_ratio · |∂φ/∂(y, z, ρθ)|`` is compliant
-        (module docstring). The default, ``inf``, force-controls every constraint (the plain
-        Raibert–Craig split); 0.5 position-controls the head's contacts, which wants stiffer
-        position gains (4000 N/m, 100 N s/m; README, Execution).
+        (module docstring); ``inf`` force-controls every constraint (the plain Raibert–Craig
+        split), which on the bundled skill loses the head's contact in state 5 (README,
+        Execution).
     """
 
-    position: float = 1500.0
-    damping: float = 60.0
+    position: float = 4000.0
+    damping: float = 100.0
     force: float = 1.0
     height: float = 4000.0
     height_damping: float = 80.0
     tilt: float = 40.0
     tilt_damping: float = 0.8
-    compliant_ratio: float = float("inf")
+    compliant_ratio: float = 0.5
 
 
 class HybridForcePositionController(LeafSystem):

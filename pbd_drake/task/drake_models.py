@@ -266,6 +266,30 @@ def AddSpindleTask(plant, task: Task, *, parser=None) -> SpindleTaskModels:
     )
 
 
+def UseHydroelasticContact(plant, scene_graph, models: SpindleTaskModels, modulus: float = 1e8) -> None:
+    """Give the spindle compliant and the supports rigid hydroelastic properties (before ``Finalize``).
+
+    The contact materials (stiffness, dissipation, friction) are kept; with a plant whose
+    ``contact_model`` is ``"hydroelastic_with_fallback"`` the pairs then touch through
+    pressure fields rather than single penetration points. ``modulus`` [Pa].
+    """
+    from pydrake.geometry import (AddCompliantHydroelasticProperties, AddRigidHydroelasticProperties,
+                                  ProximityProperties, RoleAssign)
+
+    inspector = scene_graph.model_inspector()
+    source = plant.get_source_id()
+    for body, compliant in ((models.body, True), (models.head, True), (models.left_support, False),
+                            (models.right_support, False)):
+        for gid in plant.GetCollisionGeometriesForBody(body):
+            props = ProximityProperties(inspector.GetProximityProperties(gid))
+            if compliant:
+                AddCompliantHydroelasticProperties(resolution_hint=0.005, hydroelastic_modulus=modulus,
+                                                   properties=props)
+            else:
+                AddRigidHydroelasticProperties(resolution_hint=0.005, properties=props)
+            scene_graph.AssignRole(source, gid, props, RoleAssign.kReplace)
+
+
 def AddIllustration(builder, scene_graph, meshcat):
     """A ``MeshcatVisualizer`` of the illustration geometry on ``meshcat``; ``None`` when ``meshcat`` is."""
     if meshcat is None:
@@ -275,15 +299,16 @@ def AddIllustration(builder, scene_graph, meshcat):
     return MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration))
 
 
-def plant_config(time_step: float):
+def plant_config(time_step: float, contact_model: str = "point"):
     """The ``MultibodyPlantConfig`` every diagram of the project uses.
 
     Point contact with SAP; ``sap_near_rigid_threshold = 0.1`` keeps the light head's
     contacts near their nominal stiffness (the default of 1 lets them sink ~0.3 mm).
+    ``contact_model="hydroelastic_with_fallback"`` goes with :func:`UseHydroelasticContact`.
     """
     from pydrake.multibody.plant import MultibodyPlantConfig
 
-    return MultibodyPlantConfig(time_step=time_step, contact_model="point",
+    return MultibodyPlantConfig(time_step=time_step, contact_model=contact_model,
                                 discrete_contact_approximation="sap", sap_near_rigid_threshold=0.1)
 
 
