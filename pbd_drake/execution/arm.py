@@ -7,16 +7,24 @@ frame ``G`` and the block frame ``K``: the grasp's flexibility, the first of the
 of failure the thesis names (§5.4.2). ``K`` sits on the body's top at its origin, its ``x``
 pointing down, ``y`` along the spindle axis, so that ``G = K`` when the tool points straight
 down.
+
+Backlash, the second cause: each motor joint drives a light gear carrier, and the link hangs
+on the carrier through an unactuated *play* joint on the same axis whose position limits are
+``±backlash/2`` (``ArmConfig.backlash``). The contact solver enforces the limits implicitly,
+so the dead band is stable at the plant's step. The controller sees only the motor side
+(encoders on the motors, as on the real arm): :func:`motor_state_selector`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 ARM_JOINTS = ("base_yaw", "shoulder", "elbow", "wrist_pitch", "wrist_roll")
+#: The unactuated gear-play joint between each motor joint's carrier and its link.
+PLAY_JOINTS = tuple(f"{name}_play" for name in ARM_JOINTS)
 ARM_SDF = Path(__file__).resolve().parents[2] / "models" / "scorbot" / "scorbot_er5.sdf"
 
 
@@ -33,6 +41,11 @@ class ArmConfig:
     grasp_force_stiffness, grasp_force_damping : (3,) [N/m], [N s/m]
         The bushing's translational stiffness and damping (in ``G``'s axes).
     grasp_torque_stiffness, grasp_torque_damping : (3,) [N m/rad], [N m s/rad]
+    backlash : (5,) [rad]
+        Total gear play of each joint (link side), in ``ARM_JOINTS`` order. The defaults,
+        0.1° on the base, shoulder and elbow and 0.2° on the wrist, put about 1 mm of play at
+        the gripper, what a small educational arm with spur-gear and belt drives has (an
+        assumption: the thesis gives no figure).
     """
 
     base_position: tuple[float, float] = (-0.33, 0.0)
@@ -40,7 +53,8 @@ class ArmConfig:
     grasp_force_stiffness: tuple[float, float, float] = (5000.0, 5000.0, 5000.0)
     grasp_force_damping: tuple[float, float, float] = (30.0, 30.0, 30.0)
     grasp_torque_stiffness: tuple[float, float, float] = (30.0, 30.0, 30.0)
-    grasp_torque_damping: tuple[float, float, float] = (0.3, 0.3, 0.3)
+    grasp_torque_damping: tuple[float, float, float] = (0.05, 0.05, 0.05)
+    backlash: tuple[float, float, float, float, float] = (0.00175, 0.00175, 0.00175, 0.0035, 0.0035)
 
 
 @dataclass
@@ -52,6 +66,7 @@ class ArmModels:
     tool: object      # Frame G
     block: object     # Frame K (on the spindle body)
     grasp: object     # LinearBushingRollPitchYaw
+    play: list = field(default_factory=list)  # the gear-play joints, ARM_JOINTS order
 
 
 def block_pose_in_body(spindle_height: float, block_height: float):
@@ -79,7 +94,30 @@ def AddArm(plant, spindle_body, spindle_height: float, config: ArmConfig, *, par
         tool, block, np.asarray(config.grasp_torque_stiffness), np.asarray(config.grasp_torque_damping),
         np.asarray(config.grasp_force_stiffness), np.asarray(config.grasp_force_damping)))
     joints = [plant.GetJointByName(n, instance) for n in ARM_JOINTS]
-    return ArmModels(instance, joints, tool, block, grasp)
+    play = [plant.GetJointByName(n, instance) for n in PLAY_JOINTS]
+    if len(config.backlash) != len(play) or min(config.backlash) < 0:
+        raise ValueError(f"ArmConfig.backlash: {len(play)} plays >= 0 [rad] wanted, not {config.backlash!r}")
+    for joint, b in zip(play, config.backlash):
+        joint.set_position_limits([-b / 2], [b / 2])
+    return ArmModels(instance, joints, tool, block, grasp, play)
+
+
+def motor_state_selector(plant, instance) -> np.ndarray:
+    """``(10, n_state)`` matrix taking the arm instance's state to the motor joints' ``[q; v]``
+    (``ARM_JOINTS`` order): what the arm's encoders measure."""
+    nq, nv = plant.num_positions(instance), plant.num_velocities(instance)
+    marks_q, marks_v = np.zeros(plant.num_positions()), np.zeros(plant.num_velocities())
+    for k, name in enumerate(ARM_JOINTS, start=1):
+        joint = plant.GetJointByName(name, instance)
+        marks_q[joint.position_start()] = k
+        marks_v[joint.velocity_start()] = k
+    in_q = plant.GetPositionsFromArray(instance, marks_q)
+    in_v = plant.GetVelocitiesFromArray(instance, marks_v)
+    S = np.zeros((2 * len(ARM_JOINTS), nq + nv))
+    for k in range(len(ARM_JOINTS)):
+        S[k, int(np.flatnonzero(in_q == k + 1)[0])] = 1.0
+        S[len(ARM_JOINTS) + k, nq + int(np.flatnonzero(in_v == k + 1)[0])] = 1.0
+    return S
 
 
 def solve_grasp(plant, context, arm: ArmModels, q_guess=None) -> np.ndarray:

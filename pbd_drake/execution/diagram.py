@@ -25,7 +25,7 @@ from ..systems.discrete_event_controller import DiscreteEventController
 from ..systems.event_path_planner import EventPathPlanner
 from ..systems.hybrid_controller import HybridForcePositionController, HybridGains
 from ..systems.process_monitor import ProcessMonitor
-from .arm import ArmConfig, ArmModels, AddArm
+from .arm import ArmConfig, ArmModels, AddArm, motor_state_selector
 
 
 @dataclass(frozen=True)
@@ -177,7 +177,9 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     builder.Connect(dec.GetOutputPort("surface_state"), cc.GetInputPort("surface_state"))
     builder.Connect(pose.GetOutputPort("measured_pose"), cc.GetInputPort("measured_pose"))
     builder.Connect(wrench.GetOutputPort("measured_wrench"), cc.GetInputPort("measured_wrench"))
-    builder.Connect(plant.get_state_output_port(arm.instance), cc.GetInputPort("arm_state"))
+    encoders = add(MatrixGain(motor_state_selector(plant, arm.instance)), "arm_encoders")
+    builder.Connect(plant.get_state_output_port(arm.instance), encoders.get_input_port())
+    builder.Connect(encoders.get_output_port(), cc.GetInputPort("arm_state"))
     builder.Connect(cc.GetOutputPort("joint_torques"), plant.get_actuation_input_port(arm.instance))
 
     # the trace of the run: true spindle configuration, setpoint, contact state, measured wrench

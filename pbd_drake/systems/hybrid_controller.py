@@ -18,12 +18,14 @@ with ``p`` the measured pose ``[y, z, ρθ]``, ``p*`` and ``f*`` the setpoint of
 the demonstrator applied), ``ṗ_g`` the gripper's planar velocity from the arm's joints, ``P_f``
 and ``P_t = I − P_f`` the projectors. The out-of-plane freedoms (the gripper's height and
 tilt) are held stiffly at the grasp. The joint torques are ``τ = Jᵀ F − τ_g`` with ``J`` the
-tool frame's spatial Jacobian and ``τ_g`` gravity (an arm-only plant), clipped to the
+tool frame's spatial Jacobian and ``τ_g`` gravity (an arm-only plant, its unactuated joints,
+e.g. gear play, held at zero: the controller knows only the motor side), clipped to the
 actuators' limits. The torques are computed at ``rate`` (250 Hz by default, a rate an
 educational arm's controller runs at) and held between updates.
 
 Input ports: ``measured_pose`` (4), ``measured_wrench`` (3), ``setpoint`` (6: ``[y, z, θ]``,
-``[Fy, Fz, T]``), ``surface_state`` (1), ``arm_state`` (10: joint angles and rates).
+``[Fy, Fz, T]``), ``surface_state`` (1), ``arm_state`` (10: the actuated joints' angles and
+rates, motor side).
 Output port: ``joint_torques`` (5) [N m].
 """
 
@@ -99,9 +101,12 @@ class HybridForcePositionController(LeafSystem):
         self._plant = arm_plant
         self._plant_context = arm_plant.CreateDefaultContext()
         self._tool = arm_plant.GetFrameByName(tool_frame_name)
-        self._n = arm_plant.num_positions()
-        self._limit = np.array([arm_plant.get_joint_actuator(i).effort_limit()
-                                for i in arm_plant.GetJointActuatorIndices()])
+        actuators = [arm_plant.get_joint_actuator(i) for i in arm_plant.GetJointActuatorIndices()]
+        self._n = len(actuators)
+        self._limit = np.array([a.effort_limit() for a in actuators])
+        self._q_index = np.array([a.joint().position_start() for a in actuators])
+        self._v_index = np.array([a.joint().velocity_start() for a in actuators])
+        self._q_full = np.zeros(arm_plant.num_positions())
         self._height = float(grasp_height)
         self._pose_port = self.DeclareVectorInputPort(name="measured_pose", size=4)
         self._wrench_port = self.DeclareVectorInputPort(name="measured_wrench", size=3)
@@ -161,11 +166,12 @@ class HybridForcePositionController(LeafSystem):
     def _jacobian(self, context) -> np.ndarray:
         from pydrake.multibody.tree import JacobianWrtVariable
 
-        q = self._arm_port.Eval(context)[:self._n]
-        self._plant.SetPositions(self._plant_context, q)
-        return self._plant.CalcJacobianSpatialVelocity(
+        self._q_full[self._q_index] = self._arm_port.Eval(context)[:self._n]
+        self._plant.SetPositions(self._plant_context, self._q_full)
+        J = self._plant.CalcJacobianSpatialVelocity(
             self._plant_context, JacobianWrtVariable.kV, self._tool, np.zeros(3),
             self._plant.world_frame(), self._plant.world_frame())
+        return J[:, self._v_index]
 
     @timed
     def _update(self, context, discrete_state):
@@ -183,5 +189,6 @@ class HybridForcePositionController(LeafSystem):
         tilt = np.cross(axis, [0.0, 0.0, -1.0])         # rotation taking it there (small angles)
         torque = np.array([g.tilt * tilt[0] - g.tilt_damping * V[0], g.tilt * tilt[1] - g.tilt_damping * V[1], u[2]])
         force = np.array([u[0], u[1], g.height * (self._height - X_WG.translation()[2]) - g.height_damping * V[5]])
-        tau = J.T @ np.concatenate([torque, force]) - self._plant.CalcGravityGeneralizedForces(self._plant_context)
+        gravity = self._plant.CalcGravityGeneralizedForces(self._plant_context)[self._v_index]
+        tau = J.T @ np.concatenate([torque, force]) - gravity
         return np.clip(tau, -self._limit, self._limit)
