@@ -7,7 +7,8 @@ Each subcommand is one stage of the system (thesis chapter in brackets):
   import-csv   a recording of your own, from CSV to the .npz format
   learn        learn the skill from the recordings: C-space [Ch. 3], commands [Ch. 4],
                strategy presets and the process monitor [Ch. 5]; writes the skill file
-  execute      run a learned skill on the simulated arm [Fig. 2.3, §5.4.2] (in progress)
+  execute      run a learned skill on the simulated arm [Fig. 2.3, §5.4.2]
+  evaluate     Monte Carlo executions of every preset: successes, times, failure causes [Table 5.2]
   diagrams     graphviz of the Drake diagrams into diagrams/
   models       regenerate the Drake models under models/ from the geometry file
 
@@ -24,6 +25,7 @@ import sys
 
 from .commands import demonstrate as demonstrate_cmd
 from .commands import diagrams as diagrams_cmd
+from .commands import evaluate as evaluate_cmd
 from .commands import execute as execute_cmd
 from .commands import import_csv as import_csv_cmd
 from .commands import learn as learn_cmd
@@ -31,7 +33,7 @@ from .commands import models as models_cmd
 from .commands import task as task_cmd
 from .errors import InputError
 
-COMMANDS = (task_cmd, demonstrate_cmd, import_csv_cmd, learn_cmd, execute_cmd, diagrams_cmd, models_cmd)
+COMMANDS = (task_cmd, demonstrate_cmd, import_csv_cmd, learn_cmd, execute_cmd, evaluate_cmd, diagrams_cmd, models_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -41,6 +41,9 @@ class ArmConfig:
     grasp_force_stiffness, grasp_force_damping : (3,) [N/m], [N s/m]
         The bushing's translational stiffness and damping (in ``G``'s axes).
     grasp_torque_stiffness, grasp_torque_damping : (3,) [N m/rad], [N m s/rad]
+    grasp_offset : (2,) [m]
+        Where the gripper holds the block, off its nominal place on the body (``y``, ``z`` of the
+        body frame): a perturbation for Monte Carlo trials.
     backlash : (5,) [rad]
         Total gear play of each joint (link side), in ``ARM_JOINTS`` order. The defaults,
         0.1° on the base, shoulder and elbow and 0.2° on the wrist, put about 1 mm of play at
@@ -55,6 +58,7 @@ class ArmConfig:
     grasp_torque_stiffness: tuple[float, float, float] = (30.0, 30.0, 30.0)
     grasp_torque_damping: tuple[float, float, float] = (0.05, 0.05, 0.05)
     backlash: tuple[float, float, float, float, float] = (0.00175, 0.00175, 0.00175, 0.0035, 0.0035)
+    grasp_offset: tuple[float, float] = (0.0, 0.0)
 
 
 @dataclass
@@ -69,12 +73,12 @@ class ArmModels:
     play: list = field(default_factory=list)  # the gear-play joints, ARM_JOINTS order
 
 
-def block_pose_in_body(spindle_height: float, block_height: float):
-    """``X_BK``: the block frame on the body (see the module docstring)."""
+def block_pose_in_body(spindle_height: float, block_height: float, offset=(0.0, 0.0)):
+    """``X_BK``: the block frame on the body (see the module docstring), ``offset`` [m] along its ``y, z``."""
     from pydrake.math import RigidTransform, RotationMatrix
 
     R_BK = RotationMatrix(np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]))
-    return RigidTransform(R_BK, [0.0, 0.0, spindle_height / 2 + block_height])
+    return RigidTransform(R_BK, [float(offset[0]), float(offset[1]), spindle_height / 2 + block_height])
 
 
 def AddArm(plant, spindle_body, spindle_height: float, config: ArmConfig, *, parser=None) -> ArmModels:
@@ -88,7 +92,8 @@ def AddArm(plant, spindle_body, spindle_height: float, config: ArmConfig, *, par
     y, z = config.base_position
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", instance), RigidTransform([y, z, 0.0]))
     block = plant.AddFrame(FixedOffsetFrame("block", spindle_body.body_frame(),
-                                            block_pose_in_body(spindle_height, config.block_height)))
+                                            block_pose_in_body(spindle_height, config.block_height,
+                                                               config.grasp_offset)))
     tool = plant.GetFrameByName("tool", instance)
     grasp = plant.AddForceElement(LinearBushingRollPitchYaw(
         tool, block, np.asarray(config.grasp_torque_stiffness), np.asarray(config.grasp_torque_damping),

@@ -1,0 +1,263 @@
+"""Monte Carlo executions of a skill under a physical perturbation model (thesis §5.4.2, Table 5.2).
+
+The thesis ran each strategy ten times on the Scorbot and counted successes; its failures
+came from the arm's flexibility and backlash. A trial here is one
+:func:`..execution.run.simulate_execution` of one preset's event path with its own seed,
+which draws (:class:`PerturbationModel`, all independent, zero-mean unless said):
+
+- each support's pose: offsets in ``y`` and ``z`` [m] and a rotation [rad] about the
+  base-board normal, moving the true geometry (the simulated world and the contact-state
+  oracle that scores the run) while the skill keeps what it learned on the nominal one;
+- the grasp: where the gripper holds the block on the body (``y``, ``z`` offsets [m]) and the
+  grasp's stiffness (a factor on the bushing's);
+- the arm's backlash: a factor on every joint's gear play;
+- the sensors' noise: the rig's pose and wrench noise, seeded.
+
+Trials run in parallel over worker processes (each loads the skill file itself) and come
+back as plain rows (:class:`TrialRow`), one per trial.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class PerturbationModel:
+    """Spreads of the perturbations a trial draws (standard deviations unless said).
+
+    Attributes
+    ----------
+    support_offset : float [m]
+        Of each support's ``y`` and ``z`` (a millimetre: supports placed by hand on a board).
+    support_rotation : float [rad]
+        Of each support's rotation (0.5°).
+    grasp_offset : float [m]
+        Of the grasp point on the block, along ``y`` and ``z`` of the body.
+    grasp_stiffness : (float, float)
+        Range of the uniform factor on the grasp bushing's stiffness.
+    backlash : (float, float)
+        Range of the uniform factor on the arm's gear play.
+    """
+
+    support_offset: float = 0.001
+    support_rotation: float = float(np.radians(0.5))
+    grasp_offset: float = 0.0005
+    grasp_stiffness: tuple[float, float] = (0.8, 1.2)
+    backlash: tuple[float, float] = (0.5, 1.5)
+
+    @classmethod
+    def none(cls) -> "PerturbationModel":
+        """No perturbation: only the sensor noise differs between seeds."""
+        return cls(0.0, 0.0, 0.0, (1.0, 1.0), (1.0, 1.0))
+
+    def sample(self, seed: int) -> "Perturbation":
+        rng = np.random.default_rng([int(seed), 5042])   # apart from the sensor-noise stream
+        return Perturbation(
+            left_support=tuple(float(v) for v in rng.normal(0, [self.support_offset] * 2 + [self.support_rotation])),
+            right_support=tuple(float(v) for v in rng.normal(0, [self.support_offset] * 2 + [self.support_rotation])),
+            grasp_offset=tuple(float(v) for v in rng.normal(0, self.grasp_offset, size=2)),
+            grasp_stiffness=float(rng.uniform(*self.grasp_stiffness)),
+            backlash=float(rng.uniform(*self.backlash)))
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """What one trial drew (see :class:`PerturbationModel`).
+
+    ``left_support``, ``right_support``: ``(dy [m], dz [m], dθ [rad])``; ``grasp_offset``:
+    ``(dy, dz)`` [m]; ``grasp_stiffness``, ``backlash``: factors.
+    """
+
+    left_support: tuple = (0.0, 0.0, 0.0)
+    right_support: tuple = (0.0, 0.0, 0.0)
+    grasp_offset: tuple = (0.0, 0.0)
+    grasp_stiffness: float = 1.0
+    backlash: float = 1.0
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def perturbed_task(task, p: Perturbation):
+    """``task`` with its supports moved by ``p``: the geometry and the oracle follow (the
+    simulated world and the truth that scores the run). ``goal`` stays the nominal
+    formation's solution: nothing in an execution uses it, and a moved support may bring a
+    rebate wall within the nominal file's clearance check of the body's end."""
+    import hashlib
+
+    from ..task.load import ContactOracle, Task
+
+    g = task.geometry
+    if not any(p.left_support) and not any(p.right_support):
+        return task
+    polygons = dict(g.polygons)
+    for name, (dy, dz, dth) in (("left_support", p.left_support), ("right_support", p.right_support)):
+        poly = polygons[name]
+        centre = poly.vertices.mean(axis=0)
+        c, s = np.cos(dth), np.sin(dth)
+        R = np.array([[c, -s], [s, c]])
+        polygons[name] = replace(poly, vertices=(poly.vertices - centre) @ R.T + centre + [dy, dz])
+    tag = hashlib.sha256(f"{g.sha256}:{p.left_support}:{p.right_support}".encode()).hexdigest()
+    geometry = replace(g, polygons=polygons, sha256=tag, _vertex_index={}, _edge_index={})
+    return Task(geometry=geometry, oracle=ContactOracle(geometry), goal=task.goal)
+
+
+def perturbed_config(config, p: Perturbation):
+    """``config`` (an :class:`..execution.diagram.ExecutionConfig`) with ``p``'s grasp and backlash."""
+    arm = config.arm
+    arm = replace(arm, grasp_offset=tuple(p.grasp_offset),
+                  grasp_force_stiffness=tuple(p.grasp_stiffness * k for k in arm.grasp_force_stiffness),
+                  grasp_torque_stiffness=tuple(p.grasp_stiffness * k for k in arm.grasp_torque_stiffness),
+                  backlash=tuple(p.backlash * b for b in arm.backlash))
+    return replace(config, arm=arm)
+
+
+@dataclass
+class TrialRow:
+    """One trial: what was run, what it drew, how it went (Table 5.2's raw data)."""
+
+    preset: str
+    seed: int
+    monitor: str
+    perturbation: dict
+    success: bool
+    task_time_s: float
+    state_sequence: list
+    stop_reason: str
+    true_state: int
+    computation_s: dict
+    wall_time_s: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+_WORKER: dict = {}
+
+
+def _skill(path: str):
+    from ..learning.skill import Skill
+
+    if _WORKER.get("path") != path:
+        _WORKER.update(path=path, skill=Skill.load(path))
+    return _WORKER["skill"]
+
+
+def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "learned",
+              model: PerturbationModel = PerturbationModel(), max_duration_s: float = 60.0) -> TrialRow:
+    """One seeded trial of ``preset`` (a worker process loads the skill once)."""
+    from ..execution.diagram import ExecutionConfig
+    from ..execution.run import simulate_execution
+    from ..task import load_task
+
+    skill = _skill(str(skill_path))
+    p = model.sample(seed)
+    task = perturbed_task(_WORKER.setdefault("task", load_task()), p)
+    config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s), p)
+    r = simulate_execution(skill, task, preset=preset, seed=seed, config=config)
+    return TrialRow(preset, int(seed), monitor, p.to_dict(), r.success, r.task_time_s, r.state_sequence,
+                    r.stop_reason, r.true_state, r.computation_s, r.wall_time_s)
+
+
+def _run(args):
+    return run_trial(*args)
+
+
+def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monitor: str = "learned",
+               model: PerturbationModel = PerturbationModel(), jobs: int | None = None, first_seed: int = 0,
+               max_duration_s: float = 60.0, progress=None) -> list[TrialRow]:
+    """``trials`` seeded trials of each preset, over ``jobs`` worker processes (default: every core).
+
+    Seeds are ``first_seed … first_seed + trials − 1`` for every preset, so presets meet the same
+    perturbations. ``progress(done, total, row)`` is called as each trial ends. Rows come back in
+    (preset, seed) order whatever order they finished in.
+    """
+    import multiprocessing
+
+    work = [(str(skill_path), preset, first_seed + k, monitor, model, max_duration_s)
+            for preset in presets for k in range(trials)]
+    jobs = max(1, min(jobs or os.cpu_count() or 1, len(work)))
+    rows: dict[tuple, TrialRow] = {}
+    if jobs == 1:
+        for i, w in enumerate(work):
+            row = _run(w)
+            rows[(w[1], w[2])] = row
+            if progress is not None:
+                progress(i + 1, len(work), row)
+    else:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = {pool.submit(_run, w): (w[1], w[2]) for w in work}
+            from concurrent.futures import as_completed
+
+            for i, fut in enumerate(as_completed(futures)):
+                row = fut.result()
+                rows[futures[fut]] = row
+                if progress is not None:
+                    progress(i + 1, len(work), row)
+    return [rows[(w[1], w[2])] for w in work]
+
+
+# ---------------------------------------------------------------------------------------
+# Table 5.2
+# ---------------------------------------------------------------------------------------
+
+def wilson_interval(successes: int, trials: int) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate (scipy)."""
+    from scipy.stats import binomtest
+
+    ci = binomtest(successes, trials).proportion_ci(confidence_level=0.95, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+def failure_cause(reason: str) -> str:
+    """A stop reason with the run-specific numbers taken out (``"time-out: 15 s in state 5"`` stays)."""
+    reason = re.sub(r"simulation failed at [0-9.]+ s: .*", "simulation failed (contact solver)", reason)
+    return reason
+
+
+@dataclass
+class PresetSummary:
+    """Table 5.2's row for one preset."""
+
+    preset: str
+    path: list
+    weights: dict
+    trials: int
+    successes: int
+    success_ci95: tuple
+    mean_task_time_s: float | None
+    mean_computation_s: dict
+    failures: dict = field(default_factory=dict)   # cause → count
+    false_goals: int = 0    # the monitor reported the goal, the truth was elsewhere
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["success_ci95"] = list(self.success_ci95)
+        return d
+
+
+def summarise(rows: list[TrialRow], skill) -> list[PresetSummary]:
+    """One :class:`PresetSummary` per preset in ``rows`` (in their order)."""
+    out = []
+    for preset in dict.fromkeys(r.preset for r in rows):
+        mine = [r for r in rows if r.preset == preset]
+        wins = [r for r in mine if r.success]
+        names = sorted({k for r in mine for k in r.computation_s})
+        fails = Counter(failure_cause(r.stop_reason) if r.stop_reason != "goal" else
+                        f"false goal: truly in state {r.true_state}" for r in mine if not r.success)
+        out.append(PresetSummary(
+            preset=preset, path=list(skill.path(preset).states), weights=skill.presets[preset].weights.as_dict(),
+            trials=len(mine), successes=len(wins), success_ci95=wilson_interval(len(wins), len(mine)),
+            mean_task_time_s=float(np.mean([r.task_time_s for r in wins])) if wins else None,
+            mean_computation_s={k: float(np.mean([r.computation_s.get(k, 0.0) for r in mine])) for k in names},
+            failures=dict(fails.most_common()),
+            false_goals=sum(1 for r in mine if r.stop_reason == "goal" and not r.success)))
+    return out

@@ -1,0 +1,90 @@
+"""Monte Carlo trials (`evaluation/monte_carlo.py`) and `pbd-drake evaluate`."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pbd_drake.evaluation.monte_carlo import (PerturbationModel, Perturbation, TrialRow, perturbed_config,
+                                              perturbed_task, run_trial, summarise, wilson_interval)
+from pbd_drake.execution.diagram import ExecutionConfig
+from pbd_drake.learning.skill import Skill
+
+
+def test_perturbations_are_seeded_and_move_the_true_world(task):
+    model = PerturbationModel()
+    assert model.sample(3) == model.sample(3) and model.sample(3) != model.sample(4)
+    none = PerturbationModel.none().sample(3)
+    assert none == Perturbation() and perturbed_task(task, none) is task
+    p = Perturbation(left_support=(0.001, -0.002, 0.01), grasp_offset=(0.0005, 0.0), grasp_stiffness=0.8,
+                     backlash=1.5)
+    moved = perturbed_task(task, p)
+    left, nominal = moved.geometry.polygons["left_support"].vertices, task.geometry.polygons["left_support"].vertices
+    assert np.allclose(left.mean(axis=0), nominal.mean(axis=0) + [0.001, -0.002])   # turned about its centre
+    assert np.allclose(moved.geometry.polygons["right_support"].vertices,
+                       task.geometry.polygons["right_support"].vertices)
+    assert moved.geometry.sha256 != task.geometry.sha256                        # its own Drake models
+    # the truth follows: the nominal goal configuration is no longer the goal in the moved world
+    assert task.oracle.read(task.goal.x).state == 1 and moved.oracle.read(task.goal.x).state != 1
+    config = perturbed_config(ExecutionConfig(), p)
+    assert config.arm.grasp_offset == (0.0005, 0.0)
+    assert np.allclose(config.arm.backlash, 1.5 * np.array(ExecutionConfig().arm.backlash))
+    assert np.allclose(config.arm.grasp_force_stiffness, 0.8 * np.array(ExecutionConfig().arm.grasp_force_stiffness))
+
+
+def test_a_trial_is_reproducible(learned):
+    """The same seed gives the same row (the issue's rerun of seeds), another seed another draw."""
+    a = run_trial(learned[0], "time", seed=5, max_duration_s=9.0)
+    b = run_trial(learned[0], "time", seed=5, max_duration_s=9.0)
+    assert a.perturbation == b.perturbation and a.state_sequence == b.state_sequence
+    assert (a.success, a.stop_reason, a.true_state, a.task_time_s) == (b.success, b.stop_reason, b.true_state,
+                                                                        b.task_time_s)
+    assert a.state_sequence[0] == 2 and a.perturbation["grasp_stiffness"] != 1.0
+    c = run_trial(learned[0], "time", seed=6, max_duration_s=1.0)
+    assert c.perturbation != a.perturbation
+
+
+def _row(preset, seed, success, reason, true_state=1, t=17.0):
+    return TrialRow(preset, seed, "learned", {}, success, t, [2, 1], reason, true_state,
+                    {"process_monitor": 1.0, "hybrid_controller": 2.0}, 5.0)
+
+
+def test_summary_counts_successes_and_causes(learned):
+    skill = Skill.load(learned[0])
+    rows = [_row("time", 0, True, "goal", t=16.0), _row("time", 1, True, "goal", t=18.0),
+            _row("time", 2, False, "unexpected state 13 in state 5 (expected 916)", true_state=13),
+            _row("time", 3, False, "goal", true_state=36634),                    # the monitor was wrong
+            _row("even", 0, False, "simulation failed at 15.022 s: The SAP solver failed", true_state=13)]
+    time, even = summarise(rows, skill)
+    assert (time.preset, time.trials, time.successes, time.false_goals) == ("time", 4, 2, 1)
+    assert time.mean_task_time_s == pytest.approx(17.0)
+    assert time.success_ci95 == pytest.approx(wilson_interval(2, 4))
+    assert time.failures == {"unexpected state 13 in state 5 (expected 916)": 1,
+                             "false goal: truly in state 36634": 1}
+    assert even.failures == {"simulation failed (contact solver)": 1} and even.mean_task_time_s is None
+    assert time.path == skill.path("time").states and time.mean_computation_s["hybrid_controller"] == 2.0
+    lo, hi = wilson_interval(7, 10)
+    assert 0.39 < lo < 0.40 and 0.89 < hi < 0.90                                  # the textbook 7/10
+
+
+def test_evaluate_cli(learned, tmp_path):
+    out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "evaluate", "--skill", str(learned[0]),
+                          "--trials", "2", "--presets", "time,demonstrations", "--max-duration", "3", "--jobs", "2",
+                          "--out", str(tmp_path / "trials.json"), "--json"], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    d = json.loads(out.stdout)
+    assert set(d["presets"]) == {"time", "demonstrations"}
+    for s in d["presets"].values():
+        for key in ("trials", "successes", "success_ci95", "mean_task_time_s", "failures"):
+            assert key in s
+        assert s["trials"] == 2 and s["successes"] == 0 and s["failures"] == {"max duration": 2}   # 3 s: too short
+    assert [(r["preset"], r["seed"]) for r in d["rows"]] == [("time", 0), ("time", 1), ("demonstrations", 0),
+                                                             ("demonstrations", 1)]
+    saved = json.loads((tmp_path / "trials.json").read_text())
+    assert saved["format"] == "pbd_drake.trials" and saved["schema_version"] == 1 and len(saved["rows"]) == 4
+    for args, where in ((["--trials", "0"], "--trials"), (["--presets", "fastest"], "--presets")):
+        bad = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "evaluate", "--skill", str(learned[0]), *args],
+                             capture_output=True, text=True)
+        assert bad.returncode == 2 and where in bad.stderr and "Traceback" not in bad.stderr
