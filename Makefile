@@ -21,6 +21,7 @@ run: $(STAMP)
 	$(VENV)/bin/pbd-drake learn --demos $(OUT)/demonstrations --out $(OUT)/skill.json \
 		--commands $(OUT)/commands.json --plots $(OUT)
 	$(VENV)/bin/pbd-drake execute --skill $(OUT)/skill.json --preset time --html $(OUT)/execution.html
+	$(VENV)/bin/pbd-drake evaluate --skill $(OUT)/skill.json --trials 4 --perturbation none --out $(OUT)/trials.json
 
 ## test: the whole test suite
 test: $(STAMP)

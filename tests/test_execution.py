@@ -187,10 +187,9 @@ def test_a_contact_is_held_while_its_command_is_traversed(task, skill):
 
 
 def test_a_whole_execution_runs(task, skill):
-    # seed 2: one whose sensor noise and backlash let the time path through state 5 (about half the seeds do
-    # with the oracle monitor; benchmarks/execution_rtf.py and the README give the rates)
-    result = simulate_execution(skill, task, preset="time", seed=2,
-                                config=ExecutionConfig(monitor="oracle", max_duration_s=20.0))
+    # the learned monitor (the default), as the acceptance asks; `pbd-drake evaluate` gives the rates over
+    # seeds (10/10 with the learned monitor and no perturbation when this was written, 6/10 with the oracle)
+    result = simulate_execution(skill, task, preset="time", seed=0, config=ExecutionConfig(max_duration_s=20.0))
     assert result.path == skill.path("time").states
     # free, head on the support, into the rebate, in order (258, both head vertices on the support, may
     # pass within a sample)
@@ -198,7 +197,7 @@ def test_a_whole_execution_runs(task, skill):
     assert result.path[:4] == [2, 13, 258, 5]
     assert all(state in seen for state in (2, 13, 5)), result.state_sequence
     assert result.stop_reason and (result.success == (result.stop_reason == "goal"))
-    # with the oracle monitor and this seed the time preset's path is executed to the goal, truly
+    # the time preset's path is executed to the goal, truly
     assert result.success and result.true_state == 1 and result.state_sequence[-1] == 1, result.stop_reason
     assert 0 < result.task_time_s <= 20.0 and result.wall_time_s > 0 and result.real_time_factor > 0
     assert set(result.computation_s) == {"process_monitor", "event_path_planner", "discrete_event_controller",

@@ -221,3 +221,33 @@ def test_dec_accepts_the_next_contacts_plus_one_but_not_for_the_goal(two_command
     simulator.AdvanceTo(1.0)
     assert dec.outcome(context).startswith("unexpected state 999 in state 916")
     assert model.states[916] == ["bve-4", "hve-2"]
+
+
+def test_dec_falls_back_to_an_earlier_state_of_the_path(two_commands):
+    """Back in a state before the previous one: its command plays out again (σ from there); or the run ends."""
+    model, commands, a, b = two_commands
+    via5 = CommandSet({(916, None, 5): a, (5, 916, 36634): b, (36634, 5, 1): b}, {}, commands.position_parameters,
+                      commands.force_parameters, commands.seed)
+    for fall_back in (True, False):
+        dec = DiscreteEventController(via5, model.characteristic_length, rate=RATE, unexpected_hold_s=0.1,
+                                      fall_back=fall_back)
+        simulator = Simulator(dec)
+        context = simulator.get_mutable_context()
+        dec.GetInputPort("desired_path").FixValue(context, (916, 5, 36634, 1))
+        dec.GetInputPort("contact_state").FixValue(context, [916.0])
+        dec.GetInputPort("measured_pose").FixValue(context, a.position.X[0])
+        simulator.Initialize()
+        for state, t in ((5.0, 0.2), (36634.0, 0.4)):
+            dec.GetInputPort("contact_state").FixValue(context, [state])
+            simulator.AdvanceTo(t)
+        assert dec.progress(context).index == 2
+        dec.GetInputPort("contact_state").FixValue(context, [916.0])      # two states back
+        simulator.AdvanceTo(0.45)                                         # a flicker: nothing yet
+        assert dec.progress(context).index == 2 and dec.outcome(context) is None
+        simulator.AdvanceTo(0.7)
+        p = dec.progress(context)
+        if fall_back:
+            assert p.outcome is None and p.index == 0 and p.fallbacks == 1
+            assert dec.command_key(context) == (916, None, 5) and p.since == pytest.approx(0.5, abs=0.02)
+        else:
+            assert p.outcome.startswith("unexpected state 916 in state 36634")

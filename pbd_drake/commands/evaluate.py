@@ -74,13 +74,18 @@ def run(args) -> int:
 
     print(f"evaluating {len(presets)} preset(s) x {args.trials} trial(s), {args.monitor} process monitor, "
           f"{args.perturbation} perturbation ...", file=sys.stderr, flush=True)
+    import time
+
+    start = time.perf_counter()
     rows = run_trials(args.skill, presets, args.trials, monitor=args.monitor, model=model, jobs=args.jobs,
                       first_seed=args.first_seed, max_duration_s=args.max_duration, progress=progress)
+    wall = time.perf_counter() - start
     summary = summarise(rows, skill)
     doc = {"skill": str(args.skill), "monitor": args.monitor, "perturbation": args.perturbation,
            "perturbation_model": model.__dict__ | {"grasp_stiffness": list(model.grasp_stiffness),
                                                    "backlash": list(model.backlash)},
-           "trials_per_preset": args.trials, "presets": {s.preset: s.to_dict() for s in summary}}
+           "trials_per_preset": args.trials, "wall_time_s": wall, "trials_per_minute": 60.0 * len(rows) / wall,
+           "presets": {s.preset: s.to_dict() for s in summary}}
     if args.out is not None:
         write_json(args.out, {"format": TRIALS_FORMAT, "schema_version": JSON_SCHEMA_VERSION, **doc,
                               "rows": [r.to_dict() for r in rows]}, indent=1)
@@ -102,6 +107,7 @@ def run(args) -> int:
     for s in summary:
         if s.failures:
             print(f"{s.preset} failures: " + "; ".join(f"{n}x {cause}" for cause, n in s.failures.items()))
+    print(f"{len(rows)} trials in {wall:.0f} s ({doc['trials_per_minute']:.1f} per minute)")
     if args.out is not None:
         print(f"wrote {args.out}")
     return 0

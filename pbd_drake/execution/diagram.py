@@ -71,7 +71,7 @@ class ExecutionConfig:
     arm: ArmConfig = field(default_factory=ArmConfig)
     gains: HybridGains = field(default_factory=HybridGains)
     contact: str = "hydroelastic"
-    hydroelastic_modulus: float = 1e8
+    hydroelastic_modulus: float = 3e8
 
 
 @dataclass

@@ -18,10 +18,16 @@ next command then plays out from there, and while the extra contact lasts the pr
 counts as in that state. Likewise a state containing the current one's contacts and more,
 off the path, is a brush, not an unexpected state. The goal itself must be reached exactly.
 
+When the process falls back, for longer than ``unexpected_hold_s``, to a state earlier on
+the path than the one it just came from (e.g. the head rocking from one vertex back onto
+the other), the controller goes back there: the rest of the path from that state is the
+event path planner's σ from it (thesis Fig. 2.3), so that state's command plays out again,
+joined at its point nearest the measured pose.
+
 It ends the run (``EventStatus.ReachedTermination``) when the goal is reached, when the
-process stays for longer than ``unexpected_hold_s`` in a state that is not the current one,
-the next one, or the one it just came from (a brush back across the boundary is not an
-error), when a state has no command, or on a time-out. The reason is kept in its state
+process stays for longer than ``unexpected_hold_s`` in a state that is not on the path (nor
+the current one with a brush), when a state has no command, or on a time-out (per visit of
+a state). The reason is kept in its state
 (:meth:`outcome`).
 
 Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids),
@@ -62,6 +68,8 @@ class Progress:
         States reported so far, in order.
     outcome : str or None
         Why the run ended (``"goal"``, ``"unexpected state …"``, ``"time-out …"``, ``"no command …"``).
+    fallbacks : int
+        How often the process fell back to an earlier state of the path.
     """
 
     index: int = 0
@@ -70,6 +78,7 @@ class Progress:
     off_path_since: float | None = None
     visited: tuple = ()
     outcome: str | None = None
+    fallbacks: int = 0
 
 
 @dataclass(frozen=True)
@@ -118,12 +127,16 @@ class DiscreteEventController(LeafSystem):
     constraint_sets : dict of int → collection of str, optional
         The learned constraint labels of each state (``CSpaceModel.states``), for accepting a
         state that contains the next one's contacts (module docstring).
+    fall_back : bool
+        Go back to an earlier state of the path when the process returns there for
+        ``unexpected_hold_s`` (module docstring), rather than end the run.
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
                  timeout_s: float = 20.0, unexpected_hold_s: float = 0.1, rate: float = 120.0,
-                 constraint_sets: dict | None = None):
+                 constraint_sets: dict | None = None, fall_back: bool = True):
         super().__init__()
+        self._fall_back = bool(fall_back)
         self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
         timed = {key: TimedCommand.of(c, characteristic_length) for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
@@ -186,7 +199,16 @@ class DiscreteEventController(LeafSystem):
             since = p.off_path_since if p.off_path_since is not None else t
             p = replace(p, off_path_since=since, visited=visited)
             if t - since >= self._hold - 1e-12:
-                outcome = f"unexpected state {now} in state {current} (expected {following})"
+                if self._fall_back and now in path[:p.index]:
+                    # back in an earlier state of the path: the rest of the path from there is the
+                    # event path planner's σ from it, so its command plays out again
+                    index = path.index(now)
+                    p = replace(p, index=index, since=t, off_path_since=None, fallbacks=p.fallbacks + 1)
+                    timed = context.get_abstract_parameter(self._commands).get_value().get(
+                        self.command_key_of(path, index))
+                    p = replace(p, joined=timed.nearest(self._pose_port.Eval(context), self._rho) if timed else 0.0)
+                else:
+                    outcome = f"unexpected state {now} in state {current} (expected {following})"
         if outcome is None and t - p.since > self._timeout:
             outcome = f"time-out: {self._timeout:.0f} s in state {path[p.index]}"
         if outcome is None:

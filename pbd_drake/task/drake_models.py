@@ -266,7 +266,7 @@ def AddSpindleTask(plant, task: Task, *, parser=None) -> SpindleTaskModels:
     )
 
 
-def UseHydroelasticContact(plant, scene_graph, models: SpindleTaskModels, modulus: float = 1e8) -> None:
+def UseHydroelasticContact(plant, scene_graph, models: SpindleTaskModels, modulus: float = 3e8) -> None:
     """Give the spindle compliant and the supports rigid hydroelastic properties (before ``Finalize``).
 
     The contact materials (stiffness, dissipation, friction) are kept; with a plant whose
@@ -304,7 +304,9 @@ def plant_config(time_step: float, contact_model: str = "point"):
 
     Point contact with SAP; ``sap_near_rigid_threshold = 0.1`` keeps the light head's
     contacts near their nominal stiffness (the default of 1 lets them sink ~0.3 mm).
-    ``contact_model="hydroelastic_with_fallback"`` goes with :func:`UseHydroelasticContact`.
+    ``contact_model="hydroelastic_with_fallback"`` goes with :func:`UseHydroelasticContact`
+    (the threshold of 1 would let the pressure fields sink past the oracle's contact
+    tolerance).
     """
     from pydrake.multibody.plant import MultibodyPlantConfig
 
