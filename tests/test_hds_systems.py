@@ -106,12 +106,16 @@ def two_commands(learned):
     return cspace.model, rekeyed, a, b
 
 
-def make_dec(two_commands, **kw):
-    model, commands, a, b = two_commands
-    dec = DiscreteEventController(commands, model.characteristic_length, rate=RATE, **kw)
+def make_dec(two_commands, *, commands=None, path=(916, 36634, 1), **kw):
+    """A DEC in state 916 at the start of ``path``, ``commands`` (default: the two learned ones) keyed as given."""
+    model, learned, a, b = two_commands
+    if commands is not None:
+        commands = CommandSet({key: {"a": a, "b": b}[which] for key, which in commands.items()}, {},
+                              learned.position_parameters, learned.force_parameters, learned.seed)
+    dec = DiscreteEventController(commands or learned, model.characteristic_length, rate=RATE, **kw)
     simulator = Simulator(dec)
     context = simulator.get_mutable_context()
-    dec.GetInputPort("desired_path").FixValue(context, (916, 36634, 1))
+    dec.GetInputPort("desired_path").FixValue(context, path)
     dec.GetInputPort("contact_state").FixValue(context, [916.0])
     dec.GetInputPort("measured_pose").FixValue(context, a.position.X[0])
     simulator.Initialize()
@@ -177,16 +181,8 @@ def test_dec_ends_when_a_state_has_no_command(two_commands):
 
 def test_dec_accepts_a_later_state_of_the_path(two_commands):
     """A state further along the path (the ones between passed within a sample) is reached, not unexpected."""
-    model, commands, a, b = two_commands
-    via5 = CommandSet({(916, None, 5): a, (36634, 5, 1): b}, {}, commands.position_parameters,
-                      commands.force_parameters, commands.seed)
-    dec = DiscreteEventController(via5, model.characteristic_length, rate=RATE)
-    simulator = Simulator(dec)
-    context = simulator.get_mutable_context()
-    dec.GetInputPort("desired_path").FixValue(context, (916, 5, 36634, 1))
-    dec.GetInputPort("contact_state").FixValue(context, [916.0])
-    dec.GetInputPort("measured_pose").FixValue(context, a.position.X[0])
-    simulator.Initialize()
+    dec, simulator, context = make_dec(two_commands, commands={(916, None, 5): "a", (36634, 5, 1): "b"},
+                                       path=(916, 5, 36634, 1))
     simulator.AdvanceTo(0.05)
     dec.GetInputPort("contact_state").FixValue(context, [36634.0])   # 5 passed unseen
     simulator.AdvanceTo(0.5)
@@ -225,18 +221,10 @@ def test_dec_accepts_the_next_contacts_plus_one_but_not_for_the_goal(two_command
 
 def test_dec_falls_back_to_an_earlier_state_of_the_path(two_commands):
     """Back in a state before the previous one: its command plays out again (σ from there); or the run ends."""
-    model, commands, a, b = two_commands
-    via5 = CommandSet({(916, None, 5): a, (5, 916, 36634): b, (36634, 5, 1): b}, {}, commands.position_parameters,
-                      commands.force_parameters, commands.seed)
     for fall_back in (True, False):
-        dec = DiscreteEventController(via5, model.characteristic_length, rate=RATE, unexpected_hold_s=0.1,
-                                      fall_back=fall_back)
-        simulator = Simulator(dec)
-        context = simulator.get_mutable_context()
-        dec.GetInputPort("desired_path").FixValue(context, (916, 5, 36634, 1))
-        dec.GetInputPort("contact_state").FixValue(context, [916.0])
-        dec.GetInputPort("measured_pose").FixValue(context, a.position.X[0])
-        simulator.Initialize()
+        dec, simulator, context = make_dec(
+            two_commands, commands={(916, None, 5): "a", (5, 916, 36634): "b", (36634, 5, 1): "b"},
+            path=(916, 5, 36634, 1), unexpected_hold_s=0.1, fall_back=fall_back)
         for state, t in ((5.0, 0.2), (36634.0, 0.4)):
             dec.GetInputPort("contact_state").FixValue(context, [state])
             simulator.AdvanceTo(t)

@@ -22,7 +22,7 @@ from __future__ import annotations
 import os
 import re
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -159,8 +159,10 @@ def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "le
     from ..task import load_task
 
     skill = _skill(str(skill_path))
+    if "task" not in _WORKER:
+        _WORKER["task"] = load_task()
     p = model.sample(seed)
-    task = perturbed_task(_WORKER.setdefault("task", load_task()), p)
+    task = perturbed_task(_WORKER["task"], p)
     config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s), p)
     r = simulate_execution(skill, task, preset=preset, seed=seed, config=config)
     return TrialRow(preset, int(seed), monitor, p.to_dict(), r.success, r.task_time_s, r.state_sequence,
@@ -195,8 +197,6 @@ def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monit
     else:
         with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = {pool.submit(_run, w): (w[1], w[2]) for w in work}
-            from concurrent.futures import as_completed
-
             for i, fut in enumerate(as_completed(futures)):
                 row = fut.result()
                 rows[futures[fut]] = row
