@@ -87,6 +87,9 @@ class PositionParameters:
     step : float [m]
         Spacing (metric) of the spline points between via points; along an interior
         segment the path keeps the demonstrated samples.
+    min_boundary_conditioning : float
+        Known boundaries whose learned fit is worse conditioned than this are left out of
+        the bounded region (beyond the thesis; 0 keeps every boundary, as the thesis does).
     """
 
     md_factor: float = 3.0
@@ -98,6 +101,7 @@ class PositionParameters:
     line_checks: int = 4
     smoothing_window: int = 15
     step: float = 0.0005
+    min_boundary_conditioning: float = 1e-5
 
 
 @dataclass
@@ -253,10 +257,16 @@ class BoundedRegion:
 
 
 def bounded_region(model: CSpaceModel, state: int, boundary_states: list[int], interior: list[np.ndarray],
-                   eps_factor: float) -> BoundedRegion:
-    """The bounded region of ``state``, validated by its demonstrated points ``interior``."""
+                   eps_factor: float, min_conditioning: float = 0.0) -> BoundedRegion:
+    """The bounded region of ``state``, validated by its demonstrated points ``interior``.
+
+    Boundaries whose fit separates vertex from offset worse than ``min_conditioning``
+    (:attr:`.regression.Fit.conditioning`) are left out: their lines are right only near
+    their few data and cut the surface elsewhere at random.
+    """
     own = set(model.states[state])
-    labels = sorted({lab for b in boundary_states for lab in model.states[b]} - own)
+    labels = sorted(lab for lab in {lab for b in boundary_states for lab in model.states[b]} - own
+                    if model.constraints[lab].conditioning >= min_conditioning)
     eps = np.array([eps_factor * model.constraints[lab].rmse for lab in labels])
     region = BoundedRegion(model, labels, eps, np.zeros((0, len(labels)), dtype=int))
     if labels and interior:
@@ -377,7 +387,8 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
     """Boundary and interior segments, likely free regions and graph ``K`` of ``state``."""
     surface = StateSurface(model, state)
     interior = interior_segments(surface, spans_by_state.get(state, []), model, params.smoothing_window)
-    region = bounded_region(model, state, boundary_states(model, state), [s.X for s in interior], params.eps_factor)
+    region = bounded_region(model, state, boundary_states(model, state), [s.X for s in interior], params.eps_factor,
+                            params.min_boundary_conditioning)
     bsegs = boundary_segments(model, state, spans_by_state, params.smoothing_window)
     mds = [params.md_factor * path_length(s.M) for s in bsegs]
     regions = [likely_free_region(surface, region, s, md, params.points_per_region, rng) for s, md in zip(bsegs, mds)]
