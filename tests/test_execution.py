@@ -188,7 +188,7 @@ def test_a_contact_is_held_while_its_command_is_traversed(task, skill):
 
 def test_a_whole_execution_runs(task, skill):
     # the learned monitor (the default), as the acceptance asks; `pbd-drake evaluate` gives the rates over
-    # seeds (10/10 with the learned monitor and no perturbation when this was written, 6/10 with the oracle)
+    # seeds (10/10 with the learned monitor and no perturbation when this was written, 8/10 with the oracle)
     result = simulate_execution(skill, task, preset="time", seed=0, config=ExecutionConfig(max_duration_s=20.0))
     assert result.path == skill.path("time").states
     # free, head on the support, into the rebate, in order (258, both head vertices on the support, may
