@@ -21,12 +21,16 @@ def skill(learned):
     return Skill.load(learned[0])
 
 
-def start(cell, skill, preset):
-    """A simulator at the first command's start, the arm grasping the block."""
+def start(cell, skill, preset, seed=0):
+    """A simulator at the first command's start, the arm grasping the block, the sensor noise seeded (as
+    ``simulate_execution`` seeds it: otherwise each noise source's seed depends on how many were built before)."""
+    from pydrake.common import RandomGenerator
+
     path = skill.path(preset).states
     first = skill.commands.get(path[0], None, path[1])
     simulator = Simulator(cell.diagram)
     context = simulator.get_mutable_context()
+    cell.diagram.SetRandomContext(context, RandomGenerator(seed))
     pc = cell.plant.GetMyMutableContextFromRoot(context)
     cell.models.set_configuration(cell.plant, pc, first.position.X[0])
     for joint, q in zip(cell.arm.joints, solve_grasp(cell.plant, pc, cell.arm)):

@@ -15,6 +15,22 @@ def add_geometry_option(parser) -> None:
                         help="task geometry file (default: the bundled models/spindle_task.yaml)")
 
 
+def add_skill_options(parser, monitor_help: str) -> None:
+    """``--skill FILE`` and ``--monitor learned|oracle``, shared by the commands that run a skill."""
+    parser.add_argument("--skill", metavar="FILE", type=Path, default=Path("out/skill.json"),
+                        help="skill file (default: out/skill.json, as `make run` writes it)")
+    parser.add_argument("--monitor", choices=("learned", "oracle"), default="learned", help=monitor_help)
+
+
+def load_skill(args):
+    """``(task, skill)`` for ``--geometry`` and ``--skill``; a skill learned on another geometry is refused."""
+    from ..learning.skill import Skill
+    from ..task import load_task
+
+    task = load_task(args.geometry)
+    return task, Skill.load(args.skill, geometry_sha256=task.geometry.sha256)
+
+
 def add_json_option(parser, what: str = "the result") -> None:
     parser.add_argument("--json", action="store_true", help=f"print {what} as JSON on stdout")
 

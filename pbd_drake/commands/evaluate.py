@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import JSON_SCHEMA_VERSION, add_geometry_option, add_json_option, print_json
+from . import JSON_SCHEMA_VERSION, add_geometry_option, add_json_option, add_skill_options, load_skill, print_json
 
 #: ``format`` of the trial-rows file ``--out`` writes.
 TRIALS_FORMAT = "pbd_drake.trials"
@@ -25,14 +25,11 @@ def add_parser(sub) -> None:
                     "system, and what stopped the failures. A trial succeeds when the monitor reports the goal "
                     "and the spindle is truly there.")
     add_geometry_option(p)
-    p.add_argument("--skill", metavar="FILE", type=Path, default=Path("out/skill.json"),
-                   help="skill file (default: out/skill.json)")
+    add_skill_options(p, "process monitor of every trial (default: learned)")
     p.add_argument("--trials", type=int, default=10, metavar="N",
                    help="trials per preset (default: 10, as the thesis ran on the robot)")
     p.add_argument("--presets", default=None, metavar="A,B",
                    help="comma-separated presets (default: every preset in the skill)")
-    p.add_argument("--monitor", choices=("learned", "oracle"), default="learned",
-                   help="process monitor of every trial (default: learned)")
     p.add_argument("--perturbation", choices=("default", "none"), default="default",
                    help="'none' keeps the nominal world and arm (only the sensor noise differs by seed)")
     p.add_argument("--first-seed", type=int, default=0, metavar="S", help="seed of the first trial (default: 0)")
@@ -49,17 +46,13 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from ..evaluation.monte_carlo import PerturbationModel, run_trials, summarise
     from ..jsonfile import write_json
-    from ..learning.skill import Skill
-    from ..task import load_task
-
     if args.trials < 1:
         raise InputError("must be at least 1", source="--trials")
     if args.jobs is not None and args.jobs < 1:
         raise InputError("must be at least 1", source="--jobs")
     if args.max_duration <= 0:
         raise InputError("must be positive", source="--max-duration")
-    task = load_task(args.geometry)
-    skill = Skill.load(args.skill, geometry_sha256=task.geometry.sha256)
+    _, skill = load_skill(args)
     presets = list(skill.presets) if args.presets is None else [s.strip() for s in args.presets.split(",") if s.strip()]
     unknown = [s for s in presets if s not in skill.presets]
     if unknown or not presets:

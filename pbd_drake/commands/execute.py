@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import add_geometry_option, add_json_option, print_json
+from . import add_geometry_option, add_json_option, add_skill_options, load_skill, print_json
 
 
 def add_parser(sub) -> None:
@@ -21,13 +21,10 @@ def add_parser(sub) -> None:
                     "the spindle through a compliant grasp. Prints whether the goal was reached, the task time, "
                     "the visited states, why the run stopped, and the computation time per HDS system.")
     add_geometry_option(p)
-    p.add_argument("--skill", metavar="FILE", type=Path, default=Path("out/skill.json"),
-                   help="skill file (default: out/skill.json, as `make run` writes it)")
+    add_skill_options(p, "the process monitor: the skill's learned one (default) or the true geometry's oracle")
     p.add_argument("--preset", default="even",
                    help="which preset's event path to follow: time, reliability, effort, demonstrations, even "
                         "(default), or custom if the skill was learned with --weights")
-    p.add_argument("--monitor", choices=("learned", "oracle"), default="learned",
-                   help="the process monitor: the skill's learned one (default) or the true geometry's oracle")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default: 0)")
     p.add_argument("--max-duration", type=float, default=120.0, metavar="S",
                    help="longest simulated run [s] (default: 120)")
@@ -40,13 +37,9 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from ..execution.diagram import ExecutionConfig
     from ..execution.run import simulate_execution
-    from ..learning.skill import Skill
-    from ..task import load_task
-
     if args.max_duration <= 0:
         raise InputError("must be positive", source="--max-duration")
-    task = load_task(args.geometry)
-    skill = Skill.load(args.skill, geometry_sha256=task.geometry.sha256)
+    task, skill = load_skill(args)
     if args.preset not in skill.presets:
         raise InputError(f"no preset {args.preset!r} in this skill (it has {', '.join(skill.presets)})",
                          source="--preset")

@@ -81,7 +81,14 @@ def force_basis(model: CSpaceModel, state: int, x, only=None) -> np.ndarray:
     G = model.gradient(state, x)[:, :3] / np.array([1.0, 1.0, rho])
     if only is not None:
         G = G[np.asarray(only, dtype=bool)]
-    Q, R = np.linalg.qr(G.T)
+    return span_basis(G)
+
+
+def span_basis(G: np.ndarray) -> np.ndarray:
+    """Orthonormal basis ``(3, k)`` of the span of the rows of ``G`` ``(m, 3)`` (QR, dependent rows dropped)."""
+    if len(G) == 0:
+        return np.zeros((3, 0))
+    Q, R = np.linalg.qr(np.asarray(G, dtype=float).T)
     keep = np.abs(np.diag(R)) > 1e-9 * max(np.abs(R).max(), 1e-300)
     return Q[:, keep]
 

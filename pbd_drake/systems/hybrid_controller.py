@@ -39,7 +39,7 @@ from . import timed
 from pydrake.systems.framework import LeafSystem
 
 from ..learning.cspace import CSpaceModel
-from ..learning.force_commands import force_basis
+from ..learning.force_commands import span_basis
 
 
 @dataclass(frozen=True)
@@ -119,21 +119,28 @@ class HybridForcePositionController(LeafSystem):
         self.DeclareStateOutputPort("joint_torques", self._torques)
 
     # ----- pieces, public for tests -----------------------------------------------------
+    @staticmethod
+    def _dual_gradients(cspace: CSpaceModel, state: int, x) -> np.ndarray:
+        """The state's ``∇φ`` ``(k, 4)`` at ``x`` in dual coordinates (``θ`` scaled by ``ρ``)."""
+        if state not in cspace.states or not cspace.states[state]:
+            return np.zeros((0, 4))
+        return cspace.gradient(state, x) / np.array([1.0, 1.0, cspace.characteristic_length, 1.0])
+
+    def _rigid_rows(self, G: np.ndarray) -> np.ndarray:
+        return np.abs(G[:, 3]) < self._gains.compliant_ratio * np.linalg.norm(G[:, :3], axis=1)
+
     def rigid(self, cspace: CSpaceModel, state: int, x) -> np.ndarray:
         """Which of the state's constraints are rigid (not compliant), ``(k,)`` bool, at ``x`` (4,)."""
-        if state not in cspace.states or not cspace.states[state]:
-            return np.zeros(0, dtype=bool)
-        G = cspace.gradient(state, x) / np.array([1.0, 1.0, cspace.characteristic_length, 1.0])
-        return np.abs(G[:, 3]) < self._gains.compliant_ratio * np.linalg.norm(G[:, :3], axis=1)
+        return self._rigid_rows(self._dual_gradients(cspace, state, x))
 
     def projectors(self, cspace: CSpaceModel, state: int, x) -> tuple[np.ndarray, np.ndarray]:
         """``(P_f, P_t)``, each ``(3, 3)``, dual coordinates, at configuration ``x`` (4,).
 
-        ``P_f`` projects onto the span of the rigid constraints' gradients
-        (:func:`..learning.force_commands.force_basis` restricted to them).
+        ``P_f`` projects onto the span of the rigid constraints' gradients (the gradients are
+        evaluated once per call).
         """
-        Q = force_basis(cspace, state, x, only=self.rigid(cspace, state, x)) if state in cspace.states \
-            else np.zeros((3, 0))
+        G = self._dual_gradients(cspace, state, x)
+        Q = span_basis(G[self._rigid_rows(G), :3])
         Pf = Q @ Q.T
         return Pf, np.eye(3) - Pf
 
