@@ -23,13 +23,16 @@ def add_parser(sub) -> None:
                     "analog of thesis Table 5.2: per preset the weights, the event path, successes/N with a 95 %% "
                     "Wilson interval, the mean execution time of the successes, the computation time per HDS "
                     "system, and what stopped the failures. A trial succeeds when the monitor reports the goal "
-                    "and the spindle is truly there.")
+                    "and the spindle is truly there. Besides the presets it runs, as a control, the demonstrated "
+                    "route that no preset selected (preset name 'avoided'; the thesis ran its 'delayed' path). "
+                    "Presets with the same event path share its runs: the weights reach the execution only "
+                    "through the path.")
     add_geometry_option(p)
     add_skill_options(p, "process monitor of every trial (default: learned)")
     p.add_argument("--trials", type=int, default=10, metavar="N",
                    help="trials per preset (default: 10, as the thesis ran on the robot)")
     p.add_argument("--presets", default=None, metavar="A,B",
-                   help="comma-separated presets (default: every preset in the skill)")
+                   help="comma-separated presets (default: every preset in the skill, and 'avoided')")
     p.add_argument("--perturbation", choices=("default", "none"), default="default",
                    help="'none' keeps the nominal world and arm (only the sensor noise differs by seed)")
     p.add_argument("--first-seed", type=int, default=0, metavar="S", help="seed of the first trial (default: 0)")
@@ -44,7 +47,6 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..evaluation.monte_carlo import PerturbationModel, run_trials, summarise
     from ..jsonfile import write_json
     if args.trials < 1:
         raise InputError("must be at least 1", source="--trials")
@@ -53,54 +55,82 @@ def run(args) -> int:
     if args.max_duration <= 0:
         raise InputError("must be positive", source="--max-duration")
     _, skill = load_skill(args)
-    presets = list(skill.presets) if args.presets is None else [s.strip() for s in args.presets.split(",") if s.strip()]
-    unknown = [s for s in presets if s not in skill.presets]
+    presets = skill.routes if args.presets is None else [s.strip() for s in args.presets.split(",") if s.strip()]
+    unknown = [s for s in presets if s not in skill.routes]
     if unknown or not presets:
         raise InputError(f"no preset {', '.join(map(repr, unknown)) or '(none given)'} in this skill "
-                         f"(it has {', '.join(skill.presets)})", source="--presets")
-    model = PerturbationModel() if args.perturbation == "default" else PerturbationModel.none()
-
-    def progress(done, total, row):
-        print(f"\rtrial {done}/{total}: {row.preset} seed {row.seed} "
-              f"{'goal' if row.success else 'failed'}{' ' * 20}", end="" if done < total else "\n",
-              file=sys.stderr, flush=True)
-
-    print(f"evaluating {len(presets)} preset(s) x {args.trials} trial(s), {args.monitor} process monitor, "
-          f"{args.perturbation} perturbation ...", file=sys.stderr, flush=True)
-    import time
-
-    start = time.perf_counter()
-    rows = run_trials(args.skill, presets, args.trials, monitor=args.monitor, model=model, jobs=args.jobs,
-                      first_seed=args.first_seed, max_duration_s=args.max_duration, progress=progress)
-    wall = time.perf_counter() - start
-    summary = summarise(rows, skill)
-    doc = {"skill": str(args.skill), "monitor": args.monitor, "perturbation": args.perturbation,
-           "perturbation_model": model.__dict__ | {"grasp_stiffness": list(model.grasp_stiffness),
-                                                   "backlash": list(model.backlash)},
-           "trials_per_preset": args.trials, "wall_time_s": wall, "trials_per_minute": 60.0 * len(rows) / wall,
-           "presets": {s.preset: s.to_dict() for s in summary}}
+                         f"(it has {', '.join(skill.routes)})", source="--presets")
+    doc, rows = evaluate(args.skill, skill, presets, trials=args.trials, monitor=args.monitor,
+                         perturbation=args.perturbation, jobs=args.jobs, first_seed=args.first_seed,
+                         max_duration_s=args.max_duration)
     if args.out is not None:
-        write_json(args.out, {"format": TRIALS_FORMAT, "schema_version": JSON_SCHEMA_VERSION, **doc,
-                              "rows": [r.to_dict() for r in rows]}, indent=1)
+        write_json(args.out, trials_document(doc, rows), indent=1)
         doc["rows_file"] = str(args.out)
     if args.json:
         print_json(doc | {"rows": [r.to_dict() for r in rows]})
         return 0
-    print(f"Table 5.2 analog: {args.trials} trial(s) per preset, {args.monitor} process monitor, "
-          f"{args.perturbation} perturbation")
-    print(f"{'preset':16s} {'emphasis':>14s} {'successes':>10s} {'95 % interval':>15s} {'time [s]':>9s} "
-          f"{'compute [s]':>11s}  path")
-    for s in summary:
-        top = max(s.weights, key=s.weights.get)
-        emphasis = "even" if len(set(s.weights.values())) == 1 else top
-        time_s = f"{s.mean_task_time_s:9.1f}" if s.mean_task_time_s is not None else f"{'-':>9s}"
-        print(f"{s.preset:16s} {emphasis:>14s} {f'{s.successes}/{s.trials}':>10s} "
-              f"{f'[{s.success_ci95[0]:.2f}, {s.success_ci95[1]:.2f}]':>15s} {time_s} "
-              f"{sum(s.mean_computation_s.values()):11.2f}  {'-'.join(map(str, s.path))}")
-    for s in summary:
-        if s.failures:
-            print(f"{s.preset} failures: " + "; ".join(f"{n}x {cause}" for cause, n in s.failures.items()))
-    print(f"{len(rows)} trials in {wall:.0f} s ({doc['trials_per_minute']:.1f} per minute)")
+    print(format_table(doc))
     if args.out is not None:
         print(f"wrote {args.out}")
     return 0
+
+
+def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str = "learned",
+             perturbation: str = "default", jobs: int | None = None, first_seed: int = 0,
+             max_duration_s: float = 60.0) -> tuple[dict, list]:
+    """Run the trials with a progress line on stderr; ``(summary document, rows)``."""
+    import time
+
+    from ..evaluation.monte_carlo import PerturbationModel, run_trials, summarise
+
+    model = PerturbationModel() if perturbation == "default" else PerturbationModel.none()
+
+    def progress(done, total, row):
+        print(f"\rrun {done}/{total}: {row.preset} seed {row.seed} "
+              f"{'goal' if row.success else 'failed'}{' ' * 20}", end="" if done < total else "\n",
+              file=sys.stderr, flush=True)
+
+    distinct = len({tuple(skill.path(p).states) for p in presets})
+    print(f"evaluating {len(presets)} preset(s) ({distinct} distinct event path(s), presets on one path share "
+          f"its runs) x {trials} trial(s), {monitor} process monitor, {perturbation} perturbation ...",
+          file=sys.stderr, flush=True)
+    start = time.perf_counter()
+    rows = run_trials(skill_path, presets, trials, monitor=monitor, model=model, jobs=jobs,
+                      first_seed=first_seed, max_duration_s=max_duration_s, progress=progress)
+    wall = time.perf_counter() - start
+    doc = {"skill": str(skill_path), "monitor": monitor, "perturbation": perturbation,
+           "perturbation_model": model.__dict__ | {"grasp_stiffness": list(model.grasp_stiffness),
+                                                   "backlash": list(model.backlash)},
+           "trials_per_preset": trials, "first_seed": first_seed, "distinct_paths": distinct,
+           "runs": distinct * trials, "wall_time_s": wall, "trials_per_minute": 60.0 * distinct * trials / wall,
+           "skill_provenance": {"recordings": skill.provenance.recordings,
+                                "parameters": skill.provenance.parameters},
+           "presets": {s.preset: s.to_dict() for s in summarise(rows, skill)}}
+    return doc, rows
+
+
+def trials_document(doc: dict, rows: list) -> dict:
+    """The rows file (``format`` pbd_drake.trials) of an :func:`evaluate` result."""
+    return {"format": TRIALS_FORMAT, "schema_version": JSON_SCHEMA_VERSION, **doc, "rows": [r.to_dict() for r in rows]}
+
+
+def format_table(doc: dict) -> str:
+    """The Table 5.2 analog of an :func:`evaluate` document, as text."""
+    from ..evaluation.monte_carlo import emphasis_of
+
+    out = [f"Table 5.2 analog: {doc['trials_per_preset']} trial(s) per preset, {doc['monitor']} process monitor, "
+           f"{doc['perturbation']} perturbation",
+           f"{'preset':16s} {'emphasis':>14s} {'successes':>10s} {'95 % interval':>15s} {'time [s]':>9s} "
+           f"{'compute [s]':>11s}  path"]
+    for name, s in doc["presets"].items():
+        t = s["mean_task_time_s"]
+        time_s = f"{t:9.1f}" if t is not None else f"{'-':>9s}"
+        lo, hi = s["success_ci95"]
+        wins = f"{s['successes']}/{s['trials']}"
+        out.append(f"{name:16s} {emphasis_of(s['weights']):>14s} {wins:>10s} {f'[{lo:.2f}, {hi:.2f}]':>15s} {time_s} "
+                   f"{sum(s['mean_computation_s'].values()):11.2f}  {'-'.join(map(str, s['path']))}")
+    for name, s in doc["presets"].items():
+        if s["failures"]:
+            out.append(f"{name} failures: " + "; ".join(f"{n}x {cause}" for cause, n in s["failures"].items()))
+    out.append(f"{doc['runs']} runs in {doc['wall_time_s']:.0f} s ({doc['trials_per_minute']:.1f} runs per minute)")
+    return "\n".join(out)

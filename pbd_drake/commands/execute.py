@@ -24,7 +24,8 @@ def add_parser(sub) -> None:
     add_skill_options(p, "the process monitor: the skill's learned one (default) or the true geometry's oracle")
     p.add_argument("--preset", default="even",
                    help="which preset's event path to follow: time, reliability, effort, demonstrations, even "
-                        "(default), or custom if the skill was learned with --weights")
+                        "(default), custom if the skill was learned with --weights, or avoided (the "
+                        "demonstrated route no preset selected, run as a control)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default: 0)")
     p.add_argument("--max-duration", type=float, default=120.0, metavar="S",
                    help="longest simulated run [s] (default: 120)")
@@ -40,8 +41,8 @@ def run(args) -> int:
     if args.max_duration <= 0:
         raise InputError("must be positive", source="--max-duration")
     task, skill = load_skill(args)
-    if args.preset not in skill.presets:
-        raise InputError(f"no preset {args.preset!r} in this skill (it has {', '.join(skill.presets)})",
+    if args.preset not in skill.routes:
+        raise InputError(f"no preset {args.preset!r} in this skill (it has {', '.join(skill.routes)})",
                          source="--preset")
     meshcat = None
     if args.html is not None:

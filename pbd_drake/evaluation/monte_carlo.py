@@ -176,33 +176,40 @@ def _run(args):
 def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monitor: str = "learned",
                model: PerturbationModel = PerturbationModel(), jobs: int | None = None, first_seed: int = 0,
                max_duration_s: float = 60.0, progress=None) -> list[TrialRow]:
-    """``trials`` seeded trials of each preset, over ``jobs`` worker processes (default: every core).
+    """``trials`` seeded trials of each preset, over ``jobs`` worker processes (default: one per core).
 
     Seeds are ``first_seed … first_seed + trials − 1`` for every preset, so presets meet the same
-    perturbations. ``progress(done, total, row)`` is called as each trial ends. Rows come back in
-    (preset, seed) order whatever order they finished in.
+    perturbations. Presets whose event paths are equal share their trials: the weights reach the
+    execution only through the event path planner's output (the path), so one seeded run stands
+    for all of them (each gets its own row, under its own name). ``progress(done, total, row)`` is
+    called as each run ends. Rows come back in (preset, seed) order whatever order they finished in.
     """
     import multiprocessing
 
+    from ..learning.skill import Skill
+
+    skill = Skill.load(skill_path)
+    runner: dict[tuple, str] = {}            # event path → the preset that runs it
+    for preset in presets:
+        runner.setdefault(tuple(skill.path(preset).states), preset)
     work = [(str(skill_path), preset, first_seed + k, monitor, model, max_duration_s)
-            for preset in presets for k in range(trials)]
+            for preset in runner.values() for k in range(trials)]
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(work)))
-    rows: dict[tuple, TrialRow] = {}
+    done: dict[tuple, TrialRow] = {}
     if jobs == 1:
         for i, w in enumerate(work):
-            row = _run(w)
-            rows[(w[1], w[2])] = row
+            done[(w[1], w[2])] = row = _run(w)
             if progress is not None:
                 progress(i + 1, len(work), row)
     else:
         with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
             futures = {pool.submit(_run, w): (w[1], w[2]) for w in work}
             for i, fut in enumerate(as_completed(futures)):
-                row = fut.result()
-                rows[futures[fut]] = row
+                done[futures[fut]] = row = fut.result()
                 if progress is not None:
                     progress(i + 1, len(work), row)
-    return [rows[(w[1], w[2])] for w in work]
+    return [replace(done[(runner[tuple(skill.path(preset).states)], first_seed + k)], preset=preset)
+            for preset in presets for k in range(trials)]
 
 
 # ---------------------------------------------------------------------------------------
@@ -229,7 +236,7 @@ class PresetSummary:
 
     preset: str
     path: list
-    weights: dict
+    weights: dict | None    # None for the avoided route (no weights selected it)
     trials: int
     successes: int
     success_ci95: tuple
@@ -244,6 +251,20 @@ class PresetSummary:
         return d
 
 
+def emphasis_of(weights: dict | None) -> str:
+    """Table 5.2's "weight emphasised": the largest weight's area, ``even``, or ``n/a`` (the control)."""
+    if weights is None:
+        return "n/a (control)"
+    if len(set(weights.values())) == 1:
+        return "even"
+    return max(weights, key=weights.get)
+
+
+def _weights(skill, preset: str) -> dict | None:
+    w = skill.weights_of(preset)
+    return None if w is None else w.as_dict()
+
+
 def summarise(rows: list[TrialRow], skill) -> list[PresetSummary]:
     """One :class:`PresetSummary` per preset in ``rows`` (in their order)."""
     out = []
@@ -254,7 +275,7 @@ def summarise(rows: list[TrialRow], skill) -> list[PresetSummary]:
         fails = Counter(failure_cause(r.stop_reason) if r.stop_reason != "goal" else
                         f"false goal: truly in state {r.true_state}" for r in mine if not r.success)
         out.append(PresetSummary(
-            preset=preset, path=list(skill.path(preset).states), weights=skill.presets[preset].weights.as_dict(),
+            preset=preset, path=list(skill.path(preset).states), weights=_weights(skill, preset),
             trials=len(mine), successes=len(wins), success_ci95=wilson_interval(len(wins), len(mine)),
             mean_task_time_s=float(np.mean([r.task_time_s for r in wins])) if wins else None,
             mean_computation_s={k: float(np.mean([r.computation_s.get(k, 0.0) for r in mine])) for k in names},

@@ -18,14 +18,18 @@ def strategy_report(learning) -> dict:
     """JSON-ready ``automaton``, ``presets`` and ``process_monitor`` of a :class:`.pipeline.Learning`."""
     skill = learning.skill
     A = skill.automaton
-    presets = {}
-    for name, p in skill.presets.items():
-        needed = path_commands(p.path.states)
-        missing = [list(k) for k in needed if k not in skill.commands.commands
-                   and k[0] not in skill.commands.point_states]
-        presets[name] = {"weights": p.weights.as_dict(), "path": p.path.states, "events": len(p.path.events),
-                         "costs": p.path.costs, "total": p.path.total,
-                         "commands_missing": missing}
+    def missing(states):
+        return [list(k) for k in path_commands(states) if k not in skill.commands.commands
+                and k[0] not in skill.commands.point_states]
+
+    presets = {name: {"weights": p.weights.as_dict(), "path": p.path.states, "events": len(p.path.events),
+                      "costs": p.path.costs, "total": p.path.total, "commands_missing": missing(p.path.states)}
+               for name, p in skill.presets.items()}
+    avoided = None
+    if skill.avoided is not None:
+        a = skill.avoided
+        avoided = {"demonstration": a.demonstration, "path": a.path.states, "events": len(a.path.events),
+                   "costs": a.path.costs, "total_even": a.path.total, "commands_missing": missing(a.path.states)}
     demonstrated = []
     for demo in learning.spans:
         route = loop_erased([sp.state for sp in demo])
@@ -37,6 +41,7 @@ def strategy_report(learning) -> dict:
         "automaton": {"states": len(A.states), "events": len(A.arcs), "areas": list(A.areas),
                       "start": A.start, "goal": A.goal, "scale": A.scale},
         "presets": presets,
+        "avoided": avoided,
         "distinct_paths": len({tuple(p["path"]) for p in presets.values()}),
     }
     if learning.monitor_score is not None:
@@ -71,6 +76,14 @@ def format_strategy_report(doc: dict) -> str:
         if p["commands_missing"]:
             out.append(f"  {'':<15} no command for (state, from, to) {p['commands_missing']}")
     out.append(f"  {doc['distinct_paths']} distinct paths (time and reliability costs use lengths in mm)")
+    a = doc.get("avoided")
+    if a:
+        costs = "  ".join(f"{a['costs'][k]:14.1f}" if k in a["costs"] else f"{'-':>14}" for k in AREAS)
+        out.append(f"  {'avoided':<15} {a['events']:>6}  {costs}   {'-'.join(map(str, a['path']))}")
+        out.append(f"  {'':<15} the control: {a['demonstration']}'s route, the costliest demonstrated route no "
+                   f"preset selected")
+        if a["commands_missing"]:
+            out.append(f"  {'':<15} no command for (state, from, to) {a['commands_missing']}")
     if doc.get("demonstrated_routes"):
         out.append("  each demonstration's own route, loops cut out, for comparison:")
         for r in doc["demonstrated_routes"]:

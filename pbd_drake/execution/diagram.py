@@ -162,8 +162,9 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     else:
         raise ValueError(f"monitor must be 'learned' or 'oracle', not {config.monitor!r}")
     builder.Connect(wrench.GetOutputPort("measured_wrench"), pm.GetInputPort("wrench"))
-    weights = skill.presets[config.preset].weights
-    epp = add(EventPathPlanner(skill.automaton, weights), "event_path_planner")
+    weights = skill.weights_of(config.preset)
+    epp = add(EventPathPlanner(skill.automaton, weights) if weights is not None else
+              EventPathPlanner.fixed(skill.automaton, skill.path(config.preset).states), "event_path_planner")
     dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, speed=config.speed,
                                       timeout_s=config.timeout_s, unexpected_hold_s=config.unexpected_hold_s,
                                       rate=rig.sample_rate, constraint_sets=skill.cspace.states), "discrete_event_controller")

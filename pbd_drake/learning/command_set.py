@@ -160,6 +160,19 @@ def wanted_pairs(spans: list[list[Span]], model: CSpaceModel, pairs: str = "all"
     return out
 
 
+def unsupported_reason(key: tuple) -> str:
+    """Why ``(state, incoming, outgoing)`` has no command when no demonstration supports it."""
+    state, a, b = key
+    came = "from the start" if a is None else f"entering from {a}"
+    return (f"state {state}: no demonstrated path in this state {came} and none leaving for {b} "
+            f"(or the state has no samples), so no command can be planned")
+
+
+def supported_pairs(model: CSpaceModel, spans: list[list[Span]]) -> set[tuple]:
+    """Every ``(state, incoming, outgoing)`` a command can be planned for (``pairs="all"``)."""
+    return {(s, a, b) for s, w in wanted_pairs(spans, model, "all").items() for a, b, _ in w}
+
+
 def synthesise(model: CSpaceModel, spans: list[list[Span]], *, pairs: str = "all",
                position: PositionParameters | None = None, force: ForceParameters | None = None,
                seed: int = 0, progress=None, keep_roadmaps: bool = False, only=None) -> CommandSet:
@@ -180,7 +193,7 @@ def synthesise(model: CSpaceModel, spans: list[list[Span]], *, pairs: str = "all
         only = set(only)
         supported = {(s, a, b) for s, w in wanted.items() for a, b, _ in w}
         for key in sorted(only - supported, key=sort_key):
-            failures[key] = "no demonstration supports this pair"
+            failures[key] = unsupported_reason(key)
         wanted = {s: [(a, b, d) for a, b, d in w if (s, a, b) in only] for s, w in wanted.items()}
         wanted = {s: w for s, w in wanted.items() if w}
     roadmaps = {}

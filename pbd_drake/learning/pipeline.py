@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 
 from ..task.metric import path_length
 from . import process_monitor as pm
-from .command_set import CommandSet, synthesise
+from .command_set import CommandSet, supported_pairs, synthesise
 from .partial_cspace import CSpaceLearning, learn_cspace
 from .paths import demonstration_spans
 from .skill import Preset, Provenance, Skill, recording_digest
-from .strategy import PRESETS, Automaton, Weights, build_automaton, path_commands, select_path
+from .strategy import PRESETS, Automaton, Weights, avoided_route, build_automaton, path_commands, select_path
 
 
 @dataclass
@@ -53,7 +53,7 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     """Learn the whole skill from ``recordings``.
 
     ``pairs``: ``"presets"`` plans the commands of the presets' paths (and of ``weights``'
-    path); ``"demonstrated"`` or ``"all"`` as :func:`.command_set.synthesise`.
+    path, and of the avoided route run as a control, :func:`.strategy.avoided_route`); ``"demonstrated"`` or ``"all"`` as :func:`.command_set.synthesise`.
     ``progress(stage)`` is called as each stage starts.
     """
     recordings = list(recordings)
@@ -75,12 +75,20 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     presets = {name: Preset(w, select_path(automaton, w)) for name, w in PRESETS.items()}
     if weights is not None:
         presets["custom"] = Preset(weights, select_path(automaton, weights))
+    routes = {demo[0].demo: [sp.state for sp in demo] for demo in spans if demo}
+    supported = supported_pairs(cspace.model, spans)
+
+    def plannable(route):  # a command can be planned in every state (or it is a point)
+        return all(k in supported for k in path_commands(route))
+
+    avoided = avoided_route(automaton, routes, [p.path.states for p in presets.values()], feasible=plannable)
     timings["strategy"] = time.perf_counter() - t0
 
     t0 = stage("commands")
     only = None
     if pairs == "presets":
-        only = {key for p in presets.values() for key in path_commands(p.path.states)}
+        paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
+        only = {key for path in paths for key in path_commands(path)}
     commands: CommandSet = synthesise(cspace.model, spans, pairs="all" if pairs == "presets" else pairs,
                                       seed=seed, only=only, progress=command_progress,
                                       keep_roadmaps=keep_roadmaps)
@@ -101,5 +109,5 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
                     "characteristic_length": characteristic_length, "monitor_window": monitor.window,
                     "position_parameters": commands.position_parameters.__dict__,
                     "force_parameters": commands.force_parameters.__dict__})
-    skill = Skill(cspace.model, commands, automaton, presets, monitor, provenance, weights)
+    skill = Skill(cspace.model, commands, automaton, presets, monitor, provenance, weights, avoided)
     return Learning(cspace, spans, skill, score, timings)

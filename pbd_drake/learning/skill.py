@@ -10,6 +10,8 @@ key                    holds
 ``automaton``          ``A_D`` with each event's count, lengths, costs (Chapter 5)
 ``weights``            the user's weights (``--weights``), if any
 ``presets``            per preset: its weights, event path, predicted costs per area
+``avoided``            the demonstrated route no preset selected, run as a control
+                       (Table 5.2's "delayed" row; absent or null when there is none)
 ``process_monitor``    the learned process monitor (§5.4.2)
 ``provenance``         the recordings (name, sha256 of their data), the geometry's sha256,
                        parameters, the pbd_drake version
@@ -34,7 +36,7 @@ from ..jsonfile import check_format, read_json, write_json
 from .command_set import CommandSet
 from .cspace import CSpaceModel
 from .process_monitor import ProcessMonitorModel
-from .strategy import AREAS, Automaton, EventPath, Weights
+from .strategy import AREAS, Automaton, AvoidedRoute, EventPath, Weights
 
 FORMAT = "pbd_drake.skill"
 SCHEMA_VERSION = 1
@@ -91,15 +93,31 @@ class Skill:
     process_monitor: ProcessMonitorModel
     provenance: Provenance
     weights: Weights | None = None
+    avoided: AvoidedRoute | None = None
+
+    #: The name :meth:`path` and the CLI give the avoided route.
+    AVOIDED = "avoided"
 
     def __eq__(self, other) -> bool:
         return isinstance(other, Skill) and self.to_dict() == other.to_dict()
 
     def path(self, preset: str) -> EventPath:
-        """The event path of ``preset`` (``"custom"`` for the user's weights)."""
+        """The event path of ``preset`` (``"custom"`` for the user's weights, ``"avoided"`` for the control)."""
+        if preset == self.AVOIDED and self.avoided is not None:
+            return self.avoided.path
         if preset not in self.presets:
-            raise InputError(f"no preset {preset!r}; this skill has {sorted(self.presets)}", source="--preset")
+            raise InputError(f"no preset {preset!r}; this skill has {', '.join(self.routes)}", source="--preset")
         return self.presets[preset].path
+
+    @property
+    def routes(self) -> list[str]:
+        """Every runnable event path's name: the presets, then ``"avoided"`` if there is one."""
+        return list(self.presets) + ([self.AVOIDED] if self.avoided is not None else [])
+
+    def weights_of(self, preset: str) -> Weights | None:
+        """The weights that selected ``preset``'s path (``None`` for the avoided route)."""
+        self.path(preset)  # an unknown name fails here
+        return None if preset == self.AVOIDED and self.avoided is not None else self.presets[preset].weights
 
     # ----- files ----------------------------------------------------------------------
     def to_dict(self) -> dict:
@@ -111,6 +129,9 @@ class Skill:
             "weights": None if self.weights is None else self.weights.as_dict(),
             "presets": {name: {"weights": p.weights.as_dict(), "path": p.path.states, "costs": p.path.costs,
                                "total": p.path.total} for name, p in self.presets.items()},
+            "avoided": None if self.avoided is None else {
+                "demonstration": self.avoided.demonstration, "path": self.avoided.path.states,
+                "costs": self.avoided.path.costs, "total": self.avoided.path.total},
             "automaton": self.automaton.to_dict(),
             "process_monitor": self.process_monitor.to_dict(),
             "cspace": self.cspace.to_dict(),
@@ -153,15 +174,23 @@ class Skill:
             presets = {}
             for name, p in d["presets"].items():
                 states = [int(s) for s in p["path"]]
-                presets[name] = Preset(Weights(**p["weights"]),
-                                       EventPath(states, {a: float(v) for a, v in p["costs"].items() if a in AREAS},
-                                                 float(p["total"])))
-                missing = [e for e in zip(states[:-1], states[1:]) if e not in automaton.arcs]
-                if missing:
-                    raise InputError(f"path uses events {missing} that are not in the automaton", source=source,
-                                     field=f"presets.{name}.path")
+                presets[name] = Preset(Weights(**p["weights"]), _event_path(p, automaton, source, f"presets.{name}"))
+            part = "avoided"
+            a = d.get("avoided")
+            avoided = None if a is None else AvoidedRoute(str(a["demonstration"]),
+                                                          _event_path(a, automaton, source, "avoided"))
         except InputError:
             raise
         except (KeyError, TypeError, ValueError, AttributeError) as exc:
             raise InputError(f"malformed ({type(exc).__name__}: {exc})", source=source, field=part) from None
-        return cls(cspace, commands, automaton, presets, monitor, provenance, weights)
+        return cls(cspace, commands, automaton, presets, monitor, provenance, weights, avoided)
+
+
+def _event_path(d: dict, automaton: Automaton, source, field: str) -> EventPath:
+    """An :class:`EventPath` from its document; its events must be arcs of ``automaton``."""
+    states = [int(s) for s in d["path"]]
+    missing = [e for e in zip(states[:-1], states[1:]) if e not in automaton.arcs]
+    if missing:
+        raise InputError(f"path uses events {missing} that are not in the automaton", source=source,
+                         field=f"{field}.path")
+    return EventPath(states, {a: float(v) for a, v in d["costs"].items() if a in AREAS}, float(d["total"]))

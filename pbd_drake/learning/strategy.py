@@ -333,3 +333,42 @@ def path_commands(path: list[int]) -> list[tuple[int, int | None, int]]:
     for w in range(len(path) - 1):
         out.append((path[w], path[w - 1] if w > 0 else None, path[w + 1]))
     return out
+
+
+@dataclass(frozen=True)
+class AvoidedRoute:
+    """The control strategy: a demonstrated route that no preset selected (thesis Table 5.2's "delayed").
+
+    Attributes
+    ----------
+    demonstration : str
+        The demonstration whose route (loops cut out, :func:`loop_erased`) this is.
+    path : EventPath
+        Its states with the raw costs per area; ``total`` is its eq. 5.5 cost under even weights.
+    """
+
+    demonstration: str
+    path: EventPath
+
+
+def avoided_route(automaton: Automaton, routes: dict[str, list[int]], selected,
+                  feasible=None) -> AvoidedRoute | None:
+    """Of the demonstrated ``routes`` (name → state sequence, loops cut out here) that reach the
+    goal from the start and differ from every ``selected`` path, the one with the highest cost
+    under even weights: the strategy the framework most clearly rejects, run as a control as the
+    thesis ran its delayed path (§5.4.2). ``feasible(states)``, if given, must also hold (e.g.
+    every state on it can have a command planned). ``None`` when no route qualifies.
+    """
+    even = PRESETS["even"]
+    chosen = {tuple(p) for p in selected}
+    best = None
+    for name, sequence in routes.items():
+        route = loop_erased(sequence)
+        if route[0] != automaton.start or route[-1] != automaton.goal or tuple(route) in chosen:
+            continue
+        if feasible is not None and not feasible(route):
+            continue
+        total = float(sum(automaton.overall_cost(automaton.arcs[e], even) for e in zip(route[:-1], route[1:])))
+        if best is None or total > best.path.total:
+            best = AvoidedRoute(name, EventPath(route, automaton.path_costs(route), total))
+    return best

@@ -5,6 +5,9 @@ least-cost sequence of demonstrated events from the free state to the goal
 (:func:`..learning.strategy.select_path`). A_D and the weights are parameters, so a study can
 change the weights in a context without rebuilding the diagram.
 
+``EventPathPlanner.fixed(automaton, states)`` instead outputs one given path of demonstrated
+events, as the thesis imposed its "delayed" control path (Table 5.2).
+
 Output port: ``desired_path`` (abstract ``tuple`` of state ids, start to goal).
 """
 
@@ -20,13 +23,25 @@ from ..learning.strategy import Automaton, Weights, select_path
 class EventPathPlanner(LeafSystem):
     """See the module docstring."""
 
-    def __init__(self, automaton: Automaton, weights: Weights):
+    def __init__(self, automaton: Automaton, weights: Weights, route: tuple | None = None):
         super().__init__()
         self._automaton = self.DeclareAbstractParameter(AbstractValue.Make(automaton))
         self._weights = self.DeclareAbstractParameter(AbstractValue.Make(weights))
-        select_path(automaton, weights)  # fail here, at construction, if there is no path
+        self._route = None if route is None else tuple(int(s) for s in route)
+        if self._route is None:
+            select_path(automaton, weights)  # fail here, at construction, if there is no path
+        else:
+            bad = [e for e in zip(self._route[:-1], self._route[1:]) if e not in automaton.arcs]
+            if bad or not self._route or self._route[0] != automaton.start or self._route[-1] != automaton.goal:
+                raise ValueError(f"route {self._route} is not a demonstrated path from state {automaton.start} "
+                                 f"to state {automaton.goal}" + (f" (events {bad} never demonstrated)" if bad else ""))
         self.DeclareAbstractOutputPort("desired_path", lambda: AbstractValue.Make(()), self._calc,
                                        prerequisites_of_calc={self.all_parameters_ticket()})  # cached until they change
+
+    @classmethod
+    def fixed(cls, automaton: Automaton, states) -> "EventPathPlanner":
+        """A planner that always outputs ``states`` (a demonstrated path from start to goal)."""
+        return cls(automaton, Weights(1.0, 1.0, 1.0, 1.0), route=tuple(states))
 
     def set_weights(self, context, weights: Weights) -> None:
         """Use other weights in ``context``."""
@@ -34,6 +49,9 @@ class EventPathPlanner(LeafSystem):
 
     @timed
     def _calc(self, context, output):
+        if self._route is not None:
+            output.set_value(self._route)
+            return
         automaton = context.get_abstract_parameter(self._automaton).get_value()
         weights = context.get_abstract_parameter(self._weights).get_value()
         output.set_value(tuple(select_path(automaton, weights).states))
