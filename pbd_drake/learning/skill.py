@@ -173,7 +173,6 @@ class Skill:
             part = "presets"
             presets = {}
             for name, p in d["presets"].items():
-                states = [int(s) for s in p["path"]]
                 presets[name] = Preset(Weights(**p["weights"]), _event_path(p, automaton, source, f"presets.{name}"))
             part = "avoided"
             a = d.get("avoided")
