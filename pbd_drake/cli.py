@@ -9,6 +9,8 @@ Each subcommand is one stage of the system (thesis chapter in brackets):
                strategy presets and the process monitor [Ch. 5]; writes the skill file
   execute      run a learned skill on the simulated arm [Fig. 2.3, §5.4.2]
   evaluate     Monte Carlo executions of every preset: successes, times, failure causes [Table 5.2]
+  report       the Markdown report: every table and figure beside the thesis's values
+  run          the main job: learn, execute, evaluate, report (what `make run` does)
   diagrams     graphviz of the Drake diagrams into diagrams/
   models       regenerate the Drake models under models/ from the geometry file
 
@@ -30,10 +32,13 @@ from .commands import execute as execute_cmd
 from .commands import import_csv as import_csv_cmd
 from .commands import learn as learn_cmd
 from .commands import models as models_cmd
+from .commands import report as report_cmd
+from .commands import run as run_cmd
 from .commands import task as task_cmd
 from .errors import InputError
 
-COMMANDS = (task_cmd, demonstrate_cmd, import_csv_cmd, learn_cmd, execute_cmd, evaluate_cmd, diagrams_cmd, models_cmd)
+COMMANDS = (run_cmd, task_cmd, demonstrate_cmd, import_csv_cmd, learn_cmd, execute_cmd, evaluate_cmd, report_cmd,
+            diagrams_cmd, models_cmd)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -36,29 +36,14 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..execution.diagram import ExecutionConfig
-    from ..execution.run import simulate_execution
     if args.max_duration <= 0:
         raise InputError("must be positive", source="--max-duration")
     task, skill = load_skill(args)
     if args.preset not in skill.routes:
         raise InputError(f"no preset {args.preset!r} in this skill (it has {', '.join(skill.routes)})",
                          source="--preset")
-    meshcat = None
-    if args.html is not None:
-        from pydrake.geometry import Meshcat
-
-        meshcat = Meshcat()
-        meshcat.SetProperty("/Axes", "visible", False)
-        meshcat.SetCameraPose(camera_in_world=[-0.55, -0.35, 0.55], target_in_world=[0.0, 0.0, 0.0])
-    config = ExecutionConfig(monitor=args.monitor, max_duration_s=args.max_duration)
-    print(f"executing preset {args.preset} ({args.monitor} process monitor) ...", file=sys.stderr, flush=True)
-    result = simulate_execution(skill, task, preset=args.preset, seed=args.seed, config=config, meshcat=meshcat)
-    doc = {"preset": args.preset, "monitor": args.monitor, "seed": args.seed, **result.to_dict()}
-    if meshcat is not None:
-        from ..jsonfile import write_text
-
-        doc["html"] = str(write_text(args.html, meshcat.StaticHtml()))
+    doc, result = execute_once(skill, task, args.preset, monitor=args.monitor, seed=args.seed,
+                               max_duration_s=args.max_duration, html=args.html)
     if args.json:
         print_json(doc, indent=None)
         return 0
@@ -71,3 +56,28 @@ def run(args) -> int:
     if "html" in doc:
         print(f"wrote {doc['html']}")
     return 0
+
+
+def execute_once(skill, task, preset: str, *, monitor: str = "learned", seed: int = 0, max_duration_s: float = 120.0,
+                 html: Path | None = None):
+    """One execution, with a self-contained Meshcat replay written to ``html`` if given:
+    ``(result document, ExecutionResult)``. Progress goes to stderr."""
+    from ..execution.diagram import ExecutionConfig
+    from ..execution.run import simulate_execution
+
+    meshcat = None
+    if html is not None:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+        meshcat.SetProperty("/Axes", "visible", False)
+        meshcat.SetCameraPose(camera_in_world=[-0.55, -0.35, 0.55], target_in_world=[0.0, 0.0, 0.0])
+    config = ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s)
+    print(f"executing preset {preset} ({monitor} process monitor) ...", file=sys.stderr, flush=True)
+    result = simulate_execution(skill, task, preset=preset, seed=seed, config=config, meshcat=meshcat)
+    doc = {"preset": preset, "monitor": monitor, "seed": seed, **result.to_dict()}
+    if meshcat is not None:
+        from ..jsonfile import write_text
+
+        doc["html"] = str(write_text(html, meshcat.StaticHtml()))
+    return doc, result

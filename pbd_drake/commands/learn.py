@@ -55,7 +55,6 @@ def _progress(message: str) -> None:
 
 def run(args) -> int:
     from ..demonstration.recording import load_recordings
-    from ..evaluation.cspace_tables import cspace_report, format_report
     from ..learning.strategy import Weights
     from ..task import load_task
 
@@ -66,33 +65,15 @@ def run(args) -> int:
                 raise InputError("needs --stage commands or skill (Chapters 4-5)", source=option)
     recordings = load_recordings(args.demos)
     task = load_task(args.geometry)
-    for rec in recordings:
-        sha = rec.metadata.geometry_sha256
-        if sha is not None and sha != task.geometry.sha256:
-            raise InputError(f"was recorded with another geometry file (sha256 {sha[:12]}…, not "
-                             f"{task.geometry.sha256[:12]}…); pass that file with --geometry",
-                             source=rec.metadata.name, field="metadata.geometry_sha256")
-    has_truth = all(r.truth_contacts is not None for r in recordings)
-    _progress(f"learning from {len(recordings)} recordings ...")
-    doc: dict = {"demonstrations": [r.metadata.name for r in recordings]}
-    if args.stage == "cspace":
-        from ..learning.partial_cspace import learn_cspace
-
-        learning = learn_cspace(recordings, refine_with_poses=not args.thesis_only,
-                                characteristic_length=task.geometry.characteristic_length)
-        cspace = learning
-    else:
-        learning = _learn(args, recordings, task, weights)
-        cspace = learning.cspace
-        doc["timings_s"] = learning.timings_s
-    if has_truth:
-        doc.update(cspace_report(cspace, recordings, task))
-    text = [format_report(doc) if "identification" in doc else "(no ground truth in these recordings)"]
+    doc, text, learning = learn_document(recordings, task, stage=args.stage, weights=weights, pairs=args.pairs,
+                                         seed=args.seed, thesis_only=args.thesis_only,
+                                         cross_validate=not args.no_cross_validation)
     if args.stage != "cspace":
-        text += _chapters_4_5(args, learning, recordings, task, doc, has_truth)
+        _write_command_outputs(learning, doc, args.commands, args.plots, task)
     if args.out is not None:
         doc["skill" if args.stage == "skill" else "model"] = str(
-            learning.skill.save(args.out) if args.stage == "skill" else cspace.model.save(args.out))
+            learning.skill.save(args.out) if args.stage == "skill" else
+            (learning if args.stage == "cspace" else learning.cspace).model.save(args.out))
     if args.json:
         print_json(doc)
     else:
@@ -105,20 +86,59 @@ def run(args) -> int:
     return 0
 
 
-def _learn(args, recordings, task, weights):
+def check_recordings(recordings, task) -> None:
+    """Refuse recordings made with another geometry file than ``task``'s."""
+    for rec in recordings:
+        sha = rec.metadata.geometry_sha256
+        if sha is not None and sha != task.geometry.sha256:
+            raise InputError(f"was recorded with another geometry file (sha256 {sha[:12]}…, not "
+                             f"{task.geometry.sha256[:12]}…); pass that file with --geometry",
+                             source=rec.metadata.name, field="metadata.geometry_sha256")
+
+
+def learn_document(recordings, task, *, stage: str = "skill", weights=None, pairs: str = "presets", seed: int = 0,
+                   thesis_only: bool = False, cross_validate: bool = True):
+    """Learn from ``recordings`` and score the result against ``task``'s truth where the recordings
+    carry it: ``(document, text blocks, learning)``. ``learning`` is a :class:`.pipeline.Learning`
+    (a ``CSpaceLearning`` for stage ``cspace``). Progress goes to stderr."""
+    from ..evaluation.cspace_tables import cspace_report, format_report
+
+    check_recordings(recordings, task)
+    has_truth = all(r.truth_contacts is not None for r in recordings)
+    _progress(f"learning from {len(recordings)} recordings ...")
+    doc: dict = {"demonstrations": [r.metadata.name for r in recordings]}
+    if stage == "cspace":
+        from ..learning.partial_cspace import learn_cspace
+
+        learning = learn_cspace(recordings, refine_with_poses=not thesis_only,
+                                characteristic_length=task.geometry.characteristic_length)
+        cspace = learning
+    else:
+        learning = _learn(recordings, task, weights, pairs=pairs, seed=seed, thesis_only=thesis_only,
+                          cross_validate=stage == "skill" and cross_validate)
+        cspace = learning.cspace
+        doc["timings_s"] = learning.timings_s
+    if has_truth:
+        doc.update(cspace_report(cspace, recordings, task))
+    text = [format_report(doc) if "identification" in doc else "(no ground truth in these recordings)"]
+    if stage != "cspace":
+        text += _chapters_4_5(learning, recordings, task, doc, has_truth)
+    return doc, text, learning
+
+
+def _learn(recordings, task, weights, *, pairs, seed, thesis_only, cross_validate):
     from ..learning.pipeline import learn_skill
 
     def command_progress(i, n, state, found, failed):
         _progress(f"  commands: state {state} ({i + 1}/{n}): {found} found" + (f", {failed} not" if failed else ""))
 
     return learn_skill(recordings, characteristic_length=task.geometry.characteristic_length, weights=weights,
-                       pairs=args.pairs, seed=args.seed, refine_with_poses=not args.thesis_only,
-                       cross_validate=args.stage == "skill" and not args.no_cross_validation,
+                       pairs=pairs, seed=seed, refine_with_poses=not thesis_only, cross_validate=cross_validate,
                        progress=lambda stage: _progress(f"stage {stage} ..."), command_progress=command_progress,
                        keep_roadmaps=True)  # the report measures smoothing on the roadmaps' segments
 
 
-def _chapters_4_5(args, learning, recordings, task, doc: dict, has_truth: bool) -> list[str]:
+def _chapters_4_5(learning, recordings, task, doc: dict, has_truth: bool) -> list[str]:
     """Score and print the commands, the presets and the process monitor."""
     import numpy as np
 
@@ -126,8 +146,6 @@ def _chapters_4_5(args, learning, recordings, task, doc: dict, has_truth: bool) 
     from ..evaluation.strategy_tables import format_strategy_report, monitor_reference, strategy_report
 
     skill = learning.skill
-    if args.commands is not None:
-        doc["commands_file"] = str(skill.commands.save(args.commands))
     report = strategy_report(learning)
     if has_truth and "process_monitor" in report:
         report["process_monitor"]["oracle_reference_accuracy"] = monitor_reference(
@@ -140,13 +158,19 @@ def _chapters_4_5(args, learning, recordings, task, doc: dict, has_truth: bool) 
         commands["commands_summary"]["wall_time_s"] = learning.timings_s["commands"]
         doc.update(commands)
         text.append(format_commands_report(commands))
-        if args.plots is not None:
-            from ..evaluation.command_plots import write_command_plots
-
-            doc["plots"] = [str(p) for p in write_command_plots(task, skill.commands, commands, skill.cspace,
-                                                                args.plots)]
     else:
         text.append(f"{len(skill.commands.commands)} commands, {len(skill.commands.failures)} pairs without one")
     text.append(format_strategy_report(report))
     text.append("time per stage: " + ", ".join(f"{k} {v:.1f} s" for k, v in learning.timings_s.items()))
     return text
+
+
+def _write_command_outputs(learning, doc: dict, commands_file, plots_dir, task) -> None:
+    """``--commands``: the command set alone; ``--plots``: the Fig. 4.8, 4.9 and 4.11 analogs."""
+    skill = learning.skill
+    if commands_file is not None:
+        doc["commands_file"] = str(skill.commands.save(commands_file))
+    if plots_dir is not None and "commands" in doc:
+        from ..evaluation.command_plots import write_command_plots
+
+        doc["plots"] = [str(p) for p in write_command_plots(task, skill.commands, doc, skill.cspace, plots_dir)]

@@ -104,6 +104,17 @@ def commands_report(command_set: CommandSet, model: CSpaceModel, task, rate_hz: 
     return {"commands": rows, "command_failures": failures, "commands_summary": summary}
 
 
+def obstacle_verdict(row: dict) -> str:
+    """``yes``, or ``no:`` and why, for a ``commands`` row."""
+    if row["obstacle_free"]:
+        return "yes"
+    if row["penetration"] > 0:
+        return f"no: {row['penetration'] * 1e3:.2f} mm penetration"
+    if row["wrong_state_fraction"] > 0:
+        return f"no: {row['wrong_state_fraction']:.0%} of the path in another state"
+    return "no: an end in another state"
+
+
 def format_commands_report(report: dict) -> str:
     mm = 1e3
     out = ["Table 4.1 analog: position commands (lengths in the C-space metric)",
@@ -111,10 +122,7 @@ def format_commands_report(report: dict) -> str:
     for r in report["commands"]:
         ratio = f"{r['length_ratio']:.2f}" if r["length_ratio"] is not None else "  - "
         dl = f"{r['demonstrated_length'] * mm:7.1f}" if r["demonstrated_length"] is not None else "      -"
-        why = "yes" if r["obstacle_free"] else (
-            f"no: {r['penetration'] * mm:.2f} mm penetration" if r["penetration"] > 0 else
-            f"no: {r['wrong_state_fraction']:.0%} of the path in another state" if r["wrong_state_fraction"] > 0
-            else "no: an end in another state")
+        why = obstacle_verdict(r)
         out.append(f"  {r['number']:4d} {r['state']:>8}  {_event(r['incoming']):>7} -> {r['outgoing']:<8}  "
                    f"{'dem' if r['demonstrated'] else 'undem':<5} {r['length'] * mm:7.1f}  {dl}  {ratio:>5}  {why}")
     s = report["commands_summary"]

@@ -39,7 +39,10 @@ def strategy_report(learning) -> dict:
     doc = {
         "demonstrated_routes": demonstrated,
         "automaton": {"states": len(A.states), "events": len(A.arcs), "areas": list(A.areas),
-                      "start": A.start, "goal": A.goal, "scale": A.scale},
+                      "start": A.start, "goal": A.goal, "scale": A.scale,
+                      "dofs": {str(k): v for k, v in A.dofs.items()},
+                      "arcs": [{"source": a.source, "target": a.target, "count": a.count, "costs": a.costs}
+                               for a in A.arcs.values()]},
         "presets": presets,
         "avoided": avoided,
         "distinct_paths": len({tuple(p["path"]) for p in presets.values()}),

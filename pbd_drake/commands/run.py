@@ -1,0 +1,84 @@
+"""``pbd-drake run``: the main job, from the demonstrations to the report, in one command."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from ..errors import InputError
+from . import add_geometry_option, add_json_option, print_json
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "run", help="the main job: learn from the demonstrations, execute, evaluate, and write the report",
+        description="Learn the skill from the recordings (Chapters 3-5), run the time preset once on the "
+                    "simulated arm with a Meshcat replay, run --trials seeded executions of every event path "
+                    "without and with the perturbation model (Table 5.2), and write the report with every table "
+                    "and figure beside the thesis's values. Everything goes into --out: skill.json, "
+                    "learning.json (the learning and its scores), execution.html, trials_none.json, "
+                    "trials_default.json and report/report.md with its figures.")
+    add_geometry_option(p)
+    p.add_argument("--demos", metavar="DIR", type=Path, default=None,
+                   help="folder of .npz recordings with ground truth (default: the bundled D1-D6)")
+    p.add_argument("--out", metavar="DIR", type=Path, default=Path("out"), help="output folder (default: out)")
+    p.add_argument("--trials", type=int, default=10, metavar="N",
+                   help="trials per event path and perturbation setting (default: 10, as the thesis ran)")
+    p.add_argument("--jobs", type=int, default=None, metavar="J", help="worker processes (default: one per core)")
+    add_json_option(p, "the files written and the headline figures")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    from ..demonstration.recording import load_recordings
+    from ..jsonfile import write_json
+    from ..task import load_task
+    from . import JSON_SCHEMA_VERSION
+    from .execute import execute_once
+    from .report import learn_for_report, run_evaluations, write
+
+    if args.trials < 1:
+        raise InputError("must be at least 1", source="--trials")
+    if args.jobs is not None and args.jobs < 1:
+        raise InputError("must be at least 1", source="--jobs")
+    start = time.perf_counter()
+    recordings = load_recordings(args.demos)
+    task = load_task(args.geometry)
+    doc, learning = learn_for_report(recordings, task)
+    out = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    skill = learning.skill
+    learning_file = write_json(out / "learning.json", {"format": "pbd_drake.learning",
+                                                       "schema_version": JSON_SCHEMA_VERSION, **doc}, indent=1)
+    first = next(iter(skill.presets))
+    execution, _ = execute_once(skill, task, first, html=out / "execution.html")
+    evaluations = run_evaluations(skill, task, out, trials=args.trials, jobs=args.jobs)
+    report = write(out / "report", doc, evaluations, learning, task, command="pbd-drake " + " ".join(sys.argv[1:]))
+    files = {"skill": str(out / "skill.json"), "learning": str(learning_file), "execution_html": execution["html"],
+             "trials": [str(out / f"trials_{e['perturbation']}.json") for e in evaluations], "report": str(report)}
+    headline = {
+        "distinct_paths": doc["distinct_paths"],
+        "process_monitor_accuracy": doc.get("process_monitor", {}).get("sample_accuracy"),
+        "commands_obstacle_free": [doc["commands_summary"]["obstacle_free"], doc["commands_summary"]["found"]],
+        "execution": {k: execution[k] for k in ("preset", "success", "task_time_s", "stop_reason")},
+        "successes": {e["perturbation"]: {name: [p["successes"], p["trials"]] for name, p in e["presets"].items()}
+                      for e in evaluations},
+        "wall_time_s": time.perf_counter() - start}
+    if args.json:
+        print_json({"files": files, **headline})
+        return 0
+    print(f"pbd-drake run: done in {headline['wall_time_s'] / 60:.1f} min")
+    print(f"  {doc['distinct_paths']} distinct preset paths; process monitor {headline['process_monitor_accuracy']:.3f} "
+          f"of held-out samples; {headline['commands_obstacle_free'][0]}/{headline['commands_obstacle_free'][1]} "
+          "commands obstacle-free by ground truth")
+    print(f"  {first} preset executed once: {'goal' if execution['success'] else 'no goal'} after "
+          f"{execution['task_time_s']:.1f} s ({execution['stop_reason']})")
+    for e in evaluations:
+        print(f"  {e['perturbation']} perturbation: " + ", ".join(
+            f"{name} {p['successes']}/{p['trials']}" for name, p in e["presets"].items()))
+    for key, value in files.items():
+        for v in (value if isinstance(value, list) else [value]):
+            print(f"  wrote {v}")
+    print(f"\nThe report: {report}")
+    return 0

@@ -1,0 +1,458 @@
+"""The report: one Markdown file with PNG figures, every table beside the thesis's own values.
+
+:func:`write_report` takes the learning document (what ``pbd-drake learn --json`` prints, with
+ground truth), the in-memory learning (for the command figures, which need the roadmaps) and
+any number of evaluation documents (what ``pbd-drake evaluate --json`` prints, e.g. one without
+and one with perturbation), and writes ``report.md`` and its figures into one folder:
+
+=============================  ==============================================================
+file                           thesis analog
+=============================  ==============================================================
+``fig_3_1_automaton.png``      Fig. 3.1: A_D with each state's learned constraint labels
+``fig_4_8_demonstrated.png``   Fig. 4.8: a demonstrated path and the command derived from it
+``fig_4_9_undemonstrated.png`` Fig. 4.9: an undemonstrated command
+``fig_4_11_force.png``         Fig. 4.11: F(t): measured, projected, final
+``fig_5_1_paths.png``          Fig. 5.1: the selected event paths drawn on A_D
+``process_monitor.png``        §5.4.2: the process monitor's held-out accuracy and confusion
+``table_5_2_success.png``      Table 5.2: success rates with 95 % intervals
+=============================  ==============================================================
+
+Every comparison sentence is computed from the two sets of numbers; where they differ the
+report says by how much and gives the reason that the data show (nothing is tuned to match).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+from pathlib import Path
+
+from .. import __version__
+from . import thesis
+from .command_tables import obstacle_verdict
+from .monte_carlo import emphasis_of
+
+REPORT_NAME = "report.md"
+
+
+def _path(states) -> str:
+    return "-".join(map(str, states))
+
+
+def _event(a) -> str:
+    return "start" if a is None else str(a)
+
+
+def _table(header: list[str], rows: list[list]) -> list[str]:
+    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return out
+
+
+def _verdict(same: bool) -> str:
+    return "as in the thesis" if same else "**differs from the thesis**"
+
+
+# ---------------------------------------------------------------------------------------
+# sections
+# ---------------------------------------------------------------------------------------
+
+def _summary(doc: dict, evaluations: list[dict]) -> list[str]:
+    i = doc["identification"]
+    t_cons, t_all = thesis.table_3_2_consistent()
+    g = doc["regression"]
+    t_norm, t_rows = thesis.table_3_3_normals_within(g["normal_tolerance"])
+    ours_norm, ours_rows = normals_within(doc, g["normal_tolerance"])
+    s = doc["commands_summary"]
+    t41 = thesis.TABLE_4_1
+    ratios = [c["length_ratio"] for c in doc["commands"] if c["demonstrated"] and c["length_ratio"] is not None
+              and c["obstacle_free"] and (c["demonstrated_length"] or 0) >= 0.01]
+    pm = doc.get("process_monitor", {})
+    rows = [
+        ["Ch. 3", "true constraints given one label throughout (sequences alone / refined with poses)",
+         f"{i['consistent_thesis']}/{i['true_constraints']} / {i['consistent_refined']}/{i['true_constraints']}",
+         f"{t_cons}/{t_all} (sequences alone)"],
+        ["Ch. 3", f"C-surface normals within {g['normal_tolerance']} of the truth (either sign)",
+         f"{ours_norm}/{ours_rows}", f"{t_norm}/{t_rows} (from Table 3.3's values)"],
+        ["Ch. 3", "fit RMSE within twice the pose noise's effect", f"{g['rmse_within_twice_noise']}/{g['constraints']}",
+         "not reported"],
+        ["Ch. 4", "commands needed by the executed paths: found / undemonstrated",
+         f"{s['found']} / {s['undemonstrated']} (+{s['failed']} not found)",
+         f"{len(t41)} / {sum(not r[2] for r in t41)}"],
+        ["Ch. 4", "of those, obstacle-free by ground truth", f"{s['obstacle_free']}/{s['found']}",
+         f"{sum(r[4] for r in t41)}/{len(t41)}"],
+        ["Ch. 4", "shortest obstacle-free demonstrated command (demonstration ≥ 10 mm), share of its demonstration",
+         f"{min(ratios):.0%}" if ratios else "-", f"{thesis.FIG_4_8_LENGTH_RATIO:.0%} (P(t) 20)"],
+        ["Ch. 5", "distinct event paths over the five presets", str(doc["distinct_paths"]),
+         str(thesis.fig_5_1_distinct_paths())],
+    ]
+    if pm:
+        rows.append(["§5.4.2", "process monitor: held-out samples labelled right", f"{pm['sample_accuracy']:.3f}",
+                     f"{thesis.PROCESS_MONITOR_ACCURACY:.2f}"])
+    t_w = sum(v[0] for v in thesis.TABLE_5_2_ROWS.values())
+    t_n = sum(v[1] for v in thesis.TABLE_5_2_ROWS.values())
+    for e in evaluations:
+        runs = {tuple(p["path"]): p for p in e["presets"].values()}    # presets on one path share its runs
+        wins = sum(p["successes"] for p in runs.values())
+        n = sum(p["trials"] for p in runs.values())
+        rows.append(["Table 5.2", f"successful executions over the {len(runs)} distinct paths, "
+                                  f"{e['perturbation']} perturbation",
+                     f"{wins}/{n} ({wins / n:.0%})",
+                     f"{t_w}/{t_n} ({t_w / t_n:.0%}, {len(thesis.TABLE_5_2_ROWS)} paths on the robot)"])
+    return ["## Summary", "", *_table(["where", "result", "here", "thesis"], rows), ""]
+
+
+def normals_within(doc: dict, tolerance: float) -> tuple[int, int]:
+    """How many learned constraints' normals (e, f) lie within ``tolerance`` of the truth, either
+    sign (the measure :func:`.thesis.table_3_3_normals_within` applies to the thesis's table)."""
+    rows = [c for c in doc["constraints"] if c.get("true_params")]
+    n = sum(thesis.normal_error((c["params"]["e"], c["params"]["f"]),
+                                (c["true_params"]["e"], c["true_params"]["f"])) <= tolerance for c in rows)
+    return n, len(rows)
+
+
+def _chapter_3(doc: dict, figures: dict) -> list[str]:
+    i = doc["identification"]
+    t_cons, t_all = thesis.table_3_2_consistent()
+    out = ["## Chapter 3: the partial C-space", "",
+           "### Fig. 3.1 analog: each demonstrated state's learned constraint set", ""]
+    if "fig_3_1" in figures:
+        out += [f"![Fig. 3.1 analog]({figures['fig_3_1'].name})", ""]
+    out += [f"{len(doc['states'])} demonstrated states (the thesis's Fig. 3.1 has {thesis.FIG_3_1_STATES}). "
+            "Labels are the refined ones; a state with several label sets had them differ between visits.", ""]
+    out += _table(["state", "constraint labels"],
+                  [[s, " \\| ".join("{" + ", ".join(x) + "}" for x in sets)] for s, sets in doc["states"].items()])
+    out += ["", "### Table 3.2 analog: true constraints and the labels given them", "",
+            f"Every label sound (never two true constraints): **{'yes' if i['sound'] else 'NO'}**. "
+            f"From the PM triples alone (the thesis's gnm-process) {i['consistent_thesis']} of "
+            f"{i['true_constraints']} true constraints keep one label throughout; settling correspondences and "
+            f"repeat estimates with pose data gives {i['consistent_refined']} of {i['true_constraints']}. "
+            f"The thesis's Table 3.2: {t_cons} of {t_all}, with repeat estimates for "
+            + ", ".join(f"{k} ({', '.join(v)})" for k, v in thesis.TABLE_3_2.items() if len(v) > 1) + ".", ""]
+    share, t_share = i["consistent_thesis"] / i["true_constraints"], t_cons / t_all
+    out += [f"Share identified consistently from the sequences alone: {share:.0%} here, {t_share:.0%} in the "
+            f"thesis ({_verdict(abs(share - t_share) < 0.1)}). Our demonstrations touch {i['true_constraints']} "
+            f"distinct contacts (the thesis's {t_all}), many of them brushed in a single visit, where the "
+            "sequences give merging nothing to ratify (§3.4.4's own explanation of its repeat estimates).", ""]
+    rows = []
+    for r in i["table_3_2"]:
+        rows.append([r["true_constraint"], r["type"], ", ".join(r["thesis_labels"]), ", ".join(r["refined_labels"]),
+                     "yes" if len(r["refined_labels"]) == 1 else "no"])
+    out += _table(["true", "type", "labels (sequences alone)", "labels (refined)", "one label"], rows)
+    g = doc["regression"]
+    t_norm, t_rows = thesis.table_3_3_normals_within(g["normal_tolerance"])
+    out += ["", "### Table 3.3 analog: regression of each C-surface", "",
+            "Total least squares on each label's data set (eqs. 3.3–3.11). Parameters in mm (b, c, d) and "
+            "unitless (e, f: the edge's normal); upper value estimated, lower value true (from the geometry, "
+            "used only here). RMSE is of φ in mm beside the pose noise's own effect on φ.", ""]
+    rows = []
+    mm = 1e3
+    for c in doc["constraints"]:
+        p, t = c["params"], c.get("true_params")
+
+        def pair(k, scale):
+            est = f"{p[k] * scale:.2f}" if scale != 1 else f"{p[k]:.3f}"
+            if t is None:
+                return est
+            return est + "<br>" + (f"{t[k] * scale:.2f}" if scale != 1 else f"{t[k]:.3f}")
+
+        rows.append([c["label"], c.get("true_constraint", "-"), pair("b", mm), pair("c", mm), pair("d", mm),
+                     pair("e", 1), pair("f", 1), f"{c['rmse'] * mm:.3f} / {c['noise_rmse'] * mm:.3f}",
+                     f"{c['normal_error']:.3f}" if "normal_error" in c else "-", ", ".join(c["states"]),
+                     c.get("note", "")])
+    out += _table(["label", "true", "b", "c", "d", "e", "f", "RMSE / noise [mm]", "\\|Δn\\|", "states in data set",
+                   "note"], rows)
+    short = sum(1 for c in doc["constraints"] if c.get("coverage") and not c["coverage"]["comparable"])
+    ours, rows_n = normals_within(doc, g["normal_tolerance"])
+    out += ["", f"Normals within {g['normal_tolerance']} of the truth: {g['normal_within_tolerance']} of "
+                f"{g['constraints']} here with the sign our fits fix from the events; {ours} of {rows_n} "
+                f"({ours / rows_n:.0%}) either sign, as the thesis's table can be read (its sign convention differs "
+                f"row to row): {t_norm} of {t_rows} ({t_norm / t_rows:.0%}) from Table 3.3's printed values "
+                f"({_verdict(abs(ours / rows_n - t_norm / t_rows) < 0.15)}). RMSE within twice the noise: "
+                f"{g['rmse_within_twice_noise']} of {g['constraints']}. {short} of our constraints have data over "
+                f"less than {g['comparable_fraction']:.0%} of their surface's extent along the edge or in θ: "
+                "the thesis's §3.5.3 reason for its less accurate rows (a surface visited briefly, or one the "
+                "task's geometry lets the spindle move over only a little). Those fits describe the surface "
+                "where it was demonstrated, not beyond; the note column says which.", ""]
+    return out
+
+
+def _chapter_4(doc: dict, figures: dict) -> list[str]:
+    s = doc["commands_summary"]
+    t41 = thesis.TABLE_4_1
+    mm = 1e3
+    out = ["## Chapter 4: position and force commands", "",
+           "### Table 4.1 analog: the commands the executed event paths need", ""]
+    rows = []
+    for r in doc["commands"]:
+        ratio = f"{r['length_ratio']:.0%}" if r["length_ratio"] is not None else "n/a"
+        rows.append([r["number"], r["state"], _event(r["incoming"]), r["outgoing"],
+                     "dem" if r["demonstrated"] else "undem", f"{r['length'] * mm:.1f}",
+                     f"{r['demonstrated_length'] * mm:.1f}" if r["demonstrated_length"] is not None else "-",
+                     ratio, obstacle_verdict(r)])
+    out += _table(["P(t)", "state", "from", "to", "dem/undem", "length [C-space mm]", "demonstrated", "ratio",
+                   "obstacle-free (truth)"], rows)
+    t_und = sum(not r[2] for r in t41)
+    t_yes = sum(r[3] == "yes" for r in t41)
+    t_free = sum(r[4] for r in t41)
+    short = s["demonstrated_at_most_70_percent"]
+    out += ["", f"Here: {s['found']} commands ({s['demonstrated']} demonstrated, {s['undemonstrated']} "
+                f"undemonstrated), {s['failed']} pairs the roadmaps could not connect, {s['obstacle_free']} "
+                f"obstacle-free by ground truth. {short} demonstrated commands are at most 70 % of their "
+                f"demonstration's length; of {s['detours']} demonstrated paths with a loop, retreat or detour, "
+                f"{s['detours_shortened']} were shortened.",
+            f"Thesis (Table 4.1): {len(t41)} commands ({len(t41) - t_und} demonstrated, {t_und} "
+            f"undemonstrated), noise removed in {t_yes}, every one obstacle-free ({t_free}/{len(t41)}).", ""]
+    bad = [r for r in doc["commands"] if not r["obstacle_free"]]
+    out += [f"Obstacle-free: {s['obstacle_free']}/{s['found']} here against {t_free}/{len(t41)} in the thesis "
+            f"({_verdict(not bad and not s['failed'])})."]
+    if bad:
+        out += [" The ones that are not, and why (checked on a dense resampling against the true geometry):", ""]
+        out += [f"- P(t) {r['number']} in state {r['state']} ({_event(r['incoming'])} → {r['outgoing']}): "
+                f"{obstacle_verdict(r)[4:]}" for r in bad]
+        out += ["", "The thesis's demonstrated commands that removed no noise followed their demonstrated "
+                    "path, which is obstacle-free by construction; ours are planned on learned C-surfaces, and "
+                    "Table 3.3's notes show how little of each surface near the rebates the demonstrations "
+                    "cover. The check here is against the true geometry with the oracle's 0.3 mm tolerance; "
+                    "the thesis judged its commands on the robot."]
+    if doc.get("command_failures"):
+        out += ["", "Pairs without a command:", ""] + [f"- {f['reason']}" for f in doc["command_failures"]]
+    hf = s["smoothing_high_frequency_ratio_min"]
+    out += ["", "### Figs. 4.8, 4.9 and 4.11 analogs", ""]
+    for key, caption in (("fig_4_8", "Fig. 4.8 analog: a demonstrated (noisy) path and the command derived "
+                                     f"from it; the thesis's P(t) 20 kept {thesis.FIG_4_8_LENGTH_RATIO:.0%} of its "
+                                     "demonstration."),
+                         ("fig_4_9", "Fig. 4.9 analog: an undemonstrated command, between events no "
+                                     "demonstration joined directly."),
+                         ("fig_4_11", "Fig. 4.11 analog: F(t): the measured wrench, its projection onto the "
+                                      "span of the C-surface gradients, and the smoothed, interpolated command.")):
+        if key in figures:
+            out += [f"![{caption}]({figures[key].name})", "", caption, ""]
+    out += [f"F(t) along the surface: largest tangential share {s['force_tangential_max']:.1e} of the magnitude; "
+            "smoothing lowers the power above 10 Hz by at least "
+            + (f"{hf:.0f}×" if hf is not None else "(no segment long enough)")
+            + f" over {s['smoothing_segments']} demonstrated segments. The thesis shows the same three curves "
+              "for P(t) 20 and reports a smooth, continuous F(t) for every command; it gives no figure.", ""]
+    return out
+
+
+def _chapter_5(doc: dict, figures: dict) -> list[str]:
+    out = ["## Chapter 5: strategies and the process monitor", "", "### Fig. 5.1 analog: the selected event paths", ""]
+    if "fig_5_1" in figures:
+        out += [f"![Fig. 5.1 analog]({figures['fig_5_1'].name})", ""]
+    areas = doc["automaton"]["areas"]
+    rows = []
+    for name, p in doc["presets"].items():
+        rows.append([name, emphasis_of(p["weights"]), p["events"], *[f"{p['costs'][a]:.1f}" for a in areas],
+                     _path(p["path"]), _path(thesis.FIG_5_1.get(name, [])) or "-"])
+    a = doc.get("avoided")
+    if a:
+        rows.append(["avoided (control)", "n/a", a["events"], *[f"{a['costs'][k]:.1f}" for k in areas],
+                     _path(a["path"]), _path(thesis.TABLE_5_2_AVOIDED_PATH) + " (delayed)"])
+    out += _table(["preset", "emphasis", "events", *[f"{x} cost" for x in areas], "path here", "path in the thesis"],
+                  rows)
+    n, t_n = doc["distinct_paths"], thesis.fig_5_1_distinct_paths()
+    out += ["", f"{n} distinct paths here, {t_n} in the thesis ({_verdict(n == t_n)}). "
+                "(Time and reliability costs use lengths in mm, as the thesis's did.)"]
+    routes = doc.get("demonstrated_routes", [])
+    groups: dict[tuple, list[str]] = {}
+    for name, p in doc["presets"].items():
+        groups.setdefault(tuple(p["path"]), []).append(name)
+    for path, names in groups.items():
+        if len(names) > 1:
+            out += [f" {', '.join(names)} select the same path {_path(path)}: it is the least-cost route of A_D in "
+                    f"each of those areas on its own."]
+    if routes and n < t_n:
+        ends = {doc["automaton"]["start"], doc["automaton"]["goal"]}
+        counts: dict[int, int] = {}
+        for r in routes:
+            for st in set(r["path"]) - ends:
+                counts[st] = counts.get(st, 0) + 1
+        shared = sorted(st for st, k in counts.items() if k >= len(routes) - 1)
+        if shared:
+            out += [f" At least {len(routes) - 1} of the {len(routes)} demonstrated routes (loops cut out) pass "
+                    f"through state{'s' if len(shared) > 1 else ''} {', '.join(map(str, shared))}, so the routes "
+                    "A_D offers differ only in short stretches; the thesis's demonstrator used three "
+                    "head-insertion strategies that reached the goal through different states (its Table 5.1)."]
+    if a:
+        out += ["", f"The control is {a['demonstration']}'s route, the costliest demonstrated route (under even "
+                    "weights) that no preset selected and whose every command can be planned; the thesis ran its "
+                    "delayed path, demonstrated once (D5), the same way."]
+    if routes:
+        out += ["", "Each demonstration's own route, loops cut out:", ""]
+        out += _table(["demonstration", "events", *[f"{x} cost" for x in areas], "route"],
+                      [[r["demonstration"], r["events"], *[f"{r['costs'][k]:.1f}" for k in areas], _path(r["path"])]
+                       for r in routes])
+    pm = doc.get("process_monitor")
+    if pm:
+        out += ["", "### The process monitor (§5.4.2)", ""]
+        if "process_monitor" in figures:
+            out += [f"![process monitor]({figures['process_monitor'].name})", ""]
+        acc = pm["sample_accuracy"]
+        out += [f"Trained on the demonstrations, scored {pm['protocol']}: {acc:.3f} of samples labelled right "
+                f"(per demonstration: " + ", ".join(f"{k} {v:.3f}" for k, v in pm["per_demo"].items()) + "); "
+                f"{pm['recognised']} of {pm['events']} events recognised, {pm['events_within_50ms']} within 50 ms. "
+                f"The thesis's monitor (an MLP by Hovland and McCarragher) reached "
+                f"{thesis.PROCESS_MONITOR_ACCURACY:.0%} ({_verdict(acc >= thesis.PROCESS_MONITOR_ACCURACY)})."]
+        if "oracle_reference_accuracy" in pm:
+            ref = pm["oracle_reference_accuracy"]
+            out += [f" For reference, the true geometry's contact oracle applied to the same averaged measured "
+                    f"poses gets {ref:.3f}: with this pose noise, no pose-only monitor reaches "
+                    f"{thesis.PROCESS_MONITOR_ACCURACY:.0%}, and our learned surfaces cost another "
+                    f"{max(ref - acc, 0):.3f}. The thesis's monitor also read the force in the frequency domain "
+                    "and only had to tell apart the events on its selected paths."]
+        out += [""]
+    return out
+
+
+def _table_5_2(evaluations: list[dict], figures: dict, doc: dict) -> list[str]:
+    out = ["## Table 5.2 analog: executions of each path", ""]
+    if not evaluations:
+        return out + ["No trials were run.", ""]
+    if "table_5_2" in figures:
+        out += [f"![Table 5.2 analog]({figures['table_5_2'].name})", ""]
+    for e in evaluations:
+        pm = e["perturbation_model"]
+        described = ("the nominal world (only the sensor noise differs by seed)" if e["perturbation"] == "none" else
+                     f"supports moved by σ {pm['support_offset'] * 1e3:.1f} mm and σ "
+                     f"{math.degrees(pm['support_rotation']):.1f}°, a grasp offset of σ {pm['grasp_offset'] * 1e3:.1f} "
+                     f"mm, grasp stiffness ×{pm['grasp_stiffness'][0]}–{pm['grasp_stiffness'][1]}, backlash "
+                     f"×{pm['backlash'][0]}–{pm['backlash'][1]}, and its own sensor noise")
+        out += [f"### {e['perturbation']} perturbation: {e['trials_per_preset']} trials per path, {e['monitor']} "
+                f"process monitor", "", f"Each trial draws {described}.", ""]
+        rows = []
+        for name, s in e["presets"].items():
+            t = thesis.TABLE_5_2.get(name)
+            lo, hi = s["success_ci95"]
+            time_s = f"{s['mean_task_time_s']:.1f}" if s["mean_task_time_s"] is not None else "-"
+            rows.append([name, emphasis_of(s["weights"]), _path(s["path"]), f"{s['successes']}/{s['trials']}",
+                         f"[{lo:.2f}, {hi:.2f}]", time_s, f"{sum(s['mean_computation_s'].values()):.2f}",
+                         f"{t[0]}/{t[1]}, {t[2]:.1f} s, {t[3]:.2f} s" if t else "-"])
+        out += _table(["path", "emphasis", "states", "successes", "95 % interval", "time [s]", "computation [s]",
+                       "thesis: successes, time, computation"], rows)
+        fails = [(name, s["failures"]) for name, s in e["presets"].items() if s["failures"]]
+        if fails:
+            out += ["", "What stopped the failures:", ""]
+            out += [f"- {name}: " + "; ".join(f"{k} ×{v}" for k, v in f.items()) for name, f in fails]
+        out += ["", *_compare_5_2(e, doc), ""]
+    out += ["Computation time is the wall time spent in the four HDS systems' updates per run, on this "
+            "machine; the thesis's is of its PM, DEC and CC on a Motorola 68040 board, so only the ordering "
+            "across paths compares. Execution time here is simulated time from the start to the goal.", ""]
+    return out
+
+
+def command_length(doc: dict, states) -> float | None:
+    """Summed length [m] of the derived commands along an event path (``None`` if one is missing)."""
+    from ..learning.strategy import path_commands
+
+    by_key = {(r["state"], r["incoming"], r["outgoing"]): r["length"] for r in doc.get("commands", [])}
+    lengths = [by_key.get(k) for k in path_commands(list(states))]
+    return None if any(v is None for v in lengths) else float(sum(lengths))
+
+
+def _compare_5_2(e: dict, doc: dict) -> list[str]:
+    """Sentences comparing one evaluation with the thesis's Table 5.2, from the numbers."""
+    p = e["presets"]
+    out = []
+    timed = {k: v["mean_task_time_s"] for k, v in p.items() if v["mean_task_time_s"] is not None}
+    if timed:
+        fastest = min(timed, key=timed.get)
+        same = timed.get("time") is not None and timed["time"] <= min(timed.values()) + 1e-9
+        out.append(f"Fastest path here: {fastest} ({timed[fastest]:.1f} s); in the thesis the time path was fastest "
+                   f"(34.3 s) ({_verdict(same)}).")
+        if "avoided" in timed and "time" in timed and timed["avoided"] < timed["time"]:
+            la, lt = command_length(doc, p["avoided"]["path"]), command_length(doc, p["time"]["path"])
+            ca = doc.get("avoided", {}).get("costs", {}).get("time")
+            ct = doc["presets"].get("time", {}).get("costs", {}).get("time")
+            if None not in (la, lt, ca, ct):
+                out.append(f" The control route is faster here although its predicted time cost is higher "
+                           f"({ca:.0f} against {ct:.0f}, eq. 5.1's mean demonstrated lengths): the commands derived "
+                           f"along it are {la * 1e3:.0f} mm long in all against {lt * 1e3:.0f} mm for the time "
+                           "path, because Chapter 4 shortened its demonstrated stretches, and the executed time "
+                           "follows the commands, not the demonstrations.")
+    rates = {k: v["successes"] / v["trials"] for k, v in p.items()}
+    best = max(rates.values())
+    t_best = max(v[0] / v[1] for v in thesis.TABLE_5_2.values())
+    out.append(f" Success rates range {min(rates.values()):.0%}–{best:.0%} here, "
+               f"{min(v[0] / v[1] for v in thesis.TABLE_5_2.values()):.0%}–{t_best:.0%} in the thesis.")
+    runs = {tuple(v["path"]): v for v in p.values()}     # presets on one path share its runs
+    failed = sum(v["trials"] - v["successes"] for v in runs.values())
+    if failed:
+        start = doc["automaton"]["start"]
+        free = sum(n for v in runs.values() for cause, n in v["failures"].items()
+                   if cause.startswith("unexpected state") and f" in state {start} " in cause)
+        out.append(f" The thesis's time path failed on the robot as follows: {thesis.TABLE_5_2_TIME_FAILURES}. "
+                   f"Here {free} of the {failed} failed runs met an unexpected contact while still in the free "
+                   f"state {start}, i.e. on the way to the first contact.")
+    if "avoided" in rates:
+        others = [r for k, r in rates.items() if k != "avoided"]
+        out.append(f" The control succeeded {rates['avoided']:.0%} against {min(others):.0%}–{max(others):.0%} for "
+                   "the presets; the thesis's delayed path had 80 %, around the average.")
+    if len({tuple(v["path"]) for v in p.values()}) < len(p):
+        out.append(" Presets that share an event path share its runs (the weights reach the execution only "
+                   "through the path), so their rows are equal.")
+    return out
+
+
+# ---------------------------------------------------------------------------------------
+# the file
+# ---------------------------------------------------------------------------------------
+
+def write_figures(out_dir: Path, doc: dict, evaluations: list[dict], learning=None, task=None) -> dict:
+    """Every figure of the report; name → path."""
+    from .report_figures import automaton_figure, monitor_figure, success_figure
+
+    figures: dict[str, Path] = {}
+    labels = {int(s): "\n".join(", ".join(x) for x in sets) for s, sets in doc["states"].items()}
+    figures["fig_3_1"] = automaton_figure(doc["automaton"], out_dir / "fig_3_1_automaton.png", labels=labels,
+                                          title="Fig. 3.1 analog: A_D with each state's learned constraint labels")
+    paths = {name: p["path"] for name, p in doc["presets"].items()}
+    if doc.get("avoided"):
+        paths["avoided"] = doc["avoided"]["path"]
+    figures["fig_5_1"] = automaton_figure(doc["automaton"], out_dir / "fig_5_1_paths.png", paths=paths,
+                                          title="Fig. 5.1 analog: the event paths selected on A_D (dashed: the "
+                                                "avoided route, run as a control)")
+    if doc.get("process_monitor"):
+        figures["process_monitor"] = monitor_figure(doc["process_monitor"], out_dir / "process_monitor.png",
+                                                    thesis_accuracy=thesis.PROCESS_MONITOR_ACCURACY)
+    if evaluations:
+        figures["table_5_2"] = success_figure(evaluations, out_dir / "table_5_2_success.png",
+                                              thesis=thesis.TABLE_5_2)
+    if learning is not None and task is not None and "commands" in doc:
+        from .command_plots import write_command_plots
+
+        for p in write_command_plots(task, learning.skill.commands, doc, learning.skill.cspace, out_dir):
+            figures[p.stem[:8]] = p     # fig_4_8_, fig_4_9_, fig_4_11 → keys below
+        figures = {("fig_4_8" if k == "fig_4_8_" else "fig_4_9" if k == "fig_4_9_" else k): v
+                   for k, v in figures.items()}
+    return figures
+
+
+def render_report(doc: dict, evaluations: list[dict], figures: dict, *, command: str = "") -> str:
+    """The Markdown text (figures referenced by file name, next to the report)."""
+    t = doc.get("timings_s", {})
+    head = ["# pbd_drake: results beside the thesis", "",
+            f"pbd_drake {__version__}, {_dt.date.today().isoformat()}"
+            + (f", made by `{command}`" if command else "") + ". "
+            f"Learned from {len(doc['demonstrations'])} demonstrations ({', '.join(doc['demonstrations'])}); "
+            f"the thesis had {thesis.DEMONSTRATIONS}. Learning took "
+            + ", ".join(f"{k} {v:.1f} s" for k, v in t.items()) + ".", "",
+            "Ground truth (the geometry file, the recordings' true contacts) is used here only to score. "
+            "Each table sets our figures beside the thesis's own; where they differ, the text says so and why.", ""]
+    body = (_summary(doc, evaluations) + _chapter_3(doc, figures) + _chapter_4(doc, figures)
+            + _chapter_5(doc, figures) + _table_5_2(evaluations, figures, doc))
+    return "\n".join(head + body) + "\n"
+
+
+def write_report(out_dir, doc: dict, evaluations: list[dict], *, learning=None, task=None,
+                 command: str = "") -> Path:
+    """Write ``report.md`` and its figures to ``out_dir``; returns the report's path.
+
+    ``doc`` must carry ground truth (the learn document of recordings with true contacts).
+    """
+    from ..jsonfile import write_text
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    figures = write_figures(out_dir, doc, evaluations, learning, task)
+    return write_text(out_dir / REPORT_NAME, render_report(doc, evaluations, figures, command=command))
