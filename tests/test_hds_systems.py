@@ -94,6 +94,20 @@ def test_event_path_planner(learned):
     assert list(system.GetOutputPort("desired_path").Eval(context)) == select_path(A, PRESETS["demonstrations"]).states
 
 
+def test_a_fixed_event_path_planner_outputs_its_route(learned):
+    """The avoided route is imposed as the thesis imposed its delayed path; a route of events never
+    demonstrated, or one not from the start to the goal, is refused."""
+    _, cspace, spans, _ = learned
+    A = automaton_from(cspace, spans)
+    route = [2, 55, 1547, 13, 258, 5, 916, 36634, 1]                    # D1's route, loops cut out
+    system = EventPathPlanner.fixed(A, route)
+    assert list(system.GetOutputPort("desired_path").Eval(system.CreateDefaultContext())) == route
+    with pytest.raises(ValueError, match="never demonstrated"):
+        EventPathPlanner.fixed(A, [2, 916, 1])
+    with pytest.raises(ValueError, match="not a demonstrated path"):
+        EventPathPlanner.fixed(A, [2, 13, 258])
+
+
 @pytest.fixture(scope="module")
 def two_commands(learned):
     """Real learned commands for 916 (from 5, to 36634) and 36634 (from 916, to the goal)."""

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pbd_drake.evaluation.monte_carlo import (PerturbationModel, Perturbation, TrialRow, perturbed_config,
-                                              perturbed_task, run_trial, summarise, wilson_interval)
+                                              perturbed_task, run_trial, run_trials, summarise, wilson_interval)
 from pbd_drake.execution.diagram import ExecutionConfig
 from pbd_drake.learning.skill import Skill
 
@@ -88,3 +88,27 @@ def test_evaluate_cli(learned, tmp_path):
         bad = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "evaluate", "--skill", str(learned[0]), *args],
                              capture_output=True, text=True)
         assert bad.returncode == 2 and where in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_presets_on_one_path_share_its_runs(learned):
+    """time and reliability select one path here: one seeded run stands for both, each under its own name."""
+    skill = Skill.load(learned[0])
+    assert skill.path("time").states == skill.path("reliability").states
+    calls = []
+    rows = run_trials(learned[0], ["time", "reliability"], 1, model=PerturbationModel.none(), jobs=1,
+                      max_duration_s=2.0, progress=lambda done, total, row: calls.append((done, total)))
+    assert calls == [(1, 1)]                                                     # one run for the two presets
+    assert [r.preset for r in rows] == ["time", "reliability"]
+    assert rows[0].to_dict() | {"preset": "reliability"} == rows[1].to_dict()
+
+
+def test_the_avoided_route_is_in_the_skill_and_runs(learned):
+    """The control route is stored in the skill, named 'avoided' and executable like a preset."""
+    skill = Skill.load(learned[0])
+    assert skill.avoided is not None and "avoided" in skill.routes and "avoided" not in skill.presets
+    assert skill.weights_of("avoided") is None and skill.path("avoided") == skill.avoided.path
+    assert skill.avoided.path.states not in [p.path.states for p in skill.presets.values()]
+    row = run_trial(learned[0], "avoided", seed=0, model=PerturbationModel.none(), max_duration_s=1.0)
+    assert row.preset == "avoided" and row.state_sequence[0] == 2
+    summary, = summarise([row], skill)
+    assert summary.weights is None and summary.path == skill.avoided.path.states

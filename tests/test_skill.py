@@ -23,11 +23,11 @@ def test_learn_json(learned):
     assert 0 < pm["sample_accuracy"] <= 1 and 0 < pm["event_recall"] <= 1 and pm["max_event_delay_s"] >= 0
     assert pm["protocol"] == "leave one demonstration out" and len(pm["per_demo"]) == 6
     assert set(d["timings_s"]) == {"cspace", "strategy", "commands", "process_monitor"}
-    needed = {(s, a, b) for p in d["presets"].values() for s, a, b in
-              zip(p["path"][:-1], [None] + p["path"][:-2], p["path"][1:])}
+    paths = [p["path"] for p in d["presets"].values()] + [d["avoided"]["path"]]    # and the control route
+    needed = {(s, a, b) for path in paths for s, a, b in zip(path[:-1], [None] + path[:-2], path[1:])}
     planned = {(c["state"], c["incoming"], c["outgoing"]) for c in d["commands"]}
     failed = {(f["state"], f["incoming"], f["outgoing"]) for f in d["command_failures"]}
-    assert planned | failed == needed   # exactly the presets' commands were asked for
+    assert planned | failed == needed   # exactly the presets' and the control's commands were asked for
     for stage in ("stage cspace", "stage commands", "commands: state", "stage process monitor"):
         assert stage in stderr           # progress
     assert d["skill"] == str(path)
@@ -44,6 +44,7 @@ def test_round_trip(learned):
     assert again.cspace == skill.cspace and again.automaton == skill.automaton
     assert again.process_monitor == skill.process_monitor
     assert again.to_dict()["commands"] == skill.to_dict()["commands"]
+    assert again.avoided == skill.avoided and skill.avoided.path.states == d["avoided"]["path"]
     for name, preset in skill.presets.items():   # the stored path is still the least-cost one
         assert select_path(skill.automaton, preset.weights).states == preset.path.states == d["presets"][name]["path"]
     assert [r["name"] for r in skill.provenance.recordings] == [f"D{i}" for i in range(1, 7)]

@@ -8,7 +8,7 @@ from pbd_drake.errors import InputError
 from pbd_drake.learning.partial_cspace import learn_cspace
 from pbd_drake.learning.paths import demonstration_spans
 from pbd_drake.learning.pipeline import automaton_from
-from pbd_drake.learning.strategy import (PRESETS, Automaton, StrategyError, Weights, build_automaton,
+from pbd_drake.learning.strategy import (PRESETS, Automaton, StrategyError, Weights, avoided_route, build_automaton,
                                          loop_erased, path_commands, select_path, select_presets)
 
 MM = 1e-3
@@ -125,3 +125,22 @@ def test_bad_input():
     with pytest.raises(InputError, match="--weights: weights must be"):
         Weights.parse("1,-1,0,0")
     assert Weights.parse(" 1, 0.5 ,0,2") == Weights(1.0, 0.5, 0.0, 2.0)
+
+
+def test_the_avoided_route_is_the_costliest_unselected_demonstrated_route():
+    """Table 5.2's control: a demonstrated route (loops cut out) no preset selected, the costliest under even
+    weights; one that cannot be planned (``feasible``) or that a preset took is skipped."""
+    seqs = {"D1": [1, 2, 9], "D2": [1, 3, 4, 9], "D3": [1, 3, 5, 3, 4, 6, 9], "D4": [1, 2, 7],
+            "D5": [1, 3, 5, 4, 9]}
+    lengths = [[100 * MM, 100 * MM, 0], [40 * MM, 40 * MM, 40 * MM, 0],
+               [40 * MM, 10 * MM, 10 * MM, 40 * MM, 40 * MM, 80 * MM, 0], [100 * MM, 10 * MM, 0],
+               [40 * MM, 60 * MM, 60 * MM, 40 * MM, 0]]
+    A = build_automaton(list(seqs.values()), lengths=lengths, dofs={s: 3 for s in range(1, 10)}, start=1, goal=9)
+    chosen = [select_path(A, w).states for w in PRESETS.values()]
+    a = avoided_route(A, seqs, chosen)
+    assert a.demonstration == "D3" and a.path.states == [1, 3, 4, 6, 9]            # loops cut, D4 misses the goal
+    assert a.path.costs == A.path_costs([1, 3, 4, 6, 9])
+    assert tuple(a.path.states) not in {tuple(c) for c in chosen}
+    second = avoided_route(A, seqs, chosen, feasible=lambda states: 6 not in states)
+    assert second.demonstration == "D5" and second.path.states == [1, 3, 5, 4, 9]
+    assert avoided_route(A, {"D2": seqs["D2"]}, [[1, 3, 4, 9]]) is None            # every route was selected

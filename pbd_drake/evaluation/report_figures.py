@@ -155,8 +155,8 @@ def success_figure(evaluations: list[dict], path: Path, *, thesis: dict) -> Path
             r = s["successes"] / s["trials"]
             xs.append(i + (k - (len(evaluations) - 1) / 2) * width)
             rates.append(r)
-            lo.append(r - s["success_ci95"][0])
-            hi.append(s["success_ci95"][1] - r)
+            lo.append(max(r - s["success_ci95"][0], 0.0))
+            hi.append(max(s["success_ci95"][1] - r, 0.0))
         ax.bar(xs, rates, width * 0.9, yerr=[lo, hi], capsize=3, alpha=0.8,
                color=PATH_COLOURS[k % len(PATH_COLOURS)],
                label=f"{e['perturbation']} perturbation ({e['trials_per_preset']} trials)")
