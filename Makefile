@@ -6,7 +6,7 @@ OUT ?= out
 
 STAMP := $(VENV)/.pbd_drake-installed
 
-.PHONY: run test models clean
+.PHONY: run test demonstrations models clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,14 +14,14 @@ $(STAMP): pyproject.toml
 	$(VENV)/bin/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-## run: the main job on the bundled task and demonstrations
+## run: the main job on the bundled demonstrations: learn, execute, evaluate, report (out/report/report.md)
 run: $(STAMP)
+	$(VENV)/bin/pbd-drake run --out $(OUT)
+
+## demonstrations: the simulated demonstrator performs D1-D6 again (identical to the bundled ones)
+demonstrations: $(STAMP)
 	$(VENV)/bin/pbd-drake task --plot $(OUT)/task.png
 	$(VENV)/bin/pbd-drake demonstrate --out $(OUT)/demonstrations --html $(OUT)/replay.html
-	$(VENV)/bin/pbd-drake learn --demos $(OUT)/demonstrations --out $(OUT)/skill.json \
-		--commands $(OUT)/commands.json --plots $(OUT)
-	$(VENV)/bin/pbd-drake execute --skill $(OUT)/skill.json --preset time --html $(OUT)/execution.html
-	$(VENV)/bin/pbd-drake evaluate --skill $(OUT)/skill.json --trials 4 --perturbation none --out $(OUT)/trials.json
 
 ## test: the whole test suite
 test: $(STAMP)

@@ -84,8 +84,13 @@ def test_evaluate_cli(learned, tmp_path):
                                                              ("demonstrations", 1)]
     saved = json.loads((tmp_path / "trials.json").read_text())
     assert saved["format"] == "pbd_drake.trials" and saved["schema_version"] == 1 and len(saved["rows"]) == 4
-    for args, where in ((["--trials", "0"], "--trials"), (["--presets", "fastest"], "--presets")):
-        bad = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "evaluate", "--skill", str(learned[0]), *args],
+    other = json.loads(learned[0].read_text())
+    other["provenance"]["geometry_sha256"] = "0" * 64                       # learned for another geometry
+    (tmp_path / "other.json").write_text(json.dumps(other))
+    for skill, args, where in ((learned[0], ["--trials", "0"], "--trials"),
+                               (learned[0], ["--presets", "fastest"], "--presets"),
+                               (tmp_path / "other.json", [], "provenance.geometry_sha256: learned for another geometry")):
+        bad = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "evaluate", "--skill", str(skill), *args],
                              capture_output=True, text=True)
         assert bad.returncode == 2 and where in bad.stderr and "Traceback" not in bad.stderr
 
