@@ -368,8 +368,8 @@ def _compare_5_2(e: dict, doc: dict) -> list[str]:
                 out.append(f" The control route is faster here although its predicted time cost is higher "
                            f"({ca:.0f} against {ct:.0f}, eq. 5.1's mean demonstrated lengths): the commands derived "
                            f"along it are {la * 1e3:.0f} mm long in all against {lt * 1e3:.0f} mm for the time "
-                           "path, because Chapter 4 shortened its demonstrated stretches, and the executed time "
-                           "follows the commands, not the demonstrations.")
+                           "path; the executed time follows the derived commands, the predicted cost the "
+                           "demonstrations.")
     rates = {k: v["successes"] / v["trials"] for k, v in p.items()}
     best = max(rates.values())
     t_best = max(v[0] / v[1] for v in thesis.TABLE_5_2.values())
@@ -381,9 +381,11 @@ def _compare_5_2(e: dict, doc: dict) -> list[str]:
         start = doc["automaton"]["start"]
         free = sum(n for v in runs.values() for cause, n in v["failures"].items()
                    if cause.startswith("unexpected state") and f" in state {start} " in cause)
+        here = (f"Here {free} of the {failed} failed runs met an unexpected contact while still in the free "
+                f"state {start}, i.e. on the way to the first contact." if free else
+                f"Here none of the {failed} failed runs stopped on an unexpected contact in the free state.")
         out.append(f" The thesis's time path failed on the robot as follows: {thesis.TABLE_5_2_TIME_FAILURES}. "
-                   f"Here {free} of the {failed} failed runs met an unexpected contact while still in the free "
-                   f"state {start}, i.e. on the way to the first contact.")
+                   + here)
     if "avoided" in rates:
         others = [r for k, r in rates.items() if k != "avoided"]
         out.append(f" The control succeeded {rates['avoided']:.0%} against {min(others):.0%}–{max(others):.0%} for "
