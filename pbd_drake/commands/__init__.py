@@ -31,6 +31,16 @@ def load_skill(args):
     return task, Skill.load(args.skill, geometry_sha256=task.geometry.sha256)
 
 
+def require_at_least_one(args, *names: str) -> None:
+    """Refuse an integer option below 1 (``None``, i.e. not given, is fine) with a one-line error."""
+    from ..errors import InputError
+
+    for name in names:
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            raise InputError("must be at least 1", source="--" + name.replace("_", "-"))
+
+
 def add_json_option(parser, what: str = "the result") -> None:
     parser.add_argument("--json", action="store_true", help=f"print {what} as JSON on stdout")
 

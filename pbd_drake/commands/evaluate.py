@@ -6,7 +6,8 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import JSON_SCHEMA_VERSION, add_geometry_option, add_json_option, add_skill_options, load_skill, print_json
+from . import (JSON_SCHEMA_VERSION, add_geometry_option, add_json_option, add_skill_options, load_skill, print_json,
+               require_at_least_one)
 
 #: ``format`` of the trial-rows file ``--out`` writes.
 TRIALS_FORMAT = "pbd_drake.trials"
@@ -48,10 +49,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from ..jsonfile import write_json
-    if args.trials < 1:
-        raise InputError("must be at least 1", source="--trials")
-    if args.jobs is not None and args.jobs < 1:
-        raise InputError("must be at least 1", source="--jobs")
+    require_at_least_one(args, "trials", "jobs")
     if args.max_duration <= 0:
         raise InputError("must be positive", source="--max-duration")
     _, skill = load_skill(args)

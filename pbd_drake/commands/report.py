@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import JSON_SCHEMA_VERSION, add_geometry_option, add_json_option, print_json
+from . import JSON_SCHEMA_VERSION, add_geometry_option, add_json_option, print_json, require_at_least_one
 
 #: The perturbation settings a report evaluates when it runs its own trials.
 PERTURBATIONS = ("none", "default")
@@ -40,10 +40,7 @@ def run(args) -> int:
     from ..demonstration.recording import load_recordings
     from ..task import load_task
 
-    if args.runs < 1:
-        raise InputError("must be at least 1", source="--runs")
-    if args.jobs is not None and args.jobs < 1:
-        raise InputError("must be at least 1", source="--jobs")
+    require_at_least_one(args, "runs", "jobs")
     trial_docs = [read_trials(path) for path in args.trials or []]
     recordings = load_recordings(args.demos)
     for path, t in zip(args.trials or [], trial_docs):   # before the learning's minute and a half

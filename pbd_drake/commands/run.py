@@ -6,8 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..errors import InputError
-from . import add_geometry_option, add_json_option, print_json
+from . import add_geometry_option, add_json_option, print_json, require_at_least_one
 
 
 def add_parser(sub) -> None:
@@ -38,10 +37,7 @@ def run(args) -> int:
     from .execute import execute_once
     from .report import learn_for_report, run_evaluations, write
 
-    if args.trials < 1:
-        raise InputError("must be at least 1", source="--trials")
-    if args.jobs is not None and args.jobs < 1:
-        raise InputError("must be at least 1", source="--jobs")
+    require_at_least_one(args, "trials", "jobs")
     start = time.perf_counter()
     recordings = load_recordings(args.demos)
     task = load_task(args.geometry)
