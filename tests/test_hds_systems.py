@@ -253,3 +253,53 @@ def test_dec_falls_back_to_an_earlier_state_of_the_path(two_commands):
             assert dec.command_key(context) == (916, None, 5) and p.since == pytest.approx(0.5, abs=0.02)
         else:
             assert p.outcome.startswith("unexpected state 916 in state 36634")
+
+
+def test_dec_replans_from_an_unexpected_state_when_asked(two_commands):
+    """With replan, an unexpected state is handed to the planner (output replan_from); its σ from there
+    becomes the rest of the path, with that state's command toward the new next state."""
+    dec, simulator, context = make_dec(two_commands, commands={(916, None, 36634): "a", (36634, 916, 1): "b",
+                                                               (777, 5, 1): "b"}, replan=True)
+    assert dec.GetOutputPort("replan_from").Eval(context)[0] == 0
+    dec.GetInputPort("contact_state").FixValue(context, [777.0])
+    simulator.AdvanceTo(0.15)                                          # persisted: a new path is asked for
+    assert dec.GetOutputPort("replan_from").Eval(context)[0] == 777 and dec.outcome(context) is None
+    dec.GetInputPort("desired_path").FixValue(context, (777, 1))      # the planner's σ from 777
+    simulator.AdvanceTo(0.2)
+    p = dec.progress(context)
+    assert p.path == (916, 777, 1) and p.index == 1 and p.replans == 1 and p.replan_from == 0
+    assert dec.command_key(context) == (777, 916, 1)                  # entered from 916; played: (777, 5, 1)
+    assert not np.isnan(dec.GetOutputPort("setpoint").Eval(context)).any()
+    assert dec.GetOutputPort("surface_state").Eval(context)[0] == 777
+    dec.GetInputPort("contact_state").FixValue(context, [1.0])
+    simulator.AdvanceTo(0.3)
+    assert dec.outcome(context) == "goal"
+
+
+def test_dec_ends_when_the_planner_has_no_path_from_the_unexpected_state(two_commands):
+    dec, simulator, context = make_dec(two_commands, replan=True)
+    dec.GetInputPort("contact_state").FixValue(context, [777.0])
+    simulator.AdvanceTo(0.15)
+    dec.GetInputPort("desired_path").FixValue(context, ())            # A_D has no path from 777
+    status = simulator.AdvanceTo(0.5)
+    assert status.reason() == status.ReturnReason.kReachedTerminationCondition
+    assert dec.outcome(context) == "unexpected state 777 in state 916 (expected 36634); no demonstrated path from it"
+
+
+def test_the_planner_plans_from_the_state_it_is_given(learned):
+    _, cspace, spans, _ = learned
+    A = automaton_from(cspace, spans)
+    system = EventPathPlanner(A, PRESETS["time"])
+    context = system.CreateDefaultContext()
+    out = system.GetOutputPort("desired_path")
+    assert list(out.Eval(context)) == select_path(A, PRESETS["time"]).states          # unconnected: the start
+    system.GetInputPort("from_state").FixValue(context, [55.0])
+    assert list(out.Eval(context)) == select_path(A, PRESETS["time"], start=55).states and out.Eval(context)[0] == 55
+    system.GetInputPort("from_state").FixValue(context, [999.0])                       # not in A_D
+    assert out.Eval(context) == ()
+    fixed = EventPathPlanner.fixed(A, [2, 55, 1547, 13, 258, 5, 916, 36634, 1])
+    context = fixed.CreateDefaultContext()
+    fixed.GetInputPort("from_state").FixValue(context, [13.0])
+    assert list(fixed.GetOutputPort("desired_path").Eval(context)) == [13, 258, 5, 916, 36634, 1]
+    fixed.GetInputPort("from_state").FixValue(context, [1203.0])                       # off its route
+    assert fixed.GetOutputPort("desired_path").Eval(context) == ()

@@ -80,9 +80,10 @@ def test_evaluate_cli(learned, tmp_path):
         for key in ("trials", "successes", "success_ci95", "mean_task_time_s", "failures"):
             assert key in s
         assert s["trials"] == 2 and s["successes"] == 0 and s["failures"] == {"max duration": 2}   # 3 s: too short
-    assert [(r["preset"], r["seed"]) for r in d["rows"]] == [("time", 0), ("time", 1), ("demonstrations", 0),
-                                                             ("demonstrations", 1)]
+    assert "rows" not in d and d["rows_file"] == str(tmp_path / "trials.json")     # the rows go to --out
     saved = json.loads((tmp_path / "trials.json").read_text())
+    assert [(r["preset"], r["seed"]) for r in saved["rows"]] == [("time", 0), ("time", 1), ("demonstrations", 0),
+                                                                 ("demonstrations", 1)]
     assert saved["format"] == "pbd_drake.trials" and saved["schema_version"] == 1 and len(saved["rows"]) == 4
     other = json.loads(learned[0].read_text())
     other["provenance"]["geometry_sha256"] = "0" * 64                       # learned for another geometry

@@ -36,6 +36,9 @@ def add_parser(sub) -> None:
                    help="comma-separated presets (default: every preset in the skill, and 'avoided')")
     p.add_argument("--perturbation", choices=("default", "none"), default="default",
                    help="'none' keeps the nominal world and arm (only the sensor noise differs by seed)")
+    p.add_argument("--replan", action="store_true",
+                   help="on an unexpected state, go on along the event path planner's least-cost path from it "
+                        "when A_D has one and the skill holds its commands (the thesis's robot stopped there)")
     p.add_argument("--first-seed", type=int, default=0, metavar="S", help="seed of the first trial (default: 0)")
     p.add_argument("--jobs", type=int, default=None, metavar="J",
                    help="worker processes (default: one per core)")
@@ -43,7 +46,7 @@ def add_parser(sub) -> None:
                    help="longest simulated trial [s] (default: 60)")
     p.add_argument("--out", metavar="FILE", type=Path, default=None,
                    help="also write every trial's row (JSON, format pbd_drake.trials)")
-    add_json_option(p, "the summary (and the rows)")
+    add_json_option(p, "the summary (one row per trial goes to --out)")
     p.set_defaults(run=run)
 
 
@@ -60,12 +63,12 @@ def run(args) -> int:
                          f"(it has {', '.join(skill.routes)})", source="--presets")
     doc, rows = evaluate(args.skill, skill, presets, trials=args.trials, monitor=args.monitor,
                          perturbation=args.perturbation, jobs=args.jobs, first_seed=args.first_seed,
-                         max_duration_s=args.max_duration)
+                         max_duration_s=args.max_duration, replan=args.replan)
     if args.out is not None:
         write_json(args.out, trials_document(doc, rows), indent=1)
         doc["rows_file"] = str(args.out)
     if args.json:
-        print_json(doc | {"rows": [r.to_dict() for r in rows]})
+        print_json(doc)
         return 0
     print(format_table(doc))
     if args.out is not None:
@@ -75,7 +78,7 @@ def run(args) -> int:
 
 def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str = "learned",
              perturbation: str = "default", jobs: int | None = None, first_seed: int = 0,
-             max_duration_s: float = 60.0) -> tuple[dict, list]:
+             max_duration_s: float = 60.0, replan: bool = False) -> tuple[dict, list]:
     """Run the trials with a progress line on stderr; ``(summary document, rows)``."""
     import time
 
@@ -90,13 +93,14 @@ def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str
 
     distinct = len({tuple(skill.path(p).states) for p in presets})
     print(f"evaluating {len(presets)} preset(s) ({distinct} distinct event path(s), presets on one path share "
-          f"its runs) x {trials} trial(s), {monitor} process monitor, {perturbation} perturbation ...",
+          f"its runs) x {trials} trial(s), {monitor} process monitor, {perturbation} perturbation"
+          + (", replanning" if replan else "") + " ...",
           file=sys.stderr, flush=True)
     start = time.perf_counter()
     rows = run_trials(skill_path, presets, trials, monitor=monitor, model=model, jobs=jobs,
-                      first_seed=first_seed, max_duration_s=max_duration_s, progress=progress)
+                      first_seed=first_seed, max_duration_s=max_duration_s, progress=progress, replan=replan)
     wall = time.perf_counter() - start
-    doc = {"skill": str(skill_path), "monitor": monitor, "perturbation": perturbation,
+    doc = {"skill": str(skill_path), "monitor": monitor, "perturbation": perturbation, "replan": replan,
            "perturbation_model": model.__dict__ | {"grasp_stiffness": list(model.grasp_stiffness),
                                                    "backlash": list(model.backlash)},
            "trials_per_preset": trials, "first_seed": first_seed, "distinct_paths": distinct,
@@ -117,7 +121,7 @@ def format_table(doc: dict) -> str:
     from ..evaluation.monte_carlo import emphasis_of
 
     out = [f"Table 5.2 analog: {doc['trials_per_preset']} trial(s) per preset, {doc['monitor']} process monitor, "
-           f"{doc['perturbation']} perturbation",
+           f"{doc['perturbation']} perturbation" + (", replanning" if doc.get("replan") else ""),
            f"{'preset':16s} {'emphasis':>14s} {'successes':>10s} {'95 % interval':>15s} {'time [s]':>9s} "
            f"{'compute [s]':>11s}  path"]
     for name, s in doc["presets"].items():

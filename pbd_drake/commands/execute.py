@@ -29,6 +29,9 @@ def add_parser(sub) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default: 0)")
     p.add_argument("--max-duration", type=float, default=120.0, metavar="S",
                    help="longest simulated run [s] (default: 120)")
+    p.add_argument("--replan", action="store_true",
+                   help="on an unexpected state, go on along the event path planner's least-cost path from it "
+                        "when A_D has one (the thesis's robot stopped there)")
     p.add_argument("--html", metavar="FILE", type=Path, default=None,
                    help="write a self-contained Meshcat replay of the run (opens with no network)")
     add_json_option(p, "the result on one line (so that several runs make a JSON Lines file)")
@@ -43,7 +46,7 @@ def run(args) -> int:
         raise InputError(f"no preset {args.preset!r} in this skill (it has {', '.join(skill.routes)})",
                          source="--preset")
     doc, result = execute_once(skill, task, args.preset, monitor=args.monitor, seed=args.seed,
-                               max_duration_s=args.max_duration, html=args.html)
+                               max_duration_s=args.max_duration, html=args.html, replan=args.replan)
     if args.json:
         print_json(doc, indent=None)
         return 0
@@ -51,6 +54,8 @@ def run(args) -> int:
     print(f"  {'reached the goal' if result.success else 'did not reach the goal'} after {result.task_time_s:.1f} s "
           f"({result.stop_reason})")
     print(f"  states reported: {'-'.join(map(str, result.state_sequence))}")
+    if result.replanned_path:
+        print(f"  replanned; the path in force at the end: {'-'.join(map(str, result.replanned_path))}")
     print(f"  wall time {result.wall_time_s:.1f} s, real-time factor {result.real_time_factor:.2f}")
     print("  computation: " + ", ".join(f"{k} {v:.2f} s" for k, v in result.computation_s.items()))
     if "html" in doc:
@@ -59,7 +64,7 @@ def run(args) -> int:
 
 
 def execute_once(skill, task, preset: str, *, monitor: str = "learned", seed: int = 0, max_duration_s: float = 120.0,
-                 html: Path | None = None):
+                 html: Path | None = None, replan: bool = False):
     """One execution, with a self-contained Meshcat replay written to ``html`` if given:
     ``(result document, ExecutionResult)``. Progress goes to stderr."""
     from ..execution.diagram import ExecutionConfig
@@ -72,7 +77,7 @@ def execute_once(skill, task, preset: str, *, monitor: str = "learned", seed: in
         meshcat = Meshcat()
         meshcat.SetProperty("/Axes", "visible", False)
         meshcat.SetCameraPose(camera_in_world=[-0.55, -0.35, 0.55], target_in_world=[0.0, 0.0, 0.0])
-    config = ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s)
+    config = ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan)
     print(f"executing preset {preset} ({monitor} process monitor) ...", file=sys.stderr, flush=True)
     result = simulate_execution(skill, task, preset=preset, seed=seed, config=config, meshcat=meshcat)
     doc = {"preset": preset, "monitor": monitor, "seed": seed, **result.to_dict()}

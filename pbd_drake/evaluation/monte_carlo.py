@@ -135,6 +135,7 @@ class TrialRow:
     true_state: int
     computation_s: dict
     wall_time_s: float
+    replanned_path: list | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -152,7 +153,8 @@ def _skill(path: str):
 
 
 def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "learned",
-              model: PerturbationModel = PerturbationModel(), max_duration_s: float = 60.0) -> TrialRow:
+              model: PerturbationModel = PerturbationModel(), max_duration_s: float = 60.0,
+              replan: bool = False) -> TrialRow:
     """One seeded trial of ``preset`` (a worker process loads the skill once)."""
     from ..execution.diagram import ExecutionConfig
     from ..execution.run import simulate_execution
@@ -163,10 +165,10 @@ def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "le
         _WORKER["task"] = load_task()
     p = model.sample(seed)
     task = perturbed_task(_WORKER["task"], p)
-    config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s), p)
+    config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan), p)
     r = simulate_execution(skill, task, preset=preset, seed=seed, config=config)
     return TrialRow(preset, int(seed), monitor, p.to_dict(), r.success, r.task_time_s, r.state_sequence,
-                    r.stop_reason, r.true_state, r.computation_s, r.wall_time_s)
+                    r.stop_reason, r.true_state, r.computation_s, r.wall_time_s, r.replanned_path)
 
 
 def _run(args):
@@ -175,7 +177,7 @@ def _run(args):
 
 def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monitor: str = "learned",
                model: PerturbationModel = PerturbationModel(), jobs: int | None = None, first_seed: int = 0,
-               max_duration_s: float = 60.0, progress=None) -> list[TrialRow]:
+               max_duration_s: float = 60.0, progress=None, replan: bool = False) -> list[TrialRow]:
     """``trials`` seeded trials of each preset, over ``jobs`` worker processes (default: one per core).
 
     Seeds are ``first_seed … first_seed + trials − 1`` for every preset, so presets meet the same
@@ -192,7 +194,7 @@ def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monit
     runner: dict[tuple, str] = {}            # event path → the preset that runs it
     for preset in presets:
         runner.setdefault(tuple(skill.path(preset).states), preset)
-    work = [(str(skill_path), preset, first_seed + k, monitor, model, max_duration_s)
+    work = [(str(skill_path), preset, first_seed + k, monitor, model, max_duration_s, replan)
             for preset in runner.values() for k in range(trials)]
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(work)))
     done: dict[tuple, TrialRow] = {}

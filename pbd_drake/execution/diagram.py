@@ -59,6 +59,9 @@ class ExecutionConfig:
         solver's direction, not the geometry's), which holds the spindle back with tens of
         newtons; the pressure fields do not.
     hydroelastic_modulus : float [Pa]
+    replan : bool
+        On an unexpected state, continue on the event path planner's σ from it when A_D has
+        one (off by default: the thesis's robot counted an unexpected state as a failure).
     """
 
     preset: str = "even"
@@ -72,6 +75,7 @@ class ExecutionConfig:
     gains: HybridGains = field(default_factory=HybridGains)
     contact: str = "hydroelastic"
     hydroelastic_modulus: float = 3e8
+    replan: bool = False
 
 
 @dataclass
@@ -167,12 +171,14 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
               EventPathPlanner.fixed(skill.automaton, skill.path(config.preset).states), "event_path_planner")
     dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, speed=config.speed,
                                       timeout_s=config.timeout_s, unexpected_hold_s=config.unexpected_hold_s,
-                                      rate=rig.sample_rate, constraint_sets=skill.cspace.states), "discrete_event_controller")
+                                      rate=rig.sample_rate, constraint_sets=skill.cspace.states,
+                                      replan=config.replan), "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),
              "hybrid_controller")
     builder.Connect(pm.GetOutputPort("contact_state"), dec.GetInputPort("contact_state"))
     builder.Connect(epp.GetOutputPort("desired_path"), dec.GetInputPort("desired_path"))
+    builder.Connect(dec.GetOutputPort("replan_from"), epp.GetInputPort("from_state"))
     builder.Connect(pose.GetOutputPort("measured_pose"), dec.GetInputPort("measured_pose"))
     builder.Connect(dec.GetOutputPort("setpoint"), cc.GetInputPort("setpoint"))
     builder.Connect(dec.GetOutputPort("surface_state"), cc.GetInputPort("surface_state"))

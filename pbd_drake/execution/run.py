@@ -37,6 +37,8 @@ class ExecutionResult:
         Simulated seconds per wall-clock second.
     computation_s : dict of str → float [s]
         Wall time spent in each HDS system's callbacks.
+    replanned_path : list of int or None
+        With ``ExecutionConfig.replan``: the path in force at the end, if the run was replanned.
     trace : ExecutionTrace or None
         The run sampled at the sensor rate (not part of :meth:`to_dict`).
     """
@@ -50,6 +52,7 @@ class ExecutionResult:
     wall_time_s: float
     real_time_factor: float
     computation_s: dict[str, float] = field(default_factory=dict)
+    replanned_path: list[int] | None = None
     trace: "ExecutionTrace | None" = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
@@ -138,4 +141,5 @@ def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0,
         state_sequence=list(progress.visited), stop_reason=reason, path=list(path), true_state=true_state,
         wall_time_s=wall, real_time_factor=float(t / wall) if wall > 0 else 0.0,
         computation_s={name: float(getattr(s, "compute_s", 0.0)) for name, s in cell.systems.items()},
+        replanned_path=list(progress.path) if progress.replans else None,
         trace=ExecutionTrace.of(cell.loggers, context))

@@ -24,17 +24,24 @@ the other), the controller goes back there: the rest of the path from that state
 event path planner's σ from it (thesis Fig. 2.3), so that state's command plays out again,
 joined at its point nearest the measured pose.
 
+With ``replan`` (off by default: the thesis's robot counted an unexpected state as a
+failure), a state off the path that persists for ``unexpected_hold_s`` is instead handed to
+the event path planner (output ``replan_from``), whose σ from that state, if A_D has one,
+becomes the rest of the path: the run goes on from there with that state's command toward
+the new next state (the one entered from the state just left, or else any command of that
+state toward it, joined at its point nearest the measured pose). At most ``max_replans``.
+
 It ends the run (``EventStatus.ReachedTermination``) when the goal is reached, when the
 process stays for longer than ``unexpected_hold_s`` in a state that is not on the path (nor
-the current one with a brush), when a state has no command, or on a time-out (per visit of
-a state). The reason is kept in its state
-(:meth:`outcome`).
+the current one with a brush) and no new path is had, when a state has no command, or on a
+time-out (per visit of a state). The reason is kept in its state (:meth:`outcome`).
 
 Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids),
 ``measured_pose`` (4).
 Output ports: ``setpoint`` (6: ``[y, z, θ]`` [m, m, rad] and ``[Fy, Fz, T]`` [N, N, N m]),
 ``surface_state`` (1: the state whose C-surface the setpoint lies on, i.e. whose constraint
-normals the force acts along).
+normals the force acts along), ``replan_from`` (1: the state the planner should plan from,
+0 for its own start; it depends on this system's state only).
 """
 
 from __future__ import annotations
@@ -70,6 +77,17 @@ class Progress:
         Why the run ended (``"goal"``, ``"unexpected state …"``, ``"time-out …"``, ``"no command …"``).
     fallbacks : int
         How often the process fell back to an earlier state of the path.
+    path : tuple of int or None
+        The path in force once a new one was asked for (the states so far, then the planner's
+        σ from the unexpected state); ``None`` while the planner's first path holds.
+    replan_from : int
+        The unexpected state a new path is asked for (0: none asked).
+    replans : int
+        How often the path was replanned.
+    base : int
+        Index in ``path`` where the last replan's σ begins (falling back stays after it).
+    asked : float [s]
+        When the new path was asked for (the planner has ``unexpected_hold_s`` to answer).
     """
 
     index: int = 0
@@ -79,6 +97,11 @@ class Progress:
     visited: tuple = ()
     outcome: str | None = None
     fallbacks: int = 0
+    path: tuple | None = None
+    replan_from: int = 0
+    replans: int = 0
+    base: int = 0
+    asked: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -130,13 +153,18 @@ class DiscreteEventController(LeafSystem):
     fall_back : bool
         Go back to an earlier state of the path when the process returns there for
         ``unexpected_hold_s`` (module docstring), rather than end the run.
+    replan : bool
+        Ask the event path planner for a new path from an unexpected state (module docstring).
+    max_replans : int
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
                  timeout_s: float = 20.0, unexpected_hold_s: float = 0.1, rate: float = 120.0,
-                 constraint_sets: dict | None = None, fall_back: bool = True):
+                 constraint_sets: dict | None = None, fall_back: bool = True, replan: bool = False,
+                 max_replans: int = 3):
         super().__init__()
         self._fall_back = bool(fall_back)
+        self._replan, self._max_replans = bool(replan), int(max_replans)
         self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
         timed = {key: TimedCommand.of(c, characteristic_length) for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
@@ -150,6 +178,8 @@ class DiscreteEventController(LeafSystem):
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._update)
         self.DeclareVectorOutputPort(name="setpoint", size=6, calc=self._calc_setpoint)
         self.DeclareVectorOutputPort(name="surface_state", size=1, calc=self._calc_surface)
+        self.DeclareVectorOutputPort(name="replan_from", size=1, calc=self._calc_replan_from,
+                                     prerequisites_of_calc={self.abstract_state_ticket(self._progress)})
 
     # ----- what the runner reads --------------------------------------------------------
     def progress(self, context) -> Progress:
@@ -160,7 +190,20 @@ class DiscreteEventController(LeafSystem):
 
     def command_key(self, context) -> tuple | None:
         """``(state, incoming, outgoing)`` of the command being played out."""
-        return self.command_key_of(self._path_port.Eval(context), self.progress(context).index)
+        return self.command_key_of(self._path(context), self.progress(context).index)
+
+    def _path(self, context, p: Progress | None = None) -> tuple:
+        """The path in force: the planner's, or the one a replan put together."""
+        p = self.progress(context) if p is None else p
+        return p.path if p.path is not None else self._path_port.Eval(context)
+
+    def _lookup(self, table: dict, key: tuple | None, replanned: bool):
+        """The command for ``key``; after a replan, else any command of that state toward the
+        same next state (sorted, so the choice is reproducible)."""
+        if key is None or key in table or not replanned:
+            return table.get(key) if key is not None else None
+        others = sorted((k for k in table if k[0] == key[0] and k[2] == key[2]), key=str)
+        return table[others[0]] if others else None
 
     # ----- events -----------------------------------------------------------------------
     def _initialise(self, context, state):
@@ -171,10 +214,17 @@ class DiscreteEventController(LeafSystem):
     @timed
     def _update(self, context, state):
         t = context.get_time()
-        path = self._path_port.Eval(context)
         p = self.progress(context)
         if p.outcome is not None:
             return EventStatus.ReachedTermination(self, p.outcome)
+        if p.replan_from:
+            p = self._adopt_new_path(context, p, t)
+            if p.outcome is not None:
+                state.get_mutable_abstract_state(self._progress).set_value(p)
+                return EventStatus.ReachedTermination(self, p.outcome)
+        path = self._path(context, p)
+        table = context.get_abstract_parameter(self._commands).get_value()
+        replanned = p.replans > 0
         now = int(round(self._state_port.Eval(context)[0]))
         visited = p.visited if p.visited and p.visited[-1] == now else p.visited + (now,)
         current, following = path[p.index], path[p.index + 1] if p.index + 1 < len(path) else None
@@ -182,42 +232,61 @@ class DiscreteEventController(LeafSystem):
         outcome = None
         ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, following, path))
         if not ahead and (now in (current, previous) or (now not in path and self._contains(now, current, path))):
-            p = replace(p, off_path_since=None, visited=visited)
+            p = replace(p, off_path_since=None, visited=visited, replan_from=0)
         elif ahead:
             # the next state, a later one when the states between were passed within a sample,
             # or the next one's contacts and one more
             index = p.index + 1 + path[p.index + 1:].index(now) if now in path[p.index + 1:] else p.index + 1
-            p = replace(p, index=index, since=t, joined=0.0, off_path_since=None, visited=visited)
+            p = replace(p, index=index, since=t, joined=0.0, off_path_since=None, visited=visited, replan_from=0)
             if p.index == len(path) - 1:
                 outcome = "goal"
             else:
-                timed = context.get_abstract_parameter(self._commands).get_value().get(
-                    self.command_key_of(path, p.index))
+                timed = self._lookup(table, self.command_key_of(path, p.index), replanned)
                 if timed is not None:
                     p = replace(p, joined=timed.nearest(self._pose_port.Eval(context), self._rho))
         else:
             since = p.off_path_since if p.off_path_since is not None else t
             p = replace(p, off_path_since=since, visited=visited)
             if t - since >= self._hold - 1e-12:
-                if self._fall_back and now in path[:p.index]:
+                if self._fall_back and now in path[p.base:p.index]:
                     # back in an earlier state of the path: the rest of the path from there is the
                     # event path planner's σ from it, so its command plays out again
-                    index = path.index(now)
+                    index = p.base + path[p.base:].index(now)
                     p = replace(p, index=index, since=t, off_path_since=None, fallbacks=p.fallbacks + 1)
-                    timed = context.get_abstract_parameter(self._commands).get_value().get(
-                        self.command_key_of(path, index))
+                    timed = self._lookup(table, self.command_key_of(path, index), replanned)
                     p = replace(p, joined=timed.nearest(self._pose_port.Eval(context), self._rho) if timed else 0.0)
+                elif self._replan and p.replans < self._max_replans and now != path[-1]:
+                    if p.replan_from != now:     # the planner answers by the next update; its port then
+                        p = replace(p, replan_from=now, asked=t, path=tuple(path))   # gives the new σ
                 else:
                     outcome = f"unexpected state {now} in state {current} (expected {following})"
         if outcome is None and t - p.since > self._timeout:
             outcome = f"time-out: {self._timeout:.0f} s in state {path[p.index]}"
-        if outcome is None:
+        if outcome is None and not p.replan_from:
             key = self.command_key_of(path, p.index)
-            if key is not None and key not in context.get_abstract_parameter(self._commands).get_value():
+            if key is not None and self._lookup(table, key, replanned) is None:
                 outcome = f"no command in state {key[0]} from {key[1]} to {key[2]}"
         p = replace(p, outcome=outcome)
         state.get_mutable_abstract_state(self._progress).set_value(p)
         return EventStatus.ReachedTermination(self, outcome) if outcome else EventStatus.Succeeded()
+
+    def _adopt_new_path(self, context, p: Progress, t: float) -> Progress:
+        """Take the planner's σ from ``p.replan_from`` as the rest of the path (or end the run)."""
+        now, old = p.replan_from, self._path(context, p)
+        new = tuple(self._path_port.Eval(context))
+        current = old[p.index]
+        following = old[p.index + 1] if p.index + 1 < len(old) else None
+        if new and new[0] != now and t - p.asked < self._hold:
+            return p                                   # not answered yet
+        if not new or new[0] != now:
+            return replace(p, replan_from=0, outcome=f"unexpected state {now} in state {current} (expected "
+                                                     f"{following}); no demonstrated path from it")
+        path = tuple(old[:p.index + 1]) + new          # entered from the current state
+        p = replace(p, path=path, index=p.index + 1, since=t, off_path_since=None, replan_from=0,
+                    replans=p.replans + 1, base=p.index + 1)
+        table = context.get_abstract_parameter(self._commands).get_value()
+        timed = self._lookup(table, self.command_key_of(path, p.index), True)
+        return replace(p, joined=timed.nearest(self._pose_port.Eval(context), self._rho) if timed else 0.0)
 
     def _contains(self, now: int, state: int | None, path) -> bool:
         """``now``'s learned constraints strictly contain ``state``'s (never for the goal)."""
@@ -233,12 +302,12 @@ class DiscreteEventController(LeafSystem):
 
     # ----- outputs ----------------------------------------------------------------------
     def _timed(self, context) -> TimedCommand | None:
-        path = self._path_port.Eval(context)
         p = self.progress(context)
+        path = self._path(context, p)
         key = self.command_key_of(path, p.index)
         if key is None:  # at the goal: hold the last command's end
             key = self.command_key_of(path, p.index - 1)
-        return context.get_abstract_parameter(self._commands).get_value().get(key)
+        return self._lookup(context.get_abstract_parameter(self._commands).get_value(), key, p.replans > 0)
 
     @timed
     def _calc_setpoint(self, context, output: BasicVector):
@@ -251,5 +320,8 @@ class DiscreteEventController(LeafSystem):
 
     @timed
     def _calc_surface(self, context, output: BasicVector):
-        path = self._path_port.Eval(context)
+        path = self._path(context)
         output.SetFromVector([float(path[min(self.progress(context).index, len(path) - 1)])])
+
+    def _calc_replan_from(self, context, output: BasicVector):
+        output.SetFromVector([float(self.progress(context).replan_from)])

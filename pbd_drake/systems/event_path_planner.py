@@ -8,7 +8,11 @@ change the weights in a context without rebuilding the diagram.
 ``EventPathPlanner.fixed(automaton, states)`` instead outputs one given path of demonstrated
 events, as the thesis imposed its "delayed" control path (Table 5.2).
 
-Output port: ``desired_path`` (abstract ``tuple`` of state ids, start to goal).
+Input port: ``from_state`` (1, optional): plan from this state instead of the free state
+(0 or unconnected: from the free state), as the discrete event controller asks when the
+process lands in an unexpected state; a fixed planner gives the rest of its route from there.
+Output port: ``desired_path`` (abstract ``tuple`` of state ids, to the goal; empty when A_D
+has no path from ``from_state``).
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from pydrake.common.value import AbstractValue
 from . import timed
 from pydrake.systems.framework import LeafSystem
 
-from ..learning.strategy import Automaton, Weights, select_path
+from ..learning.strategy import Automaton, StrategyError, Weights, select_path
 
 
 class EventPathPlanner(LeafSystem):
@@ -35,8 +39,10 @@ class EventPathPlanner(LeafSystem):
             if bad or not self._route or self._route[0] != automaton.start or self._route[-1] != automaton.goal:
                 raise ValueError(f"route {self._route} is not a demonstrated path from state {automaton.start} "
                                  f"to state {automaton.goal}" + (f" (events {bad} never demonstrated)" if bad else ""))
+        self._from_port = self.DeclareVectorInputPort(name="from_state", size=1)
         self.DeclareAbstractOutputPort("desired_path", lambda: AbstractValue.Make(()), self._calc,
-                                       prerequisites_of_calc={self.all_parameters_ticket()})  # cached until they change
+                                       prerequisites_of_calc={self.all_parameters_ticket(),
+                                                              self._from_port.ticket()})  # cached until they change
 
     @classmethod
     def fixed(cls, automaton: Automaton, states) -> "EventPathPlanner":
@@ -49,9 +55,14 @@ class EventPathPlanner(LeafSystem):
 
     @timed
     def _calc(self, context, output):
+        start = int(round(self._from_port.Eval(context)[0])) if self._from_port.HasValue(context) else 0
         if self._route is not None:
-            output.set_value(self._route)
+            route = self._route
+            output.set_value(route[route.index(start):] if start in route else route if not start else ())
             return
         automaton = context.get_abstract_parameter(self._automaton).get_value()
         weights = context.get_abstract_parameter(self._weights).get_value()
-        output.set_value(tuple(select_path(automaton, weights).states))
+        try:
+            output.set_value(tuple(select_path(automaton, weights, start=start or None).states))
+        except StrategyError:        # no demonstrated path from that state
+            output.set_value(())
