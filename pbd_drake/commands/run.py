@@ -73,7 +73,7 @@ def run(args) -> int:
     for e in evaluations:
         print(f"  {e['perturbation']} perturbation: " + ", ".join(
             f"{name} {p['successes']}/{p['trials']}" for name, p in e["presets"].items()))
-    for key, value in files.items():
+    for value in files.values():
         for v in (value if isinstance(value, list) else [value]):
             print(f"  wrote {v}")
     print(f"\nThe report: {report}")

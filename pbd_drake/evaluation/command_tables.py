@@ -61,7 +61,7 @@ def smoothing_ratios(model: CSpaceModel, command_set: CommandSet, rate_hz: float
 def commands_report(command_set: CommandSet, model: CSpaceModel, task, rate_hz: float = 120.0) -> dict:
     """JSON-ready: the ``commands`` rows, the failures, and a summary."""
     rows = []
-    for n, (key, c) in enumerate(sorted(command_set.commands.items(), key=lambda kv: sort_key(kv[0])), start=1):
+    for n, (_, c) in enumerate(sorted(command_set.commands.items(), key=lambda kv: sort_key(kv[0])), start=1):
         p, f = c.position, c.force
         check = check_command(task, p.X, p.state, p.incoming, p.outgoing)
         mags = np.linalg.norm(f.F / [1, 1, model.characteristic_length], axis=1)

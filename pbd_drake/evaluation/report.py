@@ -319,7 +319,8 @@ def _table_5_2(evaluations: list[dict], figures: dict, doc: dict) -> list[str]:
                      f"mm, grasp stiffness ×{pm['grasp_stiffness'][0]}–{pm['grasp_stiffness'][1]}, backlash "
                      f"×{pm['backlash'][0]}–{pm['backlash'][1]}, and its own sensor noise")
         out += [f"### {e['perturbation']} perturbation: {e['trials_per_preset']} trials per path, {e['monitor']} "
-                f"process monitor", "", f"Each trial draws {described}.", ""]
+                f"process monitor" + (", replanning from unexpected states" if e.get("replan") else ""), "",
+                f"Each trial draws {described}.", ""]
         rows = []
         for name, s in e["presets"].items():
             t = thesis.TABLE_5_2.get(name)
@@ -423,10 +424,9 @@ def write_figures(out_dir: Path, doc: dict, evaluations: list[dict], learning=No
     if learning is not None and task is not None and "commands" in doc:
         from .command_plots import write_command_plots
 
+        keys = {"fig_4_8_demonstrated": "fig_4_8", "fig_4_9_undemonstrated": "fig_4_9", "fig_4_11_force": "fig_4_11"}
         for p in write_command_plots(task, learning.skill.commands, doc, learning.skill.cspace, out_dir):
-            figures[p.stem[:8]] = p     # fig_4_8_, fig_4_9_, fig_4_11 → keys below
-        figures = {("fig_4_8" if k == "fig_4_8_" else "fig_4_9" if k == "fig_4_9_" else k): v
-                   for k, v in figures.items()}
+            figures[keys[p.stem]] = p
     return figures
 
 

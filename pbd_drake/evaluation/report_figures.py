@@ -159,7 +159,8 @@ def success_figure(evaluations: list[dict], path: Path, *, thesis: dict) -> Path
             hi.append(max(s["success_ci95"][1] - r, 0.0))
         ax.bar(xs, rates, width * 0.9, yerr=[lo, hi], capsize=3, alpha=0.8,
                color=PATH_COLOURS[k % len(PATH_COLOURS)],
-               label=f"{e['perturbation']} perturbation ({e['trials_per_preset']} trials)")
+               label=f"{e['perturbation']} perturbation{', replanning' if e.get('replan') else ''} "
+                     f"({e['trials_per_preset']} trials)")
     tx = [i for i, p in enumerate(presets) if p in thesis]
     ax.plot(tx, [thesis[presets[i]][0] / thesis[presets[i]][1] for i in tx], "k_", ms=22, mew=2.5,
             label="thesis, robot (10 attempts)")

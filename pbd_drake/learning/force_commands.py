@@ -170,13 +170,13 @@ def force_command(model: CSpaceModel, roadmap: Roadmap, command: PositionCommand
     runs = [piece for run in _runs(is_a) for piece in _split_jumps(origin, *run)]
     # each (a) run's magnitude rate at its two ends [N per metre of path]
     rates = []
-    for r, (s, e) in enumerate(runs):
+    for s, e in runs:
         if e > s:
             rates.append(((mag[min(s + 1, e)] - mag[s]) / max(arc[min(s + 1, e)] - arc[s], 1e-12),
                           (mag[e] - mag[max(e - 1, s)]) / max(arc[e] - arc[max(e - 1, s)], 1e-12)))
         else:
             rates.append(None)
-    for r, (s, e) in enumerate(runs):  # single-point runs (§4.4.3)
+    for r, (s, _) in enumerate(runs):  # single-point runs (§4.4.3)
         if rates[r] is not None:
             continue
         if r == 0 or r == len(runs) - 1:
