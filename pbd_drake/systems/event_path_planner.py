@@ -32,6 +32,7 @@ class EventPathPlanner(LeafSystem):
         self._automaton = self.DeclareAbstractParameter(AbstractValue.Make(automaton))
         self._weights = self.DeclareAbstractParameter(AbstractValue.Make(weights))
         self._route = None if route is None else tuple(int(s) for s in route)
+        self._planned: dict[tuple, tuple] = {}
         if self._route is None:
             select_path(automaton, weights)  # fail here, at construction, if there is no path
         else:
@@ -62,7 +63,13 @@ class EventPathPlanner(LeafSystem):
             return
         automaton = context.get_abstract_parameter(self._automaton).get_value()
         weights = context.get_abstract_parameter(self._weights).get_value()
-        try:
-            output.set_value(tuple(select_path(automaton, weights, start=start or None).states))
-        except StrategyError:        # no demonstrated path from that state
-            output.set_value(())
+        # the controller's request changes with its state every update: plan each start once
+        key = (weights.as_tuple(), start)
+        cached = self._planned.get(key)
+        if cached is None or cached[0] is not automaton:
+            try:
+                path = tuple(select_path(automaton, weights, start=start or None).states)
+            except StrategyError:        # no demonstrated path from that state
+                path = ()
+            cached = self._planned[key] = (automaton, path)
+        output.set_value(cached[1])
