@@ -85,3 +85,31 @@ def test_bad_weights_are_one_line_errors(tmp_path):
                           "--out", str(tmp_path / "skill")], capture_output=True, text=True)
     assert out.returncode == 2 and "--weights" in out.stderr and "Traceback" not in out.stderr
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("pairs", ["presets", "demonstrated"])
+def test_learning_always_plans_the_presets_and_the_controls_commands(monkeypatch, pairs):
+    """With --pairs demonstrated the presets still need their undemonstrated commands (e.g. the free
+    state's start -> 13): every mode plans them, and the wider modes add their own pairs."""
+    from pbd_drake.demonstration.recording import load_recordings
+    from pbd_drake.learning import pipeline
+    from pbd_drake.learning.command_set import CommandSet, wanted_pairs
+    from pbd_drake.learning.force_commands import ForceParameters
+    from pbd_drake.learning.position_commands import PositionParameters
+    from pbd_drake.learning.strategy import path_commands
+
+    asked = {}
+
+    def record(model, spans, *, pairs, seed, only, progress, keep_roadmaps):    # no planning: what is asked
+        asked.update(model=model, spans=spans, pairs=pairs, only=set(only))
+        return CommandSet({}, {}, PositionParameters(), ForceParameters(), seed)
+
+    monkeypatch.setattr(pipeline, "synthesise", record)
+    task = load_task()
+    skill = pipeline.learn_skill(load_recordings(), characteristic_length=task.geometry.characteristic_length,
+                                 pairs=pairs, cross_validate=False).skill
+    needed = {k for name in skill.routes for k in path_commands(skill.path(name).states)}
+    assert (2, None, 13) in needed and needed <= asked["only"]
+    demonstrated = {(s, a, b) for s, ways in wanted_pairs(asked["spans"], asked["model"], "demonstrated").items()
+                    for a, b, _ in ways}
+    assert (asked["only"] == needed) if pairs == "presets" else (asked["only"] == needed | demonstrated)

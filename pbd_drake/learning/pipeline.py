@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 from ..task.metric import path_length
 from . import process_monitor as pm
-from .command_set import CommandSet, supported_pairs, synthesise
+from .command_set import CommandSet, supported_pairs, synthesise, wanted_pairs
 from .partial_cspace import CSpaceLearning, learn_cspace
 from .paths import demonstration_spans
 from .skill import Preset, Provenance, Skill, recording_digest
@@ -85,13 +85,13 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     timings["strategy"] = time.perf_counter() - t0
 
     t0 = stage("commands")
-    only = None
-    if pairs == "presets":
-        paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
-        only = {key for path in paths for key in path_commands(path)}
-    commands: CommandSet = synthesise(cspace.model, spans, pairs="all" if pairs == "presets" else pairs,
-                                      seed=seed, only=only, progress=command_progress,
-                                      keep_roadmaps=keep_roadmaps)
+    # the presets' and the control's commands always; with "demonstrated" or "all", those pairs too
+    paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
+    only = {key for path in paths for key in path_commands(path)}
+    if pairs != "presets":
+        only |= {(s, a, b) for s, ways in wanted_pairs(spans, cspace.model, pairs).items() for a, b, _ in ways}
+    commands: CommandSet = synthesise(cspace.model, spans, pairs="all", seed=seed, only=only,
+                                      progress=command_progress, keep_roadmaps=keep_roadmaps)
     timings["commands"] = time.perf_counter() - t0
 
     t0 = stage("process monitor")
