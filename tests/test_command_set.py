@@ -75,12 +75,17 @@ def test_learn_commands_json(tmp_path):
     assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
     assert d["commands"], "no commands"
+    paths = [p["path"] for p in d["presets"].values()] + [d["avoided"]["path"]]
+    needed = {(s, a, b) for path in paths for s, a, b in zip(path[:-1], [None] + path[:-2], path[1:])}
     for row in d["commands"]:
         assert {"state", "incoming", "outgoing", "demonstrated", "length_ratio", "obstacle_free"} <= set(row)
-        assert row["demonstrated"] and row["force_tangential_max"] < 0.01
+        # every demonstrated pair, and the undemonstrated ones the presets' and the control's paths need
+        assert row["demonstrated"] or (row["state"], row["incoming"], row["outgoing"]) in needed
+        assert row["force_tangential_max"] < 0.01
+    assert any(not row["demonstrated"] for row in d["commands"])
     s = d["commands_summary"]
     assert s["found"] == len(d["commands"]) and s["smoothing_high_frequency_ratio_min"] >= 10
     assert "commands: state" in out.stderr  # progress on the long stage
-    for name in ("fig_4_8_demonstrated.png", "fig_4_11_force.png"):  # only demonstrated pairs: no Fig. 4.9
+    for name in ("fig_4_8_demonstrated.png", "fig_4_9_undemonstrated.png", "fig_4_11_force.png"):
         assert (tmp_path / name).stat().st_size > 10_000
     assert len(CommandSet.load(tmp_path / "commands.json").commands) == s["found"]
