@@ -15,6 +15,17 @@ def add_geometry_option(parser) -> None:
                         help="task geometry file (default: the bundled models/spindle_task.yaml)")
 
 
+def add_demos_option(parser, what: str = "recordings") -> None:
+    """``--demos DIR``: the folder of .npz recordings (default: the bundled D1-D6)."""
+    parser.add_argument("--demos", metavar="DIR", type=Path, default=None,
+                        help=f"folder of .npz {what} (default: the bundled D1-D6)")
+
+
+def add_jobs_option(parser) -> None:
+    """``--jobs J``: worker processes for the trials."""
+    parser.add_argument("--jobs", type=int, default=None, metavar="J", help="worker processes (default: one per core)")
+
+
 def add_skill_options(parser, monitor_help: str) -> None:
     """``--skill FILE`` and ``--monitor learned|oracle``, shared by the commands that run a skill."""
     parser.add_argument("--skill", metavar="FILE", type=Path, default=Path("out/skill.json"),

@@ -6,8 +6,8 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import (JSON_SCHEMA_VERSION, add_geometry_option, add_json_option, add_skill_options, load_skill, print_json,
-               require_at_least_one)
+from . import (JSON_SCHEMA_VERSION, add_geometry_option, add_jobs_option, add_json_option, add_skill_options, load_skill,
+               print_json, require_at_least_one)
 
 #: ``format`` of the trial-rows file ``--out`` writes.
 TRIALS_FORMAT = "pbd_drake.trials"
@@ -40,8 +40,7 @@ def add_parser(sub) -> None:
                    help="on an unexpected state, go on along the event path planner's least-cost path from it "
                         "when A_D has one and the skill holds its commands (the thesis's robot stopped there)")
     p.add_argument("--first-seed", type=int, default=0, metavar="S", help="seed of the first trial (default: 0)")
-    p.add_argument("--jobs", type=int, default=None, metavar="J",
-                   help="worker processes (default: one per core)")
+    add_jobs_option(p)
     p.add_argument("--max-duration", type=float, default=60.0, metavar="S",
                    help="longest simulated trial [s] (default: 60)")
     p.add_argument("--out", metavar="FILE", type=Path, default=None,

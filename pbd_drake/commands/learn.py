@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import add_geometry_option, add_json_option, print_json
+from . import add_demos_option, add_geometry_option, add_json_option, print_json
 
 STAGES = ("cspace", "commands", "skill")
 
@@ -25,8 +25,7 @@ def add_parser(sub) -> None:
                     "writes everything to one skill file (--out) that `pbd-drake execute` loads. True values "
                     "(from the geometry file and the recordings' ground truth) appear only in the report.")
     add_geometry_option(p)
-    p.add_argument("--demos", metavar="DIR", type=Path, default=None,
-                   help="folder of .npz recordings (default: the bundled D1-D6)")
+    add_demos_option(p)
     p.add_argument("--stage", choices=STAGES, default=STAGES[-1], help=f"how far to go (default: {STAGES[-1]})")
     p.add_argument("--out", metavar="FILE", type=Path, default=None,
                    help="stage skill: write the skill file (JSON); stages cspace and commands: the C-space model")

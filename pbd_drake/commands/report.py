@@ -6,7 +6,8 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import JSON_SCHEMA_VERSION, add_geometry_option, add_json_option, print_json, require_at_least_one
+from . import (JSON_SCHEMA_VERSION, add_demos_option, add_geometry_option, add_jobs_option, add_json_option,
+               print_json, require_at_least_one)
 
 #: The perturbation settings a report evaluates when it runs its own trials.
 PERTURBATIONS = ("none", "default")
@@ -23,15 +24,14 @@ def add_parser(sub) -> None:
                     "parameters); without them, the report writes the skill it learned next to itself and runs "
                     "--runs trials per event path, once without and once with the perturbation model.")
     add_geometry_option(p)
-    p.add_argument("--demos", metavar="DIR", type=Path, default=None,
-                   help="folder of .npz recordings (default: the bundled D1-D6)")
+    add_demos_option(p)
     p.add_argument("--out", metavar="DIR", type=Path, default=Path("out/report"),
                    help="folder for report.md and its figures (default: out/report)")
     p.add_argument("--trials", metavar="FILE", type=Path, action="append", default=None,
                    help="a trials file from `pbd-drake evaluate --out` (repeat for several)")
     p.add_argument("--runs", type=int, default=4, metavar="N",
                    help="without --trials: trials per event path and perturbation setting (default: 4)")
-    p.add_argument("--jobs", type=int, default=None, metavar="J", help="worker processes (default: one per core)")
+    add_jobs_option(p)
     add_json_option(p, "where the report and its figures are")
     p.set_defaults(run=run)
 
@@ -137,7 +137,7 @@ def check_trials_parameters(path: Path, trials: dict, skill) -> None:
 
 
 def write(out_dir: Path, doc: dict, evaluations: list[dict], learning, task, command: str = "") -> Path:
-    """Write the report and its figures (and the task's drawing) into ``out_dir``."""
+    """Write the report and its figures into ``out_dir``."""
     from ..evaluation.report import write_report
 
     print(f"writing the report to {out_dir} ...", file=sys.stderr, flush=True)

@@ -6,7 +6,8 @@ import sys
 import time
 from pathlib import Path
 
-from . import add_geometry_option, add_json_option, print_json, require_at_least_one
+from . import (add_demos_option, add_geometry_option, add_jobs_option, add_json_option, print_json,
+               require_at_least_one)
 
 
 def add_parser(sub) -> None:
@@ -19,12 +20,11 @@ def add_parser(sub) -> None:
                     "learning.json (the learning and its scores), execution.html, trials_none.json, "
                     "trials_default.json and report/report.md with its figures.")
     add_geometry_option(p)
-    p.add_argument("--demos", metavar="DIR", type=Path, default=None,
-                   help="folder of .npz recordings with ground truth (default: the bundled D1-D6)")
+    add_demos_option(p, "recordings with ground truth")
     p.add_argument("--out", metavar="DIR", type=Path, default=Path("out"), help="output folder (default: out)")
     p.add_argument("--trials", type=int, default=10, metavar="N",
                    help="trials per event path and perturbation setting (default: 10, as the thesis ran)")
-    p.add_argument("--jobs", type=int, default=None, metavar="J", help="worker processes (default: one per core)")
+    add_jobs_option(p)
     add_json_option(p, "the files written and the headline figures")
     p.set_defaults(run=run)
 
