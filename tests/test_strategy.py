@@ -1,6 +1,7 @@
 """Chapter 5 strategy selection: costs of eqs. 5.1-5.5, least-cost paths, the claims of §5.4.1."""
 
 import networkx as nx
+import numpy as np
 import pytest
 
 from pbd_drake.demonstration.recording import load_recordings
@@ -9,7 +10,8 @@ from pbd_drake.learning.partial_cspace import learn_cspace
 from pbd_drake.learning.paths import demonstration_spans
 from pbd_drake.learning.pipeline import automaton_from
 from pbd_drake.learning.strategy import (PRESETS, Automaton, StrategyError, Weights, avoided_route, build_automaton,
-                                         loop_erased, path_commands, select_path, select_presets)
+                                         loop_erased, path_commands, select_path, select_presets,
+                                         selectable_paths)
 
 MM = 1e-3
 
@@ -144,3 +146,32 @@ def test_the_avoided_route_is_the_costliest_unselected_demonstrated_route():
     second = avoided_route(A, seqs, chosen, feasible=lambda states: 6 not in states)
     assert second.demonstration == "D5" and second.path.states == [1, 3, 5, 4, 9]
     assert avoided_route(A, {"D2": seqs["D2"]}, [[1, 3, 4, 9]]) is None            # every route was selected
+
+
+def test_selectable_paths_are_exactly_those_some_weights_select():
+    # three routes, each cheapest in one area, and a fourth that another route beats everywhere
+    seqs = [[1, 2, 9], [1, 3, 4, 9], [1, 5, 6, 7, 9], [1, 3, 4, 9], [1, 8, 9]]
+    lengths = [[90 * MM, 90 * MM, 0], [20 * MM, 20 * MM, 20 * MM, 0], [40 * MM, 1 * MM, 1 * MM, 1 * MM, 0],
+               [20 * MM, 20 * MM, 20 * MM, 0], [95 * MM, 95 * MM, 0]]
+    dofs = {1: 4, 2: 3, 3: 3, 4: 3, 5: 1, 6: 1, 7: 1, 8: 3}
+    A = build_automaton(seqs, lengths=lengths, dofs=dofs)
+    sel = selectable_paths(A)
+    assert sel.complete and sel.simple_paths == 4
+    found = {tuple(p.states) for p in sel.paths}
+    assert found == {(1, 2, 9), (1, 3, 4, 9), (1, 5, 6, 7, 9)}      # 1-8-9 is dominated by 1-2-9
+    for p in sel.paths:                                            # each witness selects its own path
+        assert select_path(A, p.weights).states == p.states and p.margin > 0
+        assert sum(p.weights.as_tuple()) == pytest.approx(1.0)
+    # and sampled weights never select anything else
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        w = Weights(*(rng.dirichlet(np.ones(4)) * 10 ** rng.uniform(-3, 3, 4)))
+        assert tuple(select_path(A, w).states) in found
+
+
+def test_the_presets_stay_within_the_selectable_paths(bundled):
+    sel = selectable_paths(bundled)
+    found = {tuple(p.states) for p in sel.paths}
+    assert sel.complete and 1 <= len(found) < sel.simple_paths
+    for name, w in PRESETS.items():
+        assert tuple(select_path(bundled, w).states) in found, name

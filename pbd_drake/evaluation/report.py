@@ -262,6 +262,13 @@ def _chapter_5(doc: dict, figures: dict) -> list[str]:
         if len(names) > 1:
             out += [f" {', '.join(names)} select the same path {_path(path)}: it is the least-cost route of A_D in "
                     f"each of those areas on its own."]
+    sel = doc.get("selectable_paths")
+    if sel and sel["complete"]:
+        k = len(sel["paths"])
+        out += [f" Of the {sel['simple_paths']} simple paths from the start to the goal in A_D, {k} "
+                f"{'is' if k == 1 else 'are'} the least-cost path for some weights (a linear program over the "
+                f"weights, per path): no presets could select more than {k} distinct paths on these "
+                "demonstrations" + (f", fewer than the thesis's {t_n}." if k < t_n else ".")]
     if routes and n < t_n:
         ends = {doc["automaton"]["start"], doc["automaton"]["goal"]}
         counts: dict[int, int] = {}

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..learning.process_monitor import causal_average
-from ..learning.strategy import AREAS, loop_erased, path_commands
+from ..learning.strategy import AREAS, loop_erased, path_commands, selectable_paths
 
 
 def strategy_report(learning) -> dict:
@@ -46,6 +46,7 @@ def strategy_report(learning) -> dict:
         "presets": presets,
         "avoided": avoided,
         "distinct_paths": len({tuple(p["path"]) for p in presets.values()}),
+        "selectable_paths": selectable_document(A),
     }
     if learning.monitor_score is not None:
         doc["process_monitor"] = learning.monitor_score.to_dict()
@@ -69,6 +70,15 @@ def monitor_reference(recordings, task, window: int) -> float:
     return correct / total if total else float("nan")
 
 
+def selectable_document(automaton) -> dict:
+    """JSON-ready :func:`.strategy.selectable_paths`: the paths any weights can select."""
+    sel = selectable_paths(automaton)
+    return {"simple_paths": sel.simple_paths, "complete": sel.complete,
+            "paths": [{"path": p.states, "costs": p.costs, "weights": p.weights.as_dict(),
+                       "margin": p.margin if np.isfinite(p.margin) else None}
+                      for p in sel.paths]}
+
+
 def format_strategy_report(doc: dict) -> str:
     out = [f"Fig. 5.1 analog: event paths selected on A_D ({doc['automaton']['states']} states, "
            f"{doc['automaton']['events']} demonstrated events; areas {', '.join(doc['automaton']['areas'])})",
@@ -79,6 +89,14 @@ def format_strategy_report(doc: dict) -> str:
         if p["commands_missing"]:
             out.append(f"  {'':<15} no command for (state, from, to) {p['commands_missing']}")
     out.append(f"  {doc['distinct_paths']} distinct paths (time and reliability costs use lengths in mm)")
+    sel = doc.get("selectable_paths")
+    if sel:
+        of = f"{sel['simple_paths']}{'' if sel['complete'] else '+ (enumeration cut short)'}"
+        out.append(f"  {len(sel['paths'])} of the {of} simple paths from the start to the goal are the least-cost "
+                   "path for some weights; no choice of weights selects any other:")
+        for p in sel["paths"]:
+            w = ",".join(f"{p['weights'][a]:.3g}" for a in AREAS)
+            out.append(f"    {'-'.join(map(str, p['path']))}   e.g. --weights {w}")
     a = doc.get("avoided")
     if a:
         costs = "  ".join(f"{a['costs'][k]:14.1f}" if k in a["costs"] else f"{'-':>14}" for k in AREAS)
