@@ -52,3 +52,20 @@ def test_scoring_stops_at_the_event(task):
     assert not r.obstacle_free
     r = check_command(task, Y[-5:], state, None, free)  # already at the next state at its start
     assert not r.obstacle_free
+
+
+def test_a_path_that_strays_names_the_state_and_the_contacts(task):
+    from pbd_drake.evaluation.command_tables import obstacle_verdict, other_state
+
+    X, state = _single_contact_path(task)
+    free = task.oracle.state_id(frozenset())
+    Y = X.copy()
+    Y[15:25, 1] -= 0.001                            # lifts off in the middle, then comes back
+    r = check_command(task, Y, state, None, 999)
+    assert not r.obstacle_free and r.wrong_state_fraction > 0
+    assert [s for s, _ in r.other_states] == [free] and 0 < r.other_states[0][1] < 1
+    o = other_state(task, state, free, r.other_states[0][1])
+    assert o["extra_contacts"] == [] and o["missing_contacts"] == ["a-11"]
+    row = {"obstacle_free": False, "penetration": 0.0, "wrong_state_fraction": r.wrong_state_fraction,
+           "other_states": [o], "state": state, "incoming": None, "start_state": r.states_seen[0]}
+    assert f"{free} (-a-11)" in obstacle_verdict(row)

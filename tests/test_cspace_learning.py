@@ -86,6 +86,12 @@ def test_learn_command_json():
         # every constraint falling short of the bounds says why in its note
         if not (row["normal_ok"] and row["vertex_offset_ok"]):
             assert row["note"], row["label"]
+    # every true constraint the refined step leaves with several labels says why, per pair of them
+    for row in i["table_3_2"]:
+        n = len(row["refined_labels"])
+        assert len(row.get("apart", [])) == n * (n - 1) // 2, row["true_constraint"]
+        assert all(p["why"] and {p["a"], p["b"]} <= set(row["refined_labels"]) for p in row.get("apart", []))
+    assert i["consistent_refined"] == sum(len(row["refined_labels"]) == 1 for row in i["table_3_2"])
 
 
 def test_project_many_finds_each_nearest_point(learning):

@@ -21,6 +21,8 @@ class CheckResult:
     penetration: float  # deepest overlap [m]
     wrong_state_fraction: float  # of the points scored
     states_seen: tuple[int, ...]  # up to the event
+    #: states other than the intended one on the scored points: (state, fraction of them)
+    other_states: tuple[tuple[int, float], ...] = ()
 
 
 def resample(X: np.ndarray, factor: int = 4) -> np.ndarray:
@@ -52,4 +54,7 @@ def check_command(task, X: np.ndarray, state: int, incoming: int | None, outgoin
     wrong = float(np.mean(body != state)) if len(body) else 0.0
     ok_head = bool(np.all((head == state) | (head == incoming)) and (ids[0] != outgoing or len(D) == 1))
     seen = tuple(dict.fromkeys(int(i) for i in ids[:stop + 1]))
-    return CheckResult(bool(depth == 0.0 and wrong == 0.0 and ok_head), depth, wrong, seen)
+    scored = np.concatenate([head[(head != state) & (head != incoming)], body[body != state]])
+    n_scored = max(len(head) + len(body), 1)
+    others = tuple((int(s), float(np.sum(scored == s) / n_scored)) for s in dict.fromkeys(scored.tolist()))
+    return CheckResult(bool(depth == 0.0 and wrong == 0.0 and ok_head), depth, wrong, seen, others)

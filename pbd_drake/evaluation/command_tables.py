@@ -76,6 +76,8 @@ def commands_report(command_set: CommandSet, model: CSpaceModel, task, rate_hz: 
             "length_ratio": p.length_ratio, "obstacle_free": check.obstacle_free,
             "demonstrated_detour": detour,
             "penetration": check.penetration, "wrong_state_fraction": check.wrong_state_fraction,
+            "other_states": [other_state(task, p.state, s, frac) for s, frac in check.other_states],
+            "start_state": check.states_seen[0] if check.states_seen else None,
             "points": int(len(p.X)),
             "force_tangential_max": float(tangential_fraction(model, p.state, p.X, f.F).max()) if len(p.X) else 0.0,
             "force_max_step_fraction": float(steps.max() / mags.mean()) if len(steps) and mags.mean() > 0 else 0.0,
@@ -104,14 +106,31 @@ def commands_report(command_set: CommandSet, model: CSpaceModel, task, rate_hz: 
     return {"commands": rows, "command_failures": failures, "commands_summary": summary}
 
 
+def other_state(task, state: int, other: int, fraction: float) -> dict:
+    """A state a command's path strays into: its id, the fraction of the scored points, and the
+    true contacts it has beyond, and lacks from, the intended state (by the oracle)."""
+    want, got = task.oracle.contacts_of_state(state), task.oracle.contacts_of_state(other)
+    return {"state": other, "fraction": fraction, "extra_contacts": sorted(got - want),
+            "missing_contacts": sorted(want - got)}
+
+
+def _stray(o: dict) -> str:
+    diff = [f"+{c}" for c in o["extra_contacts"]] + [f"-{c}" for c in o["missing_contacts"]]
+    return f"{o['state']} ({' '.join(diff)}) {o['fraction']:.0%}"
+
+
 def obstacle_verdict(row: dict) -> str:
     """``yes``, or ``no:`` and why, for a ``commands`` row."""
     if row["obstacle_free"]:
         return "yes"
     if row["penetration"] > 0:
         return f"no: {row['penetration'] * 1e3:.2f} mm penetration"
+    others = row.get("other_states") or []
     if row["wrong_state_fraction"] > 0:
-        return f"no: {row['wrong_state_fraction']:.0%} of the path in another state"
+        where = f" ({'; '.join(_stray(o) for o in others[:3])})" if others else ""
+        return f"no: {row['wrong_state_fraction']:.0%} of the path in another state{where}"
+    if row.get("start_state") is not None and row["start_state"] not in (row["state"], row["incoming"]):
+        return f"no: it starts in {row['start_state']}, not in {row['state']} or {row['incoming']}"
     return "no: an end in another state"
 
 

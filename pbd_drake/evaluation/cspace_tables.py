@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..learning.partial_cspace import CSpaceLearning, pose_noise
+from ..learning.refinement import why_apart
 from ..learning.regression import expected_noise
 from ..task.contacts import true_parameters
 from .coverage import COMPARABLE, coverage
@@ -35,6 +36,12 @@ def cspace_report(learning: CSpaceLearning, recordings, task) -> dict:
                   "thesis_labels": thesis["truth_labels"].get(t, []),
                   "refined_labels": refined["truth_labels"].get(t, [])} for t in truths]
     sigma = pose_noise(recordings)
+    split = [(row, sorted(row["refined_labels"])) for row in table_3_2 if len(row["refined_labels"]) > 1]
+    pairs = [(a, b) for _, labels in split for i, a in enumerate(labels) for b in labels[i + 1:]]
+    reasons = why_apart(learning.refined, recordings, sigma, pairs) if pairs else {}
+    for row, labels in split:
+        row["apart"] = [{"a": a, "b": b, "why": reasons[(a, b)]}
+                        for i, a in enumerate(labels) for b in labels[i + 1:]]
     label_truths = refined["label_truths"]
     constraints = []
     for label, fit in sorted(learning.fits.items()):
@@ -124,6 +131,12 @@ def format_report(report: dict) -> str:
     for row in i["table_3_2"]:
         out.append(f"  {row['true_constraint']:<9} {row['type']:<6} {', '.join(row['thesis_labels']):<29} "
                    f"{', '.join(row['refined_labels'])}")
+    split = [row for row in i["table_3_2"] if row.get("apart")]
+    if split:
+        out += ["", "  Why the refined step kept apart labels that the truth says are one constraint (pose evidence):"]
+        for row in split:
+            for p in row["apart"]:
+                out.append(f"  {row['true_constraint']:<9} {p['a']} / {p['b']}: {p['why']}")
     out += ["", "Table 3.3 analog: estimated (upper) and true (lower) parameters [mm]; RMSE vs the pose noise's effect",
             "  label    true       b        c        d        e       f      RMSE  noise  samples  note"]
     for c in report["constraints"]:

@@ -130,10 +130,7 @@ class _Evidence:
         pooled = tls_fit(label_type(a), both)
         noise = expected_noise(pooled.params, both, self.sigma)
 
-        def information(label, fit):
-            return (label in self.reliable, fit.conditioning * fit.samples)
-
-        r, u = (a, b) if information(a, fa) >= information(b, fb) else (b, a)
+        r, u = self.roles(a, b)
         Xu = self.data[u].X
         cross = residual_rmse(self.fits[r].params, Xu)
         bias = self.bias(r, u)
@@ -147,6 +144,14 @@ class _Evidence:
         evidence = dict(normal_angle=angle, cross_rmse=cross, pooled_rmse=pooled.rmse, noise=noise, bias=bias,
                         near=near)
         return ok, cross / noise, evidence
+
+    def roles(self, a: str, b: str) -> tuple[str, str]:
+        """``(r, u)``: the better-determined label of the two (its surface is the reference), then the other."""
+        def information(label):
+            fit = self.fits[label]
+            return (label in self.reliable, fit.conditioning * fit.samples)
+
+        return (a, b) if information(a) >= information(b) else (b, a)
 
     def bias(self, r: str, u: str) -> float:
         """|mean φ| [m] of ``u``'s samples on ``r``'s fitted surface (0 if they lie on it)."""
@@ -305,3 +310,57 @@ def refine(numbered: Numbered, recordings, sigma, config: RefinementConfig | Non
             return ident, decisions
         decisions.extend(step)
         extra.extend((d.a, d.b) for d in step)
+
+
+def why_apart(ident: Identification, recordings, sigma, pairs, config: RefinementConfig | None = None,
+              trim: int = datasets.DEFAULT_TRIM) -> dict[tuple[str, str], str]:
+    """For each label pair ``(a, b)`` that :func:`refine` left apart, the evidence that kept it so.
+
+    Meant for reports (e.g. the pairs that ground truth says are one constraint): it reruns
+    the compatibility test of the module docstring on ``ident``'s data and says which of its
+    conditions the pair missed, in the order :func:`refine` checks them.
+    """
+    config = config or RefinementConfig()
+    ev = _Evidence(ident, recordings, sigma, config, trim)
+    apart = ident.co_occurring()
+    mm = 1e3
+    out = {}
+    for a, b in pairs:
+        if frozenset((a, b)) in apart:
+            out[(a, b)] = f"{a} and {b} are present together in one state"
+            continue
+        few = [lab for lab in (a, b) if lab not in ev.fits]
+        if few:
+            out[(a, b)] = "; ".join(f"{lab} has {len(ev.data[lab].X) if lab in ev.data else 0} samples "
+                                    f"(a fit needs {config.min_samples})" for lab in few)
+            continue
+        spread = {lab: ev.fits[lab].spread for lab in (a, b)}
+        if not {a, b} & ev.reliable:
+            out[(a, b)] = (f"neither fit is determined: their samples spread {spread[a] * mm:.2f} and "
+                           f"{spread[b] * mm:.2f} mm along the surface ({config.min_spread * mm:.1f} mm needed)")
+            continue
+        ok, _, e = ev.test(a, b)
+        if not {a, b} <= ev.reliable:
+            r, u = (a, b) if a in ev.reliable else (b, a)
+            why = (f"only {r}'s fit is determined ({u}'s samples spread {spread[u] * mm:.2f} mm, "
+                   f"{config.min_spread * mm:.1f} mm needed)")
+        else:
+            why = "both fits are determined"
+        missed = []
+        if e["normal_angle"] > config.normal_tol:
+            missed.append(f"their normals differ by {e['normal_angle']:.3f} rad (at most {config.normal_tol})")
+        if e["cross_rmse"] > config.cross_factor * e["noise"]:
+            missed.append(f"one's samples lie {e['cross_rmse'] * mm:.2f} mm RMS off the other's surface "
+                          f"(at most {config.cross_factor:g} × the noise's {e['noise'] * mm:.2f} mm)")
+        if e["bias"] > ev.bias_tolerance(ev.roles(a, b)[1], e["noise"]):
+            missed.append(f"with a mean offset of {e['bias'] * mm:.2f} mm")
+        if not {a, b} <= ev.reliable and e["near"] < config.near_fraction:
+            missed.append(f"only {e['near']:.0%} of {ev.roles(a, b)[1]}'s samples lie within "
+                          f"{config.near_m * mm:.0f} mm of the other's data ({config.near_fraction:.0%} needed)")
+        if not {a, b} <= ev.reliable and not config.one_sided:
+            out[(a, b)] = "; ".join([why + ", and a merge needs both (one-sided merges are off)", *missed])
+        elif ok:
+            out[(a, b)] = why + ", compatible, but also compatible with a label known to be distinct: ambiguous"
+        else:
+            out[(a, b)] = why + "; " + ("; ".join(missed) if missed else "the pooled fit is worse than the separate ones")
+    return out
