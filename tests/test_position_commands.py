@@ -113,3 +113,29 @@ def test_a_pair_no_demonstration_supports_is_refused(toy):
     model, demos = toy
     with pytest.raises(pc.CommandError, match="state 10.*12.*11"):
         _plan(model, demos, 10, 12, 11)
+
+
+def test_the_search_keeps_clear_of_where_other_contacts_were_met(toy):
+    model, demos = toy
+    # a fourth state on the plane: some other contact (a surface 5 mm above the plane, so its
+    # learned boundary is far) that a demonstration met across the middle of the straight route
+    cons = dict(model.constraints)
+    cons["bve-4"] = _constraint("bve-4", 0.0, 1.0, Z0 + 0.005)
+    model = CSpaceModel(cons, {**model.states, 13: ["bve-1", "bve-4"]}, free_state=2, goal_state=12,
+                        characteristic_length=RHO)
+    g = np.random.default_rng(3)
+    touched = np.column_stack([g.uniform(0.015, 0.025, 200), np.full(200, Z0), g.uniform(-0.12, 0.15, 200),
+                               np.zeros(200)])
+    bump = Span("B", 0, 13, 10, 10, touched, np.zeros((200, 3)), np.arange(200) / 120.0)
+    demos = demos + [[bump]]
+
+    def nearest(points):
+        w = np.array([1, 1, RHO, 1])
+        return float(np.min(np.linalg.norm((points[:, None, :] - touched[None]) * w, axis=2)))
+
+    _, plain = _plan(model, demos, 10, 11, 12)                        # the default: the thesis's rule
+    _, clear = _plan(model, demos, 10, 11, 12, clearance_penalty=10.0)
+    # the thesis's least length runs through where the other contact was met; with the
+    # clearance, no via point comes within 1 mm of it (the spline between two may cut closer)
+    assert nearest(plain.via) < 0.001 <= nearest(clear.via)
+    assert clear.length > plain.length

@@ -19,9 +19,9 @@ def add_parser(sub) -> None:
                          "[Table 5.2, §5.4.2]",
         description="Run N seeded executions of each preset's event path on the simulated arm, each under its "
                     "own draw of the perturbation model (supports moved by about a millimetre and half a degree, "
-                    "the grasp off its place by half a millimetre and 20 %% softer or stiffer, the gear play "
+                    "the grasp off its place by half a millimetre and 20 % softer or stiffer, the gear play "
                     "halved or half as large again, the sensors' noise), over worker processes, and print the "
-                    "analog of thesis Table 5.2: per preset the weights, the event path, successes/N with a 95 %% "
+                    "analog of thesis Table 5.2: per preset the weights, the event path, successes/N with a 95 % "
                     "Wilson interval, the mean execution time of the successes, the computation time per HDS "
                     "system, and what stopped the failures. A trial succeeds when the monitor reports the goal "
                     "and the spindle is truly there. Besides the presets it runs, as a control, the demonstrated "

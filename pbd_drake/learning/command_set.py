@@ -128,7 +128,9 @@ class CommandSet:
                 raise InputError(f"malformed command ({exc})", source=source, field=f"commands[{i}]") from None
             commands[cmd.key] = cmd
         failures = {(f["state"], f["incoming"], f["outgoing"]): f["reason"] for f in d.get("failures", [])}
-        pp = PositionParameters(**d.get("position_parameters", {}))
+        saved = dict(d.get("position_parameters", {}))
+        saved.setdefault("clearance_penalty", 1.0)  # files from before the clearance were planned without it
+        pp = PositionParameters(**saved)
         fp = ForceParameters(**d.get("force_parameters", {}))
         return cls(commands, failures, pp, fp, int(d.get("seed", 0)), [int(s) for s in d.get("point_states", [])])
 

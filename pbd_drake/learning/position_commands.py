@@ -90,6 +90,26 @@ class PositionParameters:
     min_boundary_conditioning : float
         Known boundaries whose learned fit is worse conditioned than this are left out of
         the bounded region (beyond the thesis; 0 keeps every boundary, as the thesis does).
+    clearance : float [m]
+        Beyond the thesis: a node of ``K`` closer than this (metric) to a demonstrated
+        configuration of a boundary state other than the command's own two states is
+        *close*: there the demonstrator touched a contact the command must not make. Such
+        places are where a learned boundary, fitted from little range, is least to be
+        trusted, so the search keeps away from them if it can. A node within ``eps`` of a
+        known boundary that neither of the command's two states holds is close too (the
+        bounded region's test, which the thesis applies to region points only, applied to
+        the demonstrated points as well). The points of a demonstration of the command's own
+        pair of events are never close: the demonstrator went that way from one event to the
+        other. (Measured on the bundled set: without this exception, the penalty moved the
+        end of state 258's command to another demonstration's exit, which the arm then never
+        reached.)
+    clearance_penalty : float
+        An arc with a close end costs this many times its length (1, the default: the
+        thesis's plain least length, and the clearance is unused). Measured on the bundled
+        demonstrations with 10: 10 of the 13 commands obstacle-free by ground truth instead
+        of 8, but the time preset reached the goal in 2 of 5 unperturbed trials instead of
+        5 of 5 (the contact solver failed on the longer detours in states 5 and 258), so it
+        is off by default.
     """
 
     md_factor: float = 3.0
@@ -102,6 +122,8 @@ class PositionParameters:
     smoothing_window: int = 15
     step: float = 0.0005
     min_boundary_conditioning: float = 1e-5
+    clearance: float = 0.001
+    clearance_penalty: float = 1.0
 
 
 @dataclass
@@ -369,6 +391,26 @@ class Roadmap:
     offsets: list[int]  # first node of each interior segment
     mcd_l: float
     mcd_d: float
+    #: boundary state → metric distance ``(nodes,)`` from each node to its nearest demonstrated sample
+    boundary_distance: dict[int, np.ndarray] = field(default_factory=dict)
+    #: known boundary (label) → whether each node is within its ``eps`` of it, ``(nodes,)``
+    boundary_near: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def close_nodes(self, incoming: int | None, outgoing: int, clearance: float) -> np.ndarray:
+        """Whether each node is close to a contact the command must not make, shape ``(nodes,)``:
+        within ``clearance`` of a sample of a boundary state other than ``incoming`` and
+        ``outgoing`` (:attr:`PositionParameters.clearance`), or within ``eps`` of a known
+        boundary that neither of those two states holds."""
+        close = np.zeros(len(self.points), dtype=bool)
+        for b, d in self.boundary_distance.items():
+            if b not in (incoming, outgoing):
+                close |= d < clearance
+        model = self.surface.model
+        allowed = {lab for s in (incoming, outgoing) if s in model.states for lab in model.states[s]}
+        for lab, near in self.boundary_near.items():
+            if lab not in allowed:
+                close |= near
+        return close
 
 
 def _lines_are_free(surface: StateSurface, region: BoundedRegion, A: np.ndarray, B: np.ndarray,
@@ -443,7 +485,18 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
                                        params.line_checks)
             for a, b in pairs[ok]:
                 G.add_edge(int(a), int(b), weight=float(np.linalg.norm(M[a] - M[b])))
-    return Roadmap(surface, region, interior, regions, G, points, segment_of, offsets, mcd_l, mcd_d)
+    distance = {}
+    if len(points):
+        for b in boundary_states(model, state):
+            S = [sp.X for sp in spans_by_state.get(b, []) if len(sp.X)]
+            if S:
+                distance[b] = cKDTree(surface.metric(np.vstack(S))).query(M)[0]
+    near = {}
+    if len(points) and region.labels:
+        P = np.abs(region.phi(points))
+        near = {lab: P[:, k] < region.eps[k] for k, lab in enumerate(region.labels)}
+    return Roadmap(surface, region, interior, regions, G, points, segment_of, offsets, mcd_l, mcd_d, distance,
+                   near)
 
 
 def _render(roadmap: Roadmap, nodes: list[int], step: float) -> tuple[np.ndarray, np.ndarray]:
@@ -513,13 +566,22 @@ def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
                            f"(no demonstrated {missing} event)")
     demonstrating = [i for i in starts if i in ends]
     G = roadmap.graph
+    weight = "weight"
+    if params.clearance_penalty != 1.0 and params.clearance > 0:
+        close = roadmap.close_nodes(incoming, outgoing, params.clearance)
+        close[np.isin(roadmap.segment_of, demonstrating)] = False  # a demonstration of this very pair: trusted
+        if close.any():
+            penalty = params.clearance_penalty
+
+            def weight(u, v, d):
+                return d["weight"] * (penalty if close[u] or close[v] else 1.0)
     best = None
     pairs = [(i, i) for i in demonstrating] or [(a, b) for a in starts for b in ends]
     for a, b in pairs:
         src = roadmap.offsets[a]
         dst = roadmap.offsets[b] + len(roadmap.interior[b].X) - 1
         try:
-            cost, nodes = nx.single_source_dijkstra(G, src, dst, weight="weight")
+            cost, nodes = nx.single_source_dijkstra(G, src, dst, weight=weight)
         except nx.NetworkXNoPath:
             continue
         if best is None or cost < best[0]:
