@@ -51,6 +51,11 @@ def test_the_report_sets_every_table_beside_the_thesis(learned, tmp_path):
         assert "distinct paths here, 4 in the thesis (**differs from the thesis**)" in text
     ours, n = normals_within(doc, 0.02)
     assert f"{ours}/{n}" in text and "4/16" in text
+    for r in i["table_3_2"]:                          # each label pair kept apart, with its evidence
+        for p in r.get("apart", []):
+            assert f"- {r['true_constraint']}: {p['a']} / {p['b']}: {p['why']}" in text
+    sel = doc["selectable_paths"]                     # how many paths any weights could select
+    assert f"Of the {sel['simple_paths']} simple paths from the start to the goal in A_D, {len(sel['paths'])}" in text
     for row in doc["commands"]:                                        # every command has its Table 4.1 row
         assert f"| {row['number']} | {row['state']} |" in text
     assert "| avoided | n/a (control) |" in text and "6/10, 34.3 s, 1.04 s" in text

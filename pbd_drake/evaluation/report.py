@@ -139,6 +139,12 @@ def _chapter_3(doc: dict, figures: dict) -> list[str]:
         rows.append([r["true_constraint"], r["type"], ", ".join(r["thesis_labels"]), ", ".join(r["refined_labels"]),
                      "yes" if len(r["refined_labels"]) == 1 else "no"])
     out += _table(["true", "type", "labels (sequences alone)", "labels (refined)", "one label"], rows)
+    split = [r for r in i["table_3_2"] if r.get("apart")]
+    if split:
+        out += ["", "Why the refined step kept apart labels that the truth says are one constraint (the pose "
+                    "evidence it had; a merge needs both labels' fits determined, and a label must never stand for "
+                    "two constraints):", ""]
+        out += [f"- {r['true_constraint']}: {p['a']} / {p['b']}: {p['why']}" for r in split for p in r["apart"]]
     g = doc["regression"]
     t_norm, t_rows = thesis.table_3_3_normals_within(g["normal_tolerance"])
     out += ["", "### Table 3.3 analog: regression of each C-surface", "",
