@@ -91,9 +91,12 @@ def format_strategy_report(doc: dict) -> str:
     out.append(f"  {doc['distinct_paths']} distinct paths (time and reliability costs use lengths in mm)")
     sel = doc.get("selectable_paths")
     if sel:
-        of = f"{sel['simple_paths']}{'' if sel['complete'] else '+ (enumeration cut short)'}"
-        out.append(f"  {len(sel['paths'])} of the {of} simple paths from the start to the goal are the least-cost "
-                   "path for some weights; no choice of weights selects any other:")
+        if sel["complete"]:
+            out.append(f"  {len(sel['paths'])} of the {sel['simple_paths']} simple paths from the start to the goal "
+                       "are the least-cost path for some weights; no choice of weights selects any other:")
+        else:
+            out.append(f"  {len(sel['paths'])} of the first {sel['simple_paths']} simple paths from the start to the "
+                       "goal (the enumeration stopped there) are the least-cost path among those for some weights:")
         for p in sel["paths"]:
             w = ",".join(f"{p['weights'][a]:.3g}" for a in AREAS)
             out.append(f"    {'-'.join(map(str, p['path']))}   e.g. --weights {w}")

@@ -439,12 +439,18 @@ def selectable_paths(automaton: Automaton, limit: int = 20000, margin_tol: float
     found = found[:limit]
     if not found:
         return Selectable([], 0, complete)
-    C = np.array([[automaton.path_costs(p)[a] / automaton.scale[a] for a in areas] for p in found])
+    arc_cost = {k: np.array([arc.costs[a] / automaton.scale[a] for a in areas]) for k, arc in automaton.arcs.items()}
+    C = np.array([np.sum([arc_cost[e] for e in zip(p[:-1], p[1:])], axis=0) for p in found])
     # one representative per cost vector
     _, first = np.unique(np.round(C, 9), axis=0, return_index=True)
     candidates = sorted(int(i) for i in first)
-    front = [i for i in candidates
-             if not any(np.all(C[j] <= C[i]) and np.any(C[j] < C[i]) for j in candidates if j != i)]
+    # the non-dominated ones: a path can only be dominated by one with a smaller cost sum, and
+    # then also by a non-dominated one, so each is checked against the front found so far
+    front: list[int] = []
+    for i in sorted(candidates, key=lambda k: (C[k].sum(), k)):
+        F = C[front] if front else np.zeros((0, len(areas)))
+        if not np.any(np.all(F <= C[i], axis=1) & np.any(F < C[i], axis=1)):
+            front.append(i)
     out = []
     for i in front:
         others = [j for j in front if j != i]
