@@ -323,6 +323,7 @@ def why_apart(ident: Identification, recordings, sigma, pairs, config: Refinemen
     config = config or RefinementConfig()
     ev = _Evidence(ident, recordings, sigma, config, trim)
     apart = ident.co_occurring()
+    pairing = {frozenset((x, y)) for left, right in _open_pairings(ident) for x in left for y in right}
     mm = 1e3
     out = {}
     for a, b in pairs:
@@ -340,8 +341,8 @@ def why_apart(ident: Identification, recordings, sigma, pairs, config: Refinemen
                            f"{spread[b] * mm:.2f} mm along the surface ({config.min_spread * mm:.1f} mm needed)")
             continue
         ok, _, e = ev.test(a, b)
+        r, u = ev.roles(a, b)
         if not {a, b} <= ev.reliable:
-            r, u = (a, b) if a in ev.reliable else (b, a)
             why = (f"only {r}'s fit is determined ({u}'s samples spread {spread[u] * mm:.2f} mm, "
                    f"{config.min_spread * mm:.1f} mm needed)")
         else:
@@ -350,14 +351,15 @@ def why_apart(ident: Identification, recordings, sigma, pairs, config: Refinemen
         if e["normal_angle"] > config.normal_tol:
             missed.append(f"their normals differ by {e['normal_angle']:.3f} rad (at most {config.normal_tol})")
         if e["cross_rmse"] > config.cross_factor * e["noise"]:
-            missed.append(f"one's samples lie {e['cross_rmse'] * mm:.2f} mm RMS off the other's surface "
+            missed.append(f"{u}'s samples lie {e['cross_rmse'] * mm:.2f} mm RMS off {r}'s surface "
                           f"(at most {config.cross_factor:g} × the noise's {e['noise'] * mm:.2f} mm)")
-        if e["bias"] > ev.bias_tolerance(ev.roles(a, b)[1], e["noise"]):
+        if e["bias"] > ev.bias_tolerance(u, e["noise"]):
             missed.append(f"with a mean offset of {e['bias'] * mm:.2f} mm")
         if not {a, b} <= ev.reliable and e["near"] < config.near_fraction:
-            missed.append(f"only {e['near']:.0%} of {ev.roles(a, b)[1]}'s samples lie within "
-                          f"{config.near_m * mm:.0f} mm of the other's data ({config.near_fraction:.0%} needed)")
-        if not {a, b} <= ev.reliable and not config.one_sided:
+            missed.append(f"only {e['near']:.0%} of {u}'s samples lie within {config.near_m * mm:.0f} mm of "
+                          f"{r}'s data ({config.near_fraction:.0%} needed)")
+        # an open pairing may rest on one determined fit; a repeat estimate needs both (unless one-sided)
+        if not {a, b} <= ev.reliable and frozenset((a, b)) not in pairing and not config.one_sided:
             out[(a, b)] = "; ".join([why + ", and a merge needs both (one-sided merges are off)", *missed])
         elif ok:
             out[(a, b)] = why + ", compatible, but also compatible with a label known to be distinct: ambiguous"
