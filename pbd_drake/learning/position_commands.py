@@ -391,7 +391,8 @@ class Roadmap:
     offsets: list[int]  # first node of each interior segment
     mcd_l: float
     mcd_d: float
-    #: boundary state → metric distance ``(nodes,)`` from each node to its nearest demonstrated sample
+    #: (only with a clearance penalty) boundary state → metric distance ``(nodes,)`` from each
+    #: node to its nearest demonstrated sample
     boundary_distance: dict[int, np.ndarray] = field(default_factory=dict)
     #: known boundary (label) → whether each node is within its ``eps`` of it, ``(nodes,)``
     boundary_near: dict[str, np.ndarray] = field(default_factory=dict)
@@ -485,14 +486,14 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
                                        params.line_checks)
             for a, b in pairs[ok]:
                 G.add_edge(int(a), int(b), weight=float(np.linalg.norm(M[a] - M[b])))
-    distance = {}
-    if len(points):
+    distance, near = {}, {}
+    clearance_used = params.clearance_penalty != 1.0 and params.clearance > 0
+    if clearance_used and len(points):
         for b in boundary_states(model, state):
             S = [sp.X for sp in spans_by_state.get(b, []) if len(sp.X)]
             if S:
                 distance[b] = cKDTree(surface.metric(np.vstack(S))).query(M)[0]
-    near = {}
-    if len(points) and region.labels:
+    if clearance_used and len(points) and region.labels:
         P = np.abs(region.phi(points))
         near = {lab: P[:, k] < region.eps[k] for k, lab in enumerate(region.labels)}
     return Roadmap(surface, region, interior, regions, G, points, segment_of, offsets, mcd_l, mcd_d, distance,
