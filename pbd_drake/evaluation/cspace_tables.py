@@ -38,7 +38,8 @@ def cspace_report(learning: CSpaceLearning, recordings, task) -> dict:
     sigma = pose_noise(recordings)
     split = [(row, sorted(row["refined_labels"])) for row in table_3_2 if len(row["refined_labels"]) > 1]
     pairs = [(a, b) for _, labels in split for i, a in enumerate(labels) for b in labels[i + 1:]]
-    reasons = why_apart(learning.refined, recordings, sigma, pairs) if pairs else {}
+    reasons = (why_apart(learning.refined, recordings, sigma, pairs, data=learning.data, fits=learning.fits)
+               if pairs else {})
     for row, labels in split:
         row["apart"] = [{"a": a, "b": b, "why": reasons[(a, b)]}
                         for i, a in enumerate(labels) for b in labels[i + 1:]]

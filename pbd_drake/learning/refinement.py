@@ -96,15 +96,17 @@ class Decision:
 class _Evidence:
     """Fits and compatibility tests over one identification's data sets."""
 
-    def __init__(self, ident: Identification, recordings, sigma, config: RefinementConfig, trim: int):
+    def __init__(self, ident: Identification, recordings, sigma, config: RefinementConfig, trim: int,
+                 data: dict | None = None, fits: dict | None = None):
+        """``data``, ``fits``: ``ident``'s data sets and fits if already built (label → DataSet, Fit)."""
         self.config = config
         self.sigma = np.asarray(sigma, dtype=float)
-        self.data = datasets.build(ident, recordings, trim=trim)
+        self.data = data if data is not None else datasets.build(ident, recordings, trim=trim)
         self.fits: dict[str, Fit] = {}
         self.reliable: set[str] = set()
         for label, d in self.data.items():
             if len(d.X) >= config.min_samples:
-                fit = tls_fit(label_type(label), d.X, d.motions)
+                fit = (fits or {}).get(label) or tls_fit(label_type(label), d.X, d.motions)
                 self.fits[label] = fit
                 if fit.spread >= config.min_spread:
                     self.reliable.add(label)
@@ -313,15 +315,17 @@ def refine(numbered: Numbered, recordings, sigma, config: RefinementConfig | Non
 
 
 def why_apart(ident: Identification, recordings, sigma, pairs, config: RefinementConfig | None = None,
-              trim: int = datasets.DEFAULT_TRIM) -> dict[tuple[str, str], str]:
+              trim: int = datasets.DEFAULT_TRIM, data: dict | None = None,
+              fits: dict | None = None) -> dict[tuple[str, str], str]:
     """For each label pair ``(a, b)`` that :func:`refine` left apart, the evidence that kept it so.
 
     Meant for reports (e.g. the pairs that ground truth says are one constraint): it reruns
     the compatibility test of the module docstring on ``ident``'s data and says which of its
-    conditions the pair missed, in the order :func:`refine` checks them.
+    conditions the pair missed, in the order :func:`refine` checks them. ``data`` and ``fits``:
+    ``ident``'s data sets and fits, if already built (e.g. :class:`.partial_cspace.CSpaceLearning`'s).
     """
     config = config or RefinementConfig()
-    ev = _Evidence(ident, recordings, sigma, config, trim)
+    ev = _Evidence(ident, recordings, sigma, config, trim, data, fits)
     apart = ident.co_occurring()
     pairing = {frozenset((x, y)) for left, right in _open_pairings(ident) for x in left for y in right}
     mm = 1e3
