@@ -36,6 +36,8 @@ def test_same_seed_same_set(toy, command_set):  # noqa: F811
 
 
 def test_round_trip(tmp_path, command_set):
+    first = next(iter(command_set.commands.values())).position
+    first.lift = np.array([0.1, -0.2, 3.0])   # (the toy's events leave no contact mid-way)
     path = command_set.save(tmp_path / "commands.json")
     back = CommandSet.load(path)
     assert back.commands.keys() == command_set.commands.keys()
@@ -45,6 +47,12 @@ def test_round_trip(tmp_path, command_set):
         assert "".join(back.commands[key].force.kind) == "".join(c.force.kind)
         np.testing.assert_array_equal(back.commands[key].position.origin, c.position.origin)
         np.testing.assert_array_equal(back.commands[key].force.projected, c.force.projected)  # NaN where generated
+        np.testing.assert_array_equal(back.commands[key].position.lift, c.position.lift)
+    old = command_set.to_dict()
+    for row in old["commands"]:
+        del row["lift"]                      # a file from before the lift: held at the end, as then
+    path.write_text(json.dumps(old))
+    assert not any(np.any(c.position.lift) for c in CommandSet.load(path).commands.values())
     assert back.position_parameters == command_set.position_parameters and back.seed == 3
 
 
@@ -59,7 +67,8 @@ def test_bad_files(tmp_path, command_set):
                         (lambda d: d.update(schema_version=99), "schema_version"),
                         (lambda d: d["commands"][0].update(P=[[0, 0, 0]]), "commands\\[0\\]"),
                         (lambda d: d["commands"][0].pop("F"), "commands\\[0\\]"),
-                        (lambda d: d["commands"][0].update(origin=[[0, 0]]), "commands\\[0\\]")):
+                        (lambda d: d["commands"][0].update(origin=[[0, 0]]), "commands\\[0\\]"),
+                        (lambda d: d["commands"][0].update(lift=[0, 1]), "commands\\[0\\]")):
         bad = json.loads(json.dumps(good))
         edit(bad)
         path = tmp_path / "bad.json"

@@ -164,6 +164,49 @@ def test_dec_plays_out_the_command_and_switches_on_events(two_commands):
     assert dec.outcome(context) == "goal" and dec.progress(context).visited == (916, 36634, 916, 1)
 
 
+def test_dec_lifts_off_past_the_end_of_a_command_whose_event_leaves_contacts(two_commands):
+    """Past the end of a command with a lift, the setpoint goes on along it for at most the
+    overrun, on the next state's surface; without a lift, or with no overrun, it is held."""
+    import copy
+
+    model, learned, a, b = two_commands
+    lifted = copy.deepcopy(a)
+    lifted.position.lift = np.array([0.0, 1.0, 0.0])           # straight up, 1 m per metre
+    speed, overrun = 0.01, 0.002
+    for command, over, expect_lift in ((lifted, overrun, True), (lifted, 0.0, False), (a, overrun, False)):
+        cs = CommandSet({(916, None, 36634): command, (36634, 916, 1): b}, {}, learned.position_parameters,
+                        learned.force_parameters, learned.seed)
+        dec, simulator, context = _dec_with(two_commands, cs, speed=speed, overrun=over)
+        timed = TimedCommand.of(command, model.characteristic_length, over)
+        end = timed.s[-1] / speed
+        simulator.AdvanceTo(end + 0.1)                       # 1 mm past the end: lifting
+        P = dec.GetOutputPort("setpoint").Eval(context)
+        surface = dec.GetOutputPort("surface_state").Eval(context)[0]
+        if expect_lift:
+            rise = speed * (context.get_time() - end)
+            np.testing.assert_allclose(P[:3], command.position.X[-1, :3] + [0, rise, 0], atol=speed / RATE + 1e-9)
+            assert surface == 36634                          # the contacts to be left are not held
+            simulator.AdvanceTo(end + 1.0)                   # at most the overrun
+            P = dec.GetOutputPort("setpoint").Eval(context)
+            np.testing.assert_allclose(P[:3], command.position.X[-1, :3] + [0, overrun, 0], atol=1e-12)
+        else:
+            np.testing.assert_allclose(P[:3], command.position.X[-1, :3], atol=1e-12)
+            assert surface == 916
+        np.testing.assert_allclose(P[3:], command.force.F[-1], atol=1e-12)
+
+
+def _dec_with(two_commands, commands, **kw):
+    model, _, a, _ = two_commands
+    dec = DiscreteEventController(commands, model.characteristic_length, rate=RATE, **kw)
+    simulator = Simulator(dec)
+    context = simulator.get_mutable_context()
+    dec.GetInputPort("desired_path").FixValue(context, (916, 36634, 1))
+    dec.GetInputPort("contact_state").FixValue(context, [916.0])
+    dec.GetInputPort("measured_pose").FixValue(context, a.position.X[0])
+    simulator.Initialize()
+    return dec, simulator, context
+
+
 def test_dec_ends_on_an_unexpected_state_only_if_it_persists(two_commands):
     dec, simulator, context = make_dec(two_commands, unexpected_hold_s=0.1)
     dec.GetInputPort("contact_state").FixValue(context, [999.0])

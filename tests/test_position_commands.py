@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from pbd_drake.learning import position_commands as pc
+from pbd_drake.learning.lift_off import lift_direction
 from pbd_drake.learning.cspace import CSpaceModel, LearnedConstraint
 from pbd_drake.learning.paths import Span
 from pbd_drake.task.contacts import CSurfaceParams
@@ -139,3 +140,48 @@ def test_the_search_keeps_clear_of_where_other_contacts_were_met(toy):
     # clearance, no via point comes within 1 mm of it (the spline between two may cut closer)
     assert nearest(plain.via) < 0.001 <= nearest(clear.via)
     assert clear.length > plain.length
+
+
+def test_clear_ends_pass_over_a_start_already_at_the_next_boundary(toy):
+    model, demos = toy
+    rng = np.random.default_rng(4)
+
+    def visit(name, y0):
+        # put down on the plane from free space at y0, slid to the high wall, lifted off there
+        n = 60
+        X = np.column_stack([np.linspace(y0, Y_HI, n), np.full(n, Z0), np.zeros(n), np.zeros(n)])
+        X[:, 0] += rng.normal(0, NOISE / 4, n)
+        free = np.tile([y0, Z0 + 0.01, 0, 0], (10, 1))
+        return [Span(name, 0, 2, None, 10, free, np.zeros((10, 3)), np.arange(10) / 120.0),
+                Span(name, 1, 10, 2, 12, X, np.zeros((n, 3)), np.arange(n) / 120.0)]
+
+    near, far = Y_HI - 0.0002, Y_HI - 0.01   # within eps (3 x 0.2 mm) of the high wall, and clear of it
+    demos = demos + [visit("N", near), visit("C", far)]
+    _, plain = _plan(model, demos, 10, 2, 12)
+    _, clear = _plan(model, demos, 10, 2, 12, clear_ends=True)
+    # the thesis's least length starts where the event to 12 is all but made; the clear start
+    # is the other demonstration's
+    assert plain.sources == ["N"] and abs(plain.X[0, 0] - near) < 1e-3
+    assert clear.sources == ["C"] and abs(clear.X[0, 0] - far) < 1e-3
+    assert clear.demonstrated and plain.demonstrated
+    # with every candidate start near the boundary, the rule changes nothing
+    _, only_near = _plan(model, demos[:-1], 10, 2, 12, clear_ends=True)
+    assert only_near.sources == ["N"]
+
+
+def test_lift_direction_leaves_the_contact_toward_where_the_next_state_was_demonstrated(toy):
+    model, demos = toy
+    by = pc.spans_by_state(demos)
+    x = np.array([Y_HI, Z0, 0.1, 0.0])                       # on the high wall
+    # leaving the wall (12) for the plane (10): away from the wall (−y, where the plane's
+    # samples lie), along the plane (no z: the plane's contact stays), unit metric length
+    lift = lift_direction(model, 12, 10, x, by)
+    np.testing.assert_allclose(lift, [-1.0, 0.0, 0.0], atol=1e-9)
+    # an event that makes a contact, or the end of a demonstration, leaves none: no lift
+    assert not np.any(lift_direction(model, 10, 12, x, by))
+    assert not np.any(lift_direction(model, 12, None, x, by))
+    # the side comes from the demonstrations: with the plane demonstrated beyond the wall
+    # instead, the lift goes the other way
+    mirrored = {10: [Span(s.demo, s.index, 10, s.previous, s.next, s.X * [-1, 1, 1, 1] + [2 * Y_HI, 0, 0, 0],
+                          s.W, s.t) for s in by[10]]}
+    np.testing.assert_allclose(lift_direction(model, 12, 10, x, {**by, **mirrored}), [1.0, 0.0, 0.0], atol=1e-9)

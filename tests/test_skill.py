@@ -100,8 +100,8 @@ def test_learning_always_plans_the_presets_and_the_controls_commands(monkeypatch
 
     asked = {}
 
-    def record(model, spans, *, pairs, seed, only, progress, keep_roadmaps):    # no planning: what is asked
-        asked.update(model=model, spans=spans, pairs=pairs, only=set(only))
+    def record(model, spans, *, pairs, seed, only, progress, keep_roadmaps, position):  # no planning: what is asked
+        asked.update(model=model, spans=spans, pairs=pairs, only=set(only), position=position)
         return CommandSet({}, {}, PositionParameters(), ForceParameters(), seed)
 
     monkeypatch.setattr(pipeline, "synthesise", record)

@@ -39,6 +39,11 @@ def add_parser(sub) -> None:
     p.add_argument("--replan", action="store_true",
                    help="on an unexpected state, go on along the event path planner's least-cost path from it "
                         "when A_D has one and the skill holds its commands (the thesis's robot stopped there)")
+    p.add_argument("--lift-off", type=float, default=0.0, metavar="MM",
+                   help="beyond the thesis: when a command's event leaves contacts (e.g. the head lifted off an edge) and "
+                        "has not happened at its end, go on up to MM millimetres off those contacts, along the "
+                        "learned normals toward where the demonstrations were in the next state (default: 0, "
+                        "held at the end; README, Chapter 4)")
     p.add_argument("--first-seed", type=int, default=0, metavar="S", help="seed of the first trial (default: 0)")
     add_jobs_option(p)
     p.add_argument("--max-duration", type=float, default=60.0, metavar="S",
@@ -54,6 +59,8 @@ def run(args) -> int:
     require_at_least_one(args, "trials", "jobs")
     if args.max_duration <= 0:
         raise InputError("must be positive", source="--max-duration")
+    if args.lift_off < 0:
+        raise InputError("must not be negative", source="--lift-off")
     _, skill = load_skill(args)
     presets = skill.routes if args.presets is None else [s.strip() for s in args.presets.split(",") if s.strip()]
     unknown = [s for s in presets if s not in skill.routes]
@@ -62,7 +69,7 @@ def run(args) -> int:
                          f"(it has {', '.join(skill.routes)})", source="--presets")
     doc, rows = evaluate(args.skill, skill, presets, trials=args.trials, monitor=args.monitor,
                          perturbation=args.perturbation, jobs=args.jobs, first_seed=args.first_seed,
-                         max_duration_s=args.max_duration, replan=args.replan)
+                         max_duration_s=args.max_duration, replan=args.replan, lift_off_m=args.lift_off * 1e-3)
     if args.out is not None:
         write_json(args.out, trials_document(doc, rows), indent=1)
         doc["rows_file"] = str(args.out)
@@ -77,7 +84,7 @@ def run(args) -> int:
 
 def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str = "learned",
              perturbation: str = "default", jobs: int | None = None, first_seed: int = 0,
-             max_duration_s: float = 60.0, replan: bool = False) -> tuple[dict, list]:
+             max_duration_s: float = 60.0, replan: bool = False, lift_off_m: float = 0.0) -> tuple[dict, list]:
     """Run the trials with a progress line on stderr; ``(summary document, rows)``."""
     import time
 
@@ -93,13 +100,16 @@ def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str
     distinct = len({tuple(skill.path(p).states) for p in presets})
     print(f"evaluating {len(presets)} preset(s) ({distinct} distinct event path(s), presets on one path share "
           f"its runs) x {trials} trial(s), {monitor} process monitor, {perturbation} perturbation"
-          + (", replanning" if replan else "") + " ...",
+          + (", replanning" if replan else "") + (f", lift-off {lift_off_m * 1e3:g} mm" if lift_off_m else "")
+          + " ...",
           file=sys.stderr, flush=True)
     start = time.perf_counter()
     rows = run_trials(skill_path, presets, trials, monitor=monitor, model=model, jobs=jobs,
-                      first_seed=first_seed, max_duration_s=max_duration_s, progress=progress, replan=replan)
+                      first_seed=first_seed, max_duration_s=max_duration_s, progress=progress, replan=replan,
+                      overrun=lift_off_m)
     wall = time.perf_counter() - start
     doc = {"skill": str(skill_path), "monitor": monitor, "perturbation": perturbation, "replan": replan,
+           "lift_off_m": lift_off_m,
            "perturbation_model": model.__dict__ | {"grasp_stiffness": list(model.grasp_stiffness),
                                                    "backlash": list(model.backlash)},
            "trials_per_preset": trials, "first_seed": first_seed, "distinct_paths": distinct,
@@ -120,7 +130,8 @@ def format_table(doc: dict) -> str:
     from ..evaluation.monte_carlo import emphasis_of
 
     out = [f"Table 5.2 analog: {doc['trials_per_preset']} trial(s) per preset, {doc['monitor']} process monitor, "
-           f"{doc['perturbation']} perturbation" + (", replanning" if doc.get("replan") else ""),
+           f"{doc['perturbation']} perturbation" + (", replanning" if doc.get("replan") else "")
+           + (f", lift-off {doc['lift_off_m'] * 1e3:g} mm" if doc.get("lift_off_m") else ""),
            f"{'preset':16s} {'emphasis':>14s} {'successes':>10s} {'95 % interval':>15s} {'time [s]':>9s} "
            f"{'compute [s]':>11s}  path"]
     for name, s in doc["presets"].items():

@@ -32,6 +32,11 @@ def add_parser(sub) -> None:
     p.add_argument("--replan", action="store_true",
                    help="on an unexpected state, go on along the event path planner's least-cost path from it "
                         "when A_D has one (the thesis's robot stopped there)")
+    p.add_argument("--lift-off", type=float, default=0.0, metavar="MM",
+                   help="beyond the thesis: when a command's event leaves contacts (e.g. the head lifted off an edge) and "
+                        "has not happened at its end, go on up to MM millimetres off those contacts, along the "
+                        "learned normals toward where the demonstrations were in the next state (default: 0, "
+                        "held at the end; README, Chapter 4)")
     p.add_argument("--html", metavar="FILE", type=Path, default=None,
                    help="write a self-contained Meshcat replay of the run (opens with no network)")
     add_json_option(p, "the result on one line (so that several runs make a JSON Lines file)")
@@ -41,12 +46,15 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     if args.max_duration <= 0:
         raise InputError("must be positive", source="--max-duration")
+    if args.lift_off < 0:
+        raise InputError("must not be negative", source="--lift-off")
     task, skill = load_skill(args)
     if args.preset not in skill.routes:
         raise InputError(f"no preset {args.preset!r} in this skill (it has {', '.join(skill.routes)})",
                          source="--preset")
     doc, result = execute_once(skill, task, args.preset, monitor=args.monitor, seed=args.seed,
-                               max_duration_s=args.max_duration, html=args.html, replan=args.replan)
+                               max_duration_s=args.max_duration, html=args.html, replan=args.replan,
+                               lift_off_m=args.lift_off * 1e-3)
     if args.json:
         print_json(doc, indent=None)
         return 0
@@ -64,7 +72,7 @@ def run(args) -> int:
 
 
 def execute_once(skill, task, preset: str, *, monitor: str = "learned", seed: int = 0, max_duration_s: float = 120.0,
-                 html: Path | None = None, replan: bool = False):
+                 html: Path | None = None, replan: bool = False, lift_off_m: float = 0.0):
     """One execution, with a self-contained Meshcat replay written to ``html`` if given:
     ``(result document, ExecutionResult)``. Progress goes to stderr."""
     from ..execution.diagram import ExecutionConfig
@@ -77,7 +85,7 @@ def execute_once(skill, task, preset: str, *, monitor: str = "learned", seed: in
         meshcat = Meshcat()
         meshcat.SetProperty("/Axes", "visible", False)
         meshcat.SetCameraPose(camera_in_world=[-0.55, -0.35, 0.55], target_in_world=[0.0, 0.0, 0.0])
-    config = ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan)
+    config = ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan, overrun=lift_off_m)
     print(f"executing preset {preset} ({monitor} process monitor) ...", file=sys.stderr, flush=True)
     result = simulate_execution(skill, task, preset=preset, seed=seed, config=config, meshcat=meshcat)
     doc = {"preset": preset, "monitor": monitor, "seed": seed, **result.to_dict()}

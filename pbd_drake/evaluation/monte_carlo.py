@@ -154,8 +154,9 @@ def _skill(path: str):
 
 def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "learned",
               model: PerturbationModel = PerturbationModel(), max_duration_s: float = 60.0,
-              replan: bool = False) -> TrialRow:
-    """One seeded trial of ``preset`` (a worker process loads the skill once)."""
+              replan: bool = False, overrun: float = 0.0) -> TrialRow:
+    """One seeded trial of ``preset`` (a worker process loads the skill once); ``replan`` and
+    ``overrun`` [m] as :class:`..execution.diagram.ExecutionConfig`'s."""
     from ..execution.diagram import ExecutionConfig
     from ..execution.run import simulate_execution
     from ..task import load_task
@@ -165,7 +166,8 @@ def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "le
         _WORKER["task"] = load_task()
     p = model.sample(seed)
     task = perturbed_task(_WORKER["task"], p)
-    config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan), p)
+    config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan,
+                                              overrun=overrun), p)
     r = simulate_execution(skill, task, preset=preset, seed=seed, config=config)
     return TrialRow(preset, int(seed), monitor, p.to_dict(), r.success, r.task_time_s, r.state_sequence,
                     r.stop_reason, r.true_state, r.computation_s, r.wall_time_s, r.replanned_path)
@@ -177,7 +179,8 @@ def _run(args):
 
 def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monitor: str = "learned",
                model: PerturbationModel = PerturbationModel(), jobs: int | None = None, first_seed: int = 0,
-               max_duration_s: float = 60.0, progress=None, replan: bool = False) -> list[TrialRow]:
+               max_duration_s: float = 60.0, progress=None, replan: bool = False,
+               overrun: float = 0.0) -> list[TrialRow]:
     """``trials`` seeded trials of each preset, over ``jobs`` worker processes (default: one per core).
 
     Seeds are ``first_seed … first_seed + trials − 1`` for every preset, so presets meet the same
@@ -194,7 +197,7 @@ def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monit
     runner: dict[tuple, str] = {}            # event path → the preset that runs it
     for preset in presets:
         runner.setdefault(tuple(skill.path(preset).states), preset)
-    work = [(str(skill_path), preset, first_seed + k, monitor, model, max_duration_s, replan)
+    work = [(str(skill_path), preset, first_seed + k, monitor, model, max_duration_s, replan, overrun)
             for preset in runner.values() for k in range(trials)]
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(work)))
     done: dict[tuple, TrialRow] = {}

@@ -62,6 +62,9 @@ class ExecutionConfig:
     replan : bool
         On an unexpected state, continue on the event path planner's σ from it when A_D has
         one (off by default: the thesis's robot counted an unexpected state as a failure).
+    overrun : float [m]
+        How far past a command's end the setpoint goes off the contacts its event leaves while
+        the event has not happened (:class:`..systems.discrete_event_controller.TimedCommand`).
     """
 
     preset: str = "even"
@@ -76,6 +79,7 @@ class ExecutionConfig:
     contact: str = "hydroelastic"
     hydroelastic_modulus: float = 3e8
     replan: bool = False
+    overrun: float = 0.0
 
 
 @dataclass
@@ -172,7 +176,8 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, speed=config.speed,
                                       timeout_s=config.timeout_s, unexpected_hold_s=config.unexpected_hold_s,
                                       rate=rig.sample_rate, constraint_sets=skill.cspace.states,
-                                      replan=config.replan), "discrete_event_controller")
+                                      replan=config.replan, overrun=config.overrun),
+             "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),
              "hybrid_controller")

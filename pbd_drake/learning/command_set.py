@@ -11,7 +11,9 @@ listed, not planned (§4.3.1, requirement 3).
 Files are JSON, ``format = "pbd_drake.commands"`` with a ``schema_version``; arrays are lists
 of rows ``[y, z, θ, δ]`` [m, m, rad, m] and ``[Fy, Fz, T]`` [N, N, N m]; each point's
 ``origin`` (``[interior segment, sample]``, ``-1`` if generated) and, at demonstrated points,
-the ``measured`` and ``projected`` wrench (``null`` elsewhere) are kept for reports.
+the ``measured`` and ``projected`` wrench (``null`` elsewhere) are kept for reports; ``lift``
+(optional, ``[dy, dz, dθ]`` per metre of metric length) is the way off the contacts the
+command's event leaves (:mod:`.lift_off`).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from .force_commands import ForceCommand, ForceParameters, force_command
 from .paths import Span
 from .position_commands import (CommandError, PositionCommand, PositionParameters, Roadmap, StateSurface,
                                 build_roadmap, plan_position_command, spans_by_state)
+from .lift_off import lift_direction
 
 FORMAT = "pbd_drake.commands"
 SCHEMA_VERSION = 1
@@ -82,6 +85,7 @@ class CommandSet:
             p, f = c.position, c.force
             return {"state": p.state, "incoming": p.incoming, "outgoing": p.outgoing, "demonstrated": p.demonstrated,
                     "length": p.length, "demonstrated_length": p.demonstrated_length, "sources": p.sources,
+                    "lift": p.lift.tolist(),
                     "P": p.X.tolist(), "F": f.F.tolist(), "kind": "".join(f.kind), "origin": p.origin.tolist(),
                     "measured": np.where(np.isnan(f.demonstrated), None, f.demonstrated).tolist(),
                     "projected": np.where(np.isnan(f.projected), None, f.projected).tolist()}
@@ -123,6 +127,8 @@ class CommandSet:
                                     float(c["length"]),
                                     None if c["demonstrated_length"] is None else float(c["demonstrated_length"]),
                                     list(c.get("sources", [])))
+                if "lift" in c:  # files from before it have none (held at the end, as then)
+                    p.lift = np.array(c["lift"], dtype=float).reshape(3)
                 cmd = Command(p, ForceCommand(F, np.array(list(c["kind"])), measured, projected))
             except (KeyError, TypeError, ValueError) as exc:
                 raise InputError(f"malformed command ({exc})", source=source, field=f"commands[{i}]") from None
@@ -208,6 +214,7 @@ def synthesise(model: CSpaceModel, spans: list[list[Span]], *, pairs: str = "all
         for a, b, _ in wanted[state]:
             try:
                 p = plan_position_command(roadmap, a, b, position)
+                p.lift = lift_direction(model, state, b, p.X[-1], by)
             except CommandError as exc:
                 failures[(state, a, b)] = str(exc)
                 failed += 1

@@ -10,6 +10,7 @@ from . import process_monitor as pm
 from .command_set import CommandSet, supported_pairs, synthesise, wanted_pairs
 from .partial_cspace import CSpaceLearning, learn_cspace
 from .paths import demonstration_spans
+from .position_commands import PositionParameters
 from .skill import Preset, Provenance, Skill, recording_digest
 from .strategy import PRESETS, Automaton, Weights, avoided_route, build_automaton, path_commands, select_path
 
@@ -49,12 +50,13 @@ def automaton_from(cspace: CSpaceLearning, spans) -> Automaton:
 def learn_skill(recordings, *, characteristic_length: float, weights: Weights | None = None,
                 pairs: str = "presets", seed: int = 0, refine_with_poses: bool = True,
                 cross_validate: bool = True, progress=None, command_progress=None,
-                keep_roadmaps: bool = False) -> Learning:
+                keep_roadmaps: bool = False, position: PositionParameters | None = None) -> Learning:
     """Learn the whole skill from ``recordings``.
 
     ``pairs``: ``"presets"`` plans the commands of the presets' paths (and of ``weights``'
     path, and of the avoided route run as a control, :func:`.strategy.avoided_route`); ``"demonstrated"`` or ``"all"`` as :func:`.command_set.synthesise`.
-    ``progress(stage)`` is called as each stage starts.
+    ``progress(stage)`` is called as each stage starts. ``position``: the position commands'
+    parameters (default: :class:`.position_commands.PositionParameters`, §4.3.7's rules).
     """
     recordings = list(recordings)
     timings: dict[str, float] = {}
@@ -90,7 +92,7 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     only = {key for path in paths for key in path_commands(path)}
     if pairs != "presets":
         only |= {(s, a, b) for s, ways in wanted_pairs(spans, cspace.model, pairs).items() for a, b, _ in ways}
-    commands: CommandSet = synthesise(cspace.model, spans, pairs="all", seed=seed, only=only,
+    commands: CommandSet = synthesise(cspace.model, spans, pairs="all", seed=seed, only=only, position=position,
                                       progress=command_progress, keep_roadmaps=keep_roadmaps)
     timings["commands"] = time.perf_counter() - t0
 

@@ -98,18 +98,25 @@ class PositionParameters:
         trusted, so the search keeps away from them if it can. A node within ``eps`` of a
         known boundary that neither of the command's two states holds is close too (the
         bounded region's test, which the thesis applies to region points only, applied to
-        the demonstrated points as well). The points of a demonstration of the command's own
-        pair of events are never close: the demonstrator went that way from one event to the
-        other. (Measured on the bundled set: without this exception, the penalty moved the
-        end of state 258's command to another demonstration's exit, which the arm then never
-        reached.)
+        the demonstrated points as well), unless ``clearance_exempts_demonstrations``.
     clearance_penalty : float
         An arc with a close end costs this many times its length (1, the default: the
         thesis's plain least length, and the clearance is unused). Measured on the bundled
         demonstrations with 10: 10 of the 13 commands obstacle-free by ground truth instead
         of 8, but the time preset reached the goal in 2 of 5 unperturbed trials instead of
         5 of 5 (the contact solver failed on the longer detours in states 5 and 258), so it
-        is off by default.
+        is off by default. :data:`KEEP_CLEAR` is the variant that clears all 13.
+    clearance_exempts_demonstrations : bool
+        The points of a demonstration of the command's own pair of events are never close:
+        the demonstrator went that way from one event to the other. (Measured on the bundled
+        set: without this exception, the penalty moved the end of state 258's command to
+        another demonstration's exit, which the arm then never reached.)
+    clear_ends : bool
+        Beyond the thesis: requirement 3 of §4.3.1 (the path keeps within every boundary but
+        the two it starts and ends on) applied to the choice of its start and end among the
+        demonstrated ones (:func:`_clear_ends`): a start within ``eps`` of the next state's
+        boundary, or an end beyond a boundary the next state does not hold, is passed over
+        when another demonstration's is clear.
     """
 
     md_factor: float = 3.0
@@ -124,6 +131,18 @@ class PositionParameters:
     min_boundary_conditioning: float = 1e-5
     clearance: float = 0.001
     clearance_penalty: float = 1.0
+    clearance_exempts_demonstrations: bool = True
+    clear_ends: bool = False
+
+
+#: Overrides of :class:`PositionParameters` that keep the commands clear of every contact but
+#: their own two states' (``pbd-drake learn --keep-clear``). On the bundled demonstrations all
+#: 13 commands of the presets' paths are then obstacle-free by ground truth (8 by default), but
+#: in 9 unperturbed runs every execution timed out in state 258: the command's end there moves
+#: to a demonstration's exit where the demonstrator lifted the head off an edge, and the arm,
+#: holding the force along that edge's normal to the end, stays on it (README, Chapter 4; the
+#: execution's ``overrun`` lifts it off).
+KEEP_CLEAR = {"clearance_penalty": 10.0, "clearance_exempts_demonstrations": False, "clear_ends": True}
 
 
 @dataclass
@@ -153,6 +172,10 @@ class PositionCommand:
         The demonstrations whose start and end points it uses.
     graph_size : (int, int)
         Nodes and arcs of ``K``.
+    lift : ndarray, shape (3,)
+        When ``outgoing`` holds fewer contacts than ``state`` (the event leaves some): the
+        direction ``dp/ds`` [m/m, m/m, rad/m] off the contacts it leaves, per metre of metric
+        length, at the path's end (:func:`.lift_off.lift_direction`); zeros otherwise.
     """
 
     state: int
@@ -166,6 +189,7 @@ class PositionCommand:
     demonstrated_length: float | None
     sources: list[str] = field(default_factory=list)
     graph_size: tuple[int, int] = (0, 0)
+    lift: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def length_ratio(self) -> float | None:
@@ -555,6 +579,37 @@ def _render(roadmap: Roadmap, nodes: list[int], step: float) -> tuple[np.ndarray
     return X, origin
 
 
+def _clear_ends(roadmap: Roadmap, incoming: int | None, outgoing: int, starts: list[int], ends: list[int],
+                demonstrating: list[int]) -> tuple[list[int], list[int], list[int]]:
+    """The candidate start and end segments whose end points keep ``eps`` clear of every known
+    boundary but the one they lie on (requirement 3 of §4.3.1 at the ends themselves).
+
+    A start must clear the boundaries that ``incoming`` does not hold, an end those that
+    ``outgoing`` does not hold; a start within ``eps`` of the next state's boundary would make
+    the event at once, an end beyond another boundary would make another. Demonstrations of
+    the pair with both ends clear are preferred; failing that, any clear start and end; the
+    candidates are kept as they are when none is clear.
+    """
+    region, model = roadmap.region, roadmap.surface.model
+    if not region.labels:
+        return starts, ends, demonstrating
+
+    def clear(x, other):
+        held = set(model.states.get(other, ())) if other is not None else set()
+        P = np.abs(region.phi(x[None])[0])
+        return all(P[k] >= region.eps[k] for k, lab in enumerate(region.labels) if lab not in held)
+
+    ok_start = {i: clear(roadmap.interior[i].X[0], incoming) for i in starts}
+    ok_end = {i: clear(roadmap.interior[i].X[-1], outgoing) for i in ends}
+    both = [i for i in demonstrating if ok_start[i] and ok_end[i]]
+    if both:
+        return starts, ends, both
+    clear_starts, clear_ends = [i for i in starts if ok_start[i]], [i for i in ends if ok_end[i]]
+    if clear_starts and clear_ends:
+        return clear_starts, clear_ends, []
+    return starts, ends, demonstrating
+
+
 def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
                           params: PositionParameters) -> PositionCommand:
     """The least-cost ``P(t)`` on ``roadmap``'s surface from ``incoming`` to ``outgoing``."""
@@ -570,12 +625,16 @@ def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
     weight = "weight"
     if params.clearance_penalty != 1.0 and params.clearance > 0:
         close = roadmap.close_nodes(incoming, outgoing, params.clearance)
-        close[np.isin(roadmap.segment_of, demonstrating)] = False  # a demonstration of this very pair: trusted
+        if params.clearance_exempts_demonstrations:
+            close[np.isin(roadmap.segment_of, demonstrating)] = False  # a demonstration of this very pair: trusted
         if close.any():
             penalty = params.clearance_penalty
 
             def weight(u, v, d):
                 return d["weight"] * (penalty if close[u] or close[v] else 1.0)
+    demonstrations = list(demonstrating)
+    if params.clear_ends:
+        starts, ends, demonstrating = _clear_ends(roadmap, incoming, outgoing, starts, ends, demonstrating)
     best = None
     pairs = [(i, i) for i in demonstrating] or [(a, b) for a in starts for b in ends]
     for a, b in pairs:
@@ -593,11 +652,13 @@ def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
     _, nodes, a, b = best
     X, origin = _render(roadmap, nodes, params.step)
     surface = roadmap.surface
-    demonstrated = bool(demonstrating)
+    demonstrated = bool(demonstrations)
+    replaced = a if a in demonstrations else min(demonstrations, key=lambda i: path_length(roadmap.interior[i].M),
+                                                  default=a)
     return PositionCommand(
         state=state, incoming=incoming, outgoing=outgoing, demonstrated=demonstrated, X=X, origin=origin,
         via=roadmap.points[nodes], length=path_length(surface.metric(X)),
-        demonstrated_length=path_length(roadmap.interior[a].M) if demonstrated else None,
+        demonstrated_length=path_length(roadmap.interior[replaced].M) if demonstrated else None,
         sources=sorted({roadmap.interior[a].span.demo, roadmap.interior[b].span.demo}),
         graph_size=(G.number_of_nodes(), G.number_of_edges()))
 

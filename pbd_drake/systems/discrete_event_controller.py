@@ -31,6 +31,11 @@ becomes the rest of the path: the run goes on from there with that state's comma
 the new next state (the one entered from the state just left, or else any command of that
 state toward it, joined at its point nearest the measured pose). At most ``max_replans``.
 
+With ``overrun`` (0 by default), a command whose event leaves contacts (its ``lift``) does
+not hold its end: past it the setpoint goes on up to ``overrun`` off those contacts, and
+``surface_state`` is already the next state, so that the force no longer holds them
+(:class:`TimedCommand`; beyond the thesis).
+
 It ends the run (``EventStatus.ReachedTermination``) when the goal is reached, when the
 process stays for longer than ``unexpected_hold_s`` in a state that is not on the path (nor
 the current one with a brush) and no new path is had, when a state has no command, or on a
@@ -46,7 +51,7 @@ normals the force acts along), ``replan_from`` (1: the state the planner should 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -106,17 +111,32 @@ class Progress:
 
 @dataclass(frozen=True)
 class TimedCommand:
-    """A command's points with their arc length [m] (C-space metric) for playing it out."""
+    """A command's points with their arc length [m] (C-space metric) for playing it out.
+
+    When its event leaves contacts (``lift``, :attr:`..learning.position_commands.PositionCommand.lift`,
+    non-zero), the setpoint goes on past the end for at most ``overrun`` metres along ``lift``,
+    off the contacts to be left, ``F`` held: the end is where a demonstrator let go of them,
+    and holding the pose there keeps the contact made (``overrun`` 0: held at the end).
+    """
 
     P: np.ndarray        # (N, 3) [y, z, θ]
     F: np.ndarray        # (N, 3)
     s: np.ndarray        # (N,) cumulative length
+    lift: np.ndarray = field(default_factory=lambda: np.zeros(3))   # (3,) dp/ds past the end
+    overrun: float = 0.0  # [m]
 
     @classmethod
-    def of(cls, command, characteristic_length: float) -> "TimedCommand":
+    def of(cls, command, characteristic_length: float, overrun: float = 0.0) -> "TimedCommand":
         X = command.position.X
         steps = np.linalg.norm(np.diff(X, axis=0) * metric_weights(characteristic_length), axis=1)
-        return cls(X[:, :3].copy(), command.force.F.copy(), np.concatenate([[0.0], np.cumsum(steps)]))
+        lift = np.asarray(command.position.lift, dtype=float)
+        return cls(X[:, :3].copy(), command.force.F.copy(), np.concatenate([[0.0], np.cumsum(steps)]),
+                   lift.copy(), float(overrun) if np.any(lift) else 0.0)
+
+    @property
+    def lifts(self) -> bool:
+        """It goes on off the contacts its event leaves."""
+        return self.overrun > 0
 
     def nearest(self, p, characteristic_length: float) -> float:
         """Arc length [m] of the command's point nearest to ``p = [y, z, θ]``."""
@@ -124,10 +144,13 @@ class TimedCommand:
         return float(self.s[int(np.argmin(np.linalg.norm((self.P - np.asarray(p)[:3]) * w, axis=1)))])
 
     def at(self, s: float) -> np.ndarray:
-        """``[p, f]`` (6,) at arc length ``s`` (held at the ends)."""
-        if len(self.s) == 1 or self.s[-1] <= 0:
+        """``[p, f]`` (6,) at arc length ``s`` (held at the start; past the end, held or lifted)."""
+        end = self.s[-1] if len(self.s) else 0.0
+        if s > end and self.lifts:
+            return np.concatenate([self.P[-1] + min(s - end, self.overrun) * self.lift, self.F[-1]])
+        if len(self.s) == 1 or end <= 0:
             return np.concatenate([self.P[-1], self.F[-1]])
-        s = float(np.clip(s, 0.0, self.s[-1]))
+        s = float(np.clip(s, 0.0, end))
         return np.concatenate([[np.interp(s, self.s, self.P[:, i]) for i in range(3)],
                                [np.interp(s, self.s, self.F[:, i]) for i in range(3)]])
 
@@ -156,17 +179,21 @@ class DiscreteEventController(LeafSystem):
     replan : bool
         Ask the event path planner for a new path from an unexpected state (module docstring).
     max_replans : int
+    overrun : float [m]
+        How far past a command's end the setpoint goes off the contacts its event leaves, while
+        the event has not happened (:class:`TimedCommand`); meanwhile ``surface_state`` is the
+        next state, so those contacts are no longer held by force.
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
                  timeout_s: float = 20.0, unexpected_hold_s: float = 0.1, rate: float = 120.0,
                  constraint_sets: dict | None = None, fall_back: bool = True, replan: bool = False,
-                 max_replans: int = 3):
+                 max_replans: int = 3, overrun: float = 0.0):
         super().__init__()
         self._fall_back = bool(fall_back)
         self._replan, self._max_replans = bool(replan), int(max_replans)
         self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
-        timed = {key: TimedCommand.of(c, characteristic_length) for key, c in commands.commands.items()}
+        timed = {key: TimedCommand.of(c, characteristic_length, overrun) for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
         self._rho = float(characteristic_length)
@@ -318,10 +345,20 @@ class DiscreteEventController(LeafSystem):
         p = self.progress(context)
         output.SetFromVector(timed.at(p.joined + self._speed * (context.get_time() - p.since)))
 
+    def lifting(self, context) -> bool:
+        """The command is played out and the setpoint goes on off the contacts its event leaves."""
+        timed = self._timed(context)
+        p = self.progress(context)
+        return bool(timed is not None and timed.lifts and p.index + 1 < len(self._path(context, p))
+                    and p.joined + self._speed * (context.get_time() - p.since) > timed.s[-1])
+
     @timed
     def _calc_surface(self, context, output: BasicVector):
-        path = self._path(context)
-        output.SetFromVector([float(path[min(self.progress(context).index, len(path) - 1)])])
+        p = self.progress(context)
+        path = self._path(context, p)
+        w = min(p.index, len(path) - 1)
+        # lifting off: the contacts to be left are no longer held by force (the next state's surface)
+        output.SetFromVector([float(path[w + 1] if self.lifting(context) else path[w])])
 
     def _calc_replan_from(self, context, output: BasicVector):
         output.SetFromVector([float(self.progress(context).replan_from)])

@@ -1,0 +1,64 @@
+"""Which way to leave the contacts an event breaks (beyond the thesis).
+
+A command ends at a demonstrated point where the process left its state. When the next state
+holds fewer contacts, the demonstrator left those by easing off them (e.g. lifting the head's
+vertex off an edge), which a path on the state's own C-surface cannot express: held at its
+end, the arm stays in contact. :func:`lift_direction` gives, for such an event, the direction
+off the contacts to be left, within the ones that stay, learned from the demonstrations; the
+discrete event controller goes on that way past the command's end while the event has not
+happened (``ExecutionConfig.overrun``, ``--lift-off``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..task.contacts import phi, phi_gradient
+from .cspace import CSpaceModel
+from .paths import Span
+from .position_commands import StateSurface
+
+#: Samples of the next state within this distance [m] of a contact's learned surface tell on
+#: which side of it the contact is left (:func:`lift_direction`).
+LIFT_SIDE_DISTANCE = 2e-3
+
+
+def lift_direction(model: CSpaceModel, state: int, outgoing: int | None, x, spans_by_state: dict[int, list[Span]]
+                   ) -> np.ndarray:
+    """Direction ``dp/ds`` (3,) at ``x`` off the contacts that leaving ``state`` for ``outgoing``
+    breaks, within the contacts that stay; zeros when the event breaks none.
+
+    Each broken constraint's normal is taken toward the side the demonstrations were on in
+    ``outgoing`` (the sign of the median ``φ`` of its samples within
+    :data:`LIFT_SIDE_DISTANCE` of the surface): learned, like every quantity of the command.
+    The normals are summed in the C-space metric, the remaining constraints' normals taken out,
+    and the result scaled to unit metric length.
+    """
+    if outgoing is None or outgoing not in model.states or state not in model.states:
+        return np.zeros(3)
+    kept, held = set(model.states[outgoing]), set(model.states[state])
+    broken = sorted(held - kept)
+    if not broken or not kept <= held:
+        return np.zeros(3)
+    surface = StateSurface(model, state)
+    samples = [sp.X for sp in spans_by_state.get(outgoing, []) if len(sp.X)]
+    if not samples:
+        return np.zeros(3)
+    X = np.vstack(samples)
+    x = np.asarray(x, dtype=float)
+    d = np.zeros(4)
+    for lab in broken:
+        params = model.constraints[lab].params
+        f = phi(params, X)
+        near = np.abs(f) < LIFT_SIDE_DISTANCE
+        side = np.sign(np.median(f[near] if near.any() else f))
+        g = phi_gradient(params, x[None])[0] / surface.scale
+        d += side * g / max(np.linalg.norm(g[:3]), 1e-12)
+    d[3] = 0.0                                   # δ is not commanded
+    if kept:
+        J = model.gradient(outgoing, x) / surface.scale
+        J[:, 3] = 0.0
+        Q = np.linalg.qr(J.T)[0][:, :np.linalg.matrix_rank(J)] if np.any(J) else np.zeros((4, 0))
+        d = d - Q @ (Q.T @ d)
+    n = np.linalg.norm(d)
+    return (surface.from_metric(d / n)[0][:3]) if n > 1e-9 else np.zeros(3)
