@@ -196,6 +196,7 @@ class DiscreteEventController(LeafSystem):
         timed = {key: TimedCommand.of(c, characteristic_length, overrun) for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
+        self._overrun = float(overrun)
         self._rho = float(characteristic_length)
         self._state_port = self.DeclareVectorInputPort(name="contact_state", size=1)
         self._path_port = self.DeclareAbstractInputPort("desired_path", AbstractValue.Make(()))
@@ -347,6 +348,8 @@ class DiscreteEventController(LeafSystem):
 
     def lifting(self, context) -> bool:
         """The command is played out and the setpoint goes on off the contacts its event leaves."""
+        if self._overrun <= 0:
+            return False
         timed = self._timed(context)
         p = self.progress(context)
         return bool(timed is not None and timed.lifts and p.index + 1 < len(self._path(context, p))
