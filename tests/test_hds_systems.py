@@ -121,9 +121,10 @@ def two_commands(learned):
 
 
 def make_dec(two_commands, *, commands=None, path=(916, 36634, 1), **kw):
-    """A DEC in state 916 at the start of ``path``, ``commands`` (default: the two learned ones) keyed as given."""
+    """A DEC in state 916 at the start of ``path``, ``commands`` (default: the two learned ones) keyed as given
+    (or a whole ``CommandSet``)."""
     model, learned, a, b = two_commands
-    if commands is not None:
+    if commands is not None and not isinstance(commands, CommandSet):
         commands = CommandSet({key: {"a": a, "b": b}[which] for key, which in commands.items()}, {},
                               learned.position_parameters, learned.force_parameters, learned.seed)
     dec = DiscreteEventController(commands or learned, model.characteristic_length, rate=RATE, **kw)
@@ -176,7 +177,7 @@ def test_dec_lifts_off_past_the_end_of_a_command_whose_event_leaves_contacts(two
     for command, over, expect_lift in ((lifted, overrun, True), (lifted, 0.0, False), (a, overrun, False)):
         cs = CommandSet({(916, None, 36634): command, (36634, 916, 1): b}, {}, learned.position_parameters,
                         learned.force_parameters, learned.seed)
-        dec, simulator, context = _dec_with(two_commands, cs, speed=speed, overrun=over)
+        dec, simulator, context = make_dec(two_commands, commands=cs, speed=speed, overrun=over)
         timed = TimedCommand.of(command, model.characteristic_length, over)
         end = timed.s[-1] / speed
         simulator.AdvanceTo(end + 0.1)                       # 1 mm past the end: lifting
@@ -193,18 +194,6 @@ def test_dec_lifts_off_past_the_end_of_a_command_whose_event_leaves_contacts(two
             np.testing.assert_allclose(P[:3], command.position.X[-1, :3], atol=1e-12)
             assert surface == 916
         np.testing.assert_allclose(P[3:], command.force.F[-1], atol=1e-12)
-
-
-def _dec_with(two_commands, commands, **kw):
-    model, _, a, _ = two_commands
-    dec = DiscreteEventController(commands, model.characteristic_length, rate=RATE, **kw)
-    simulator = Simulator(dec)
-    context = simulator.get_mutable_context()
-    dec.GetInputPort("desired_path").FixValue(context, (916, 36634, 1))
-    dec.GetInputPort("contact_state").FixValue(context, [916.0])
-    dec.GetInputPort("measured_pose").FixValue(context, a.position.X[0])
-    simulator.Initialize()
-    return dec, simulator, context
 
 
 def test_dec_ends_on_an_unexpected_state_only_if_it_persists(two_commands):
