@@ -286,6 +286,10 @@ class BoundedRegion:
             return np.zeros((len(X), 0))
         return np.column_stack([phi(self.model.constraints[lab].params, X) for lab in self.labels])
 
+    def near(self, X) -> np.ndarray:
+        """Whether each configuration is within ``eps`` of each boundary, shape ``(N, k)``."""
+        return np.abs(self.phi(X)) < self.eps
+
     def signs(self, X) -> tuple[np.ndarray, np.ndarray]:
         """Sign pattern of each configuration, and whether it clears every boundary by ``eps``."""
         P = self.phi(X)
@@ -518,8 +522,8 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
             if S:
                 distance[b] = cKDTree(surface.metric(np.vstack(S))).query(M)[0]
     if clearance_used and len(points) and region.labels:
-        P = np.abs(region.phi(points))
-        near = {lab: P[:, k] < region.eps[k] for k, lab in enumerate(region.labels)}
+        within = region.near(points)
+        near = {lab: within[:, k] for k, lab in enumerate(region.labels)}
     return Roadmap(surface, region, interior, regions, G, points, segment_of, offsets, mcd_l, mcd_d, distance,
                    near)
 
@@ -596,8 +600,8 @@ def _clear_ends(roadmap: Roadmap, incoming: int | None, outgoing: int, starts: l
 
     def clear(x, other):
         held = set(model.states.get(other, ())) if other is not None else set()
-        P = np.abs(region.phi(x[None])[0])
-        return all(P[k] >= region.eps[k] for k, lab in enumerate(region.labels) if lab not in held)
+        within = region.near(x[None])[0]
+        return not any(within[k] for k, lab in enumerate(region.labels) if lab not in held)
 
     ok_start = {i: clear(roadmap.interior[i].X[0], incoming) for i in starts}
     ok_end = {i: clear(roadmap.interior[i].X[-1], outgoing) for i in ends}
@@ -632,11 +636,11 @@ def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
 
             def weight(u, v, d):
                 return d["weight"] * (penalty if close[u] or close[v] else 1.0)
-    demonstrations = list(demonstrating)
+    preferred = demonstrating
     if params.clear_ends:
-        starts, ends, demonstrating = _clear_ends(roadmap, incoming, outgoing, starts, ends, demonstrating)
+        starts, ends, preferred = _clear_ends(roadmap, incoming, outgoing, starts, ends, demonstrating)
     best = None
-    pairs = [(i, i) for i in demonstrating] or [(a, b) for a in starts for b in ends]
+    pairs = [(i, i) for i in preferred] or [(a, b) for a in starts for b in ends]
     for a, b in pairs:
         src = roadmap.offsets[a]
         dst = roadmap.offsets[b] + len(roadmap.interior[b].X) - 1
@@ -652,9 +656,10 @@ def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
     _, nodes, a, b = best
     X, origin = _render(roadmap, nodes, params.step)
     surface = roadmap.surface
-    demonstrated = bool(demonstrations)
-    replaced = a if a in demonstrations else min(demonstrations, key=lambda i: path_length(roadmap.interior[i].M),
-                                                  default=a)
+    demonstrated = bool(demonstrating)
+    # the demonstrated path it replaces: its own, or (clear ends from other demonstrations) the shortest
+    replaced = a if a in demonstrating else min(demonstrating, key=lambda i: path_length(roadmap.interior[i].M),
+                                                 default=a)
     return PositionCommand(
         state=state, incoming=incoming, outgoing=outgoing, demonstrated=demonstrated, X=X, origin=origin,
         via=roadmap.points[nodes], length=path_length(surface.metric(X)),
