@@ -26,6 +26,14 @@ def add_jobs_option(parser) -> None:
     parser.add_argument("--jobs", type=int, default=None, metavar="J", help="worker processes (default: one per core)")
 
 
+def add_lift_off_option(parser) -> None:
+    parser.add_argument("--lift-off", type=float, default=0.0, metavar="MM",
+                        help="beyond the thesis: when a command's event leaves contacts (e.g. the head lifted off an "
+                             "edge) and has not happened at its end, go on up to MM millimetres off those contacts, "
+                             "along the learned normals toward where the demonstrations were in the next state "
+                             "(default: 0, held at the end; README, Chapter 4)")
+
+
 def add_skill_options(parser, monitor_help: str) -> None:
     """``--skill FILE`` and ``--monitor learned|oracle``, shared by the commands that run a skill."""
     parser.add_argument("--skill", metavar="FILE", type=Path, default=Path("out/skill.json"),

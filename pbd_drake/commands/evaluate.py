@@ -6,8 +6,8 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import (JSON_SCHEMA_VERSION, add_geometry_option, add_jobs_option, add_json_option, add_skill_options, load_skill,
-               print_json, require_at_least_one)
+from . import (JSON_SCHEMA_VERSION, add_geometry_option, add_jobs_option, add_json_option, add_lift_off_option,
+               add_skill_options, load_skill, print_json, require_at_least_one)
 
 #: ``format`` of the trial-rows file ``--out`` writes.
 TRIALS_FORMAT = "pbd_drake.trials"
@@ -39,11 +39,7 @@ def add_parser(sub) -> None:
     p.add_argument("--replan", action="store_true",
                    help="on an unexpected state, go on along the event path planner's least-cost path from it "
                         "when A_D has one and the skill holds its commands (the thesis's robot stopped there)")
-    p.add_argument("--lift-off", type=float, default=0.0, metavar="MM",
-                   help="beyond the thesis: when a command's event leaves contacts (e.g. the head lifted off an edge) and "
-                        "has not happened at its end, go on up to MM millimetres off those contacts, along the "
-                        "learned normals toward where the demonstrations were in the next state (default: 0, "
-                        "held at the end; README, Chapter 4)")
+    add_lift_off_option(p)
     p.add_argument("--first-seed", type=int, default=0, metavar="S", help="seed of the first trial (default: 0)")
     add_jobs_option(p)
     p.add_argument("--max-duration", type=float, default=60.0, metavar="S",

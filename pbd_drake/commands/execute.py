@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import add_geometry_option, add_json_option, add_skill_options, load_skill, print_json
+from . import add_geometry_option, add_json_option, add_lift_off_option, add_skill_options, load_skill, print_json
 
 
 def add_parser(sub) -> None:
@@ -32,11 +32,7 @@ def add_parser(sub) -> None:
     p.add_argument("--replan", action="store_true",
                    help="on an unexpected state, go on along the event path planner's least-cost path from it "
                         "when A_D has one (the thesis's robot stopped there)")
-    p.add_argument("--lift-off", type=float, default=0.0, metavar="MM",
-                   help="beyond the thesis: when a command's event leaves contacts (e.g. the head lifted off an edge) and "
-                        "has not happened at its end, go on up to MM millimetres off those contacts, along the "
-                        "learned normals toward where the demonstrations were in the next state (default: 0, "
-                        "held at the end; README, Chapter 4)")
+    add_lift_off_option(p)
     p.add_argument("--html", metavar="FILE", type=Path, default=None,
                    help="write a self-contained Meshcat replay of the run (opens with no network)")
     add_json_option(p, "the result on one line (so that several runs make a JSON Lines file)")
