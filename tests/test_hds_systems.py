@@ -196,6 +196,52 @@ def test_dec_lifts_off_past_the_end_of_a_command_whose_event_leaves_contacts(two
         np.testing.assert_allclose(P[3:], command.force.F[-1], atol=1e-12)
 
 
+def test_dec_takes_an_event_only_once_it_has_lasted_the_event_hold(two_commands):
+    """With ``event_hold_s``, a next state that the monitor reports for less than the hold is a
+    flicker (the command plays on); one that lasts the hold is the event."""
+    dec, simulator, context = make_dec(two_commands, event_hold_s=0.05)
+    simulator.AdvanceTo(0.2)
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+    simulator.AdvanceTo(0.23)                                    # 30 ms: not yet
+    dec.GetInputPort("contact_state").FixValue(context, [916.0])
+    simulator.AdvanceTo(0.3)
+    p = dec.progress(context)
+    assert p.index == 0 and p.pending == 0 and dec.command_key(context) == (916, None, 36634)
+    assert p.visited == (916, 36634, 916)                        # the monitor's reports are kept
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+    simulator.AdvanceTo(0.34)
+    assert dec.progress(context).index == 0
+    simulator.AdvanceTo(0.4)                                     # lasted 50 ms: the event
+    p = dec.progress(context)
+    assert p.index == 1 and dec.command_key(context) == (36634, 916, 1)
+    assert 0.35 - 1e-9 <= p.since <= 0.36
+
+
+def test_dec_approaches_the_joined_point_straight_instead_of_jumping(two_commands):
+    """With ``approach``, the setpoint goes from the measured pose at the event to the next
+    command's nearest point at the command speed, then along the command."""
+    model, _, a, b = two_commands
+    speed = 0.002
+    dec, simulator, context = make_dec(two_commands, speed=speed, approach=True)
+    simulator.AdvanceTo(0.2)
+    k = len(b.position.X) // 2
+    offset = np.array([0.0, 5e-4, 0.0, 0.0])                     # 0.5 mm off the command
+    dec.GetInputPort("measured_pose").FixValue(context, b.position.X[k] + offset)
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+    simulator.AdvanceTo(0.21)
+    p = dec.progress(context)
+    timed_b = TimedCommand.of(b, model.characteristic_length)
+    assert p.index == 1 and p.approach == pytest.approx(5e-4, rel=1e-6) and p.joined == pytest.approx(timed_b.s[k])
+    setpoint = dec.GetOutputPort("setpoint")
+    start = b.position.X[k, :3] + offset[:3]
+    travelled = speed * (context.get_time() - p.since)
+    np.testing.assert_allclose(setpoint.Eval(context)[:3], start - offset[:3] * travelled / p.approach, atol=1e-12)
+    np.testing.assert_allclose(setpoint.Eval(context)[3:], b.force.F[k], atol=1e-12)
+    simulator.AdvanceTo(p.since + p.approach / speed + 0.1)      # past the stretch: on the command
+    np.testing.assert_allclose(setpoint.Eval(context), timed_b.at(timed_b.s[k] + speed * 0.1), atol=1e-12)
+    assert np.linalg.norm(setpoint.Eval(context)[:3] - start) > 0
+
+
 def test_dec_ends_on_an_unexpected_state_only_if_it_persists(two_commands):
     dec, simulator, context = make_dec(two_commands, unexpected_hold_s=0.1)
     dec.GetInputPort("contact_state").FixValue(context, [999.0])

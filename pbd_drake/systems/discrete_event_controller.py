@@ -36,6 +36,19 @@ not hold its end: past it the setpoint goes on up to ``overrun`` off those conta
 ``surface_state`` is already the next state, so that the force no longer holds them
 (:class:`TimedCommand`; beyond the thesis).
 
+Two more options go beyond the thesis, whose controller switched at once and joined the
+next command where it stood (both off by default here; the execution cell turns them on,
+:class:`..execution.diagram.ExecutionConfig`):
+
+- ``event_hold_s``: a state ahead on the path is taken as the event only once the monitor
+  has reported it for that long; a shorter report is a flicker and the command plays on.
+  (The learned monitor can report the next state for a few samples where a command crosses
+  that state's learned C-surface far from where its contact was ever seen.)
+- ``approach``: on an event, the setpoint goes from the measured pose to the next command's
+  nearest point in a straight line at the command speed (force: the command's at that
+  point), then along the command. Consecutive commands start and end at different
+  demonstrations' boundary points, millimetres apart; without it the setpoint jumps there.
+
 It ends the run (``EventStatus.ReachedTermination``) when the goal is reached, when the
 process stays for longer than ``unexpected_hold_s`` in a state that is not on the path (nor
 the current one with a brush) and no new path is had, when a state has no command, or on a
@@ -93,6 +106,16 @@ class Progress:
         Index in ``path`` where the last replan's σ begins (falling back stays after it).
     asked : float [s]
         When the new path was asked for (the planner has ``unexpected_hold_s`` to answer).
+    pending : int
+        A state ahead on the path that the monitor reports but that has not yet lasted
+        ``event_hold_s`` (0: none).
+    pending_since : float [s]
+        Since when it has been reported.
+    entry : tuple of float or None
+        With ``approach``: the measured ``[y, z, θ]`` where the command was joined, from which
+        the setpoint goes straight to the joined point before it follows the command.
+    approach : float [m]
+        The metric length of that straight stretch (0: none).
     """
 
     index: int = 0
@@ -107,6 +130,10 @@ class Progress:
     replans: int = 0
     base: int = 0
     asked: float = 0.0
+    pending: int = 0
+    pending_since: float = 0.0
+    entry: tuple | None = None
+    approach: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -140,8 +167,12 @@ class TimedCommand:
 
     def nearest(self, p, characteristic_length: float) -> float:
         """Arc length [m] of the command's point nearest to ``p = [y, z, θ]``."""
+        return float(self.s[int(np.argmin(self.distances(p, characteristic_length)))])
+
+    def distances(self, p, characteristic_length: float) -> np.ndarray:
+        """``(N,)`` metric distances [m] of the command's points from ``p = [y, z, θ]``."""
         w = np.array([1.0, 1.0, characteristic_length])
-        return float(self.s[int(np.argmin(np.linalg.norm((self.P - np.asarray(p)[:3]) * w, axis=1)))])
+        return np.linalg.norm((self.P - np.asarray(p)[:3]) * w, axis=1)
 
     def at(self, s: float) -> np.ndarray:
         """``[p, f]`` (6,) at arc length ``s`` (held at the start; past the end, held or lifted)."""
@@ -183,12 +214,19 @@ class DiscreteEventController(LeafSystem):
         How far past a command's end the setpoint goes off the contacts its event leaves, while
         the event has not happened (:class:`TimedCommand`); meanwhile ``surface_state`` is the
         next state, so those contacts are no longer held by force.
+    event_hold_s : float [s]
+        How long a state ahead on the path must be reported before it is taken (module
+        docstring; 0: at once).
+    approach : bool
+        Go straight from the measured pose to the joined point instead of jumping (module
+        docstring).
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
                  timeout_s: float = 20.0, unexpected_hold_s: float = 0.1, rate: float = 120.0,
                  constraint_sets: dict | None = None, fall_back: bool = True, replan: bool = False,
-                 max_replans: int = 3, overrun: float = 0.0):
+                 max_replans: int = 3, overrun: float = 0.0, event_hold_s: float = 0.0,
+                 approach: bool = False):
         super().__init__()
         self._fall_back = bool(fall_back)
         self._replan, self._max_replans = bool(replan), int(max_replans)
@@ -197,6 +235,8 @@ class DiscreteEventController(LeafSystem):
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
         self._overrun = float(overrun)
+        self._event_hold = float(event_hold_s)
+        self._approach = bool(approach)
         self._rho = float(characteristic_length)
         self._state_port = self.DeclareVectorInputPort(name="contact_state", size=1)
         self._path_port = self.DeclareAbstractInputPort("desired_path", AbstractValue.Make(()))
@@ -259,19 +299,28 @@ class DiscreteEventController(LeafSystem):
         previous = path[p.index - 1] if p.index > 0 else None
         outcome = None
         ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, following, path))
+        if ahead and self._event_hold > 0:
+            # an event is taken once the monitor has reported it for event_hold_s
+            if p.pending != now:
+                p = replace(p, pending=now, pending_since=t)
+            if t - p.pending_since < self._event_hold - 1e-12:
+                ahead, now = False, current
+        elif p.pending:
+            p = replace(p, pending=0)
         if not ahead and (now in (current, previous) or (now not in path and self._contains(now, current, path))):
             p = replace(p, off_path_since=None, visited=visited, replan_from=0)
         elif ahead:
             # the next state, a later one when the states between were passed within a sample,
             # or the next one's contacts and one more
             index = p.index + 1 + path[p.index + 1:].index(now) if now in path[p.index + 1:] else p.index + 1
-            p = replace(p, index=index, since=t, joined=0.0, off_path_since=None, visited=visited, replan_from=0)
+            p = replace(p, index=index, since=t, joined=0.0, off_path_since=None, visited=visited, replan_from=0,
+                        pending=0, entry=None, approach=0.0)
             if p.index == len(path) - 1:
                 outcome = "goal"
             else:
                 timed = self._lookup(table, self.command_key_of(path, p.index), replanned)
                 if timed is not None:
-                    p = replace(p, joined=timed.nearest(self._pose_port.Eval(context), self._rho))
+                    p = self._join(p, timed, context)
         else:
             since = p.off_path_since if p.off_path_since is not None else t
             p = replace(p, off_path_since=since, visited=visited)
@@ -282,7 +331,7 @@ class DiscreteEventController(LeafSystem):
                     index = p.base + path[p.base:].index(now)
                     p = replace(p, index=index, since=t, off_path_since=None, fallbacks=p.fallbacks + 1)
                     timed = self._lookup(table, self.command_key_of(path, index), replanned)
-                    p = replace(p, joined=timed.nearest(self._pose_port.Eval(context), self._rho) if timed else 0.0)
+                    p = self._join(p, timed, context)
                 elif self._replan and p.replans < self._max_replans and now != path[-1]:
                     if p.replan_from != now:     # the planner answers by the next update; its port then
                         p = replace(p, replan_from=now, asked=t, path=tuple(path))   # gives the new σ
@@ -314,7 +363,23 @@ class DiscreteEventController(LeafSystem):
                     replans=p.replans + 1, base=p.index + 1)
         table = context.get_abstract_parameter(self._commands).get_value()
         timed = self._lookup(table, self.command_key_of(path, p.index), True)
-        return replace(p, joined=timed.nearest(self._pose_port.Eval(context), self._rho) if timed else 0.0)
+        return self._join(p, timed, context)
+
+    def _join(self, p: Progress, timed: TimedCommand | None, context) -> Progress:
+        """Join ``timed`` at its point nearest the measured pose (and, with ``approach``, go
+        there straight from the measured pose)."""
+        if timed is None:
+            return replace(p, joined=0.0, entry=None, approach=0.0)
+        pose = self._pose_port.Eval(context)[:3]
+        d = timed.distances(pose, self._rho)
+        k = int(np.argmin(d))
+        if not self._approach:
+            return replace(p, joined=float(timed.s[k]), entry=None, approach=0.0)
+        return replace(p, joined=float(timed.s[k]), entry=tuple(float(v) for v in pose), approach=float(d[k]))
+
+    def _arc(self, p: Progress, t: float) -> float:
+        """Arc length [m] along the command the setpoint has reached (after the approach)."""
+        return p.joined + max(0.0, self._speed * (t - p.since) - p.approach)
 
     def _contains(self, now: int, state: int | None, path) -> bool:
         """``now``'s learned constraints strictly contain ``state``'s (never for the goal)."""
@@ -344,7 +409,15 @@ class DiscreteEventController(LeafSystem):
             output.SetFromVector(np.full(6, np.nan))
             return
         p = self.progress(context)
-        output.SetFromVector(timed.at(p.joined + self._speed * (context.get_time() - p.since)))
+        travelled = self._speed * (context.get_time() - p.since)
+        if p.entry is not None and travelled < p.approach:
+            # on the straight stretch from where the command was joined to its nearest point
+            u = travelled / p.approach
+            joined = timed.at(p.joined)
+            output.SetFromVector(np.concatenate([np.asarray(p.entry) + u * (joined[:3] - np.asarray(p.entry)),
+                                                 joined[3:]]))
+            return
+        output.SetFromVector(timed.at(self._arc(p, context.get_time())))
 
     def lifting(self, context) -> bool:
         """The command is played out and the setpoint goes on off the contacts its event leaves."""
@@ -353,7 +426,7 @@ class DiscreteEventController(LeafSystem):
         timed = self._timed(context)
         p = self.progress(context)
         return bool(timed is not None and timed.lifts and p.index + 1 < len(self._path(context, p))
-                    and p.joined + self._speed * (context.get_time() - p.since) > timed.s[-1])
+                    and self._arc(p, context.get_time()) > timed.s[-1])
 
     @timed
     def _calc_surface(self, context, output: BasicVector):
