@@ -113,6 +113,6 @@ def test_chapter_4_options_need_the_commands_stage(tmp_path):
                           str(tmp_path)], capture_output=True, text=True)
     assert out.returncode == 2 and "--plots" in out.stderr and "Traceback" not in out.stderr
     assert not any(tmp_path.iterdir())
-    out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "learn", "--stage", "cspace", "--keep-clear"],
+    out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "learn", "--stage", "cspace", "--least-length"],
                          capture_output=True, text=True)
-    assert out.returncode == 2 and "--keep-clear" in out.stderr and "Traceback" not in out.stderr
+    assert out.returncode == 2 and "--least-length" in out.stderr and "Traceback" not in out.stderr

@@ -169,6 +169,8 @@ def test_a_contact_is_held_while_its_command_is_traversed(task, skill):
             if rows:
                 break
             continue
+        if not rows:
+            entered, approach = dec.progress(dc).since, dec.progress(dc).approach
         x, w = cc.GetInputPort("measured_pose").Eval(ccx), cc.GetInputPort("measured_wrench").Eval(ccx)
         n = force_basis(skill.cspace, 13, x)[:, 0]
         f_d = dec.GetOutputPort("setpoint").Eval(dc)[3:]
@@ -183,8 +185,13 @@ def test_a_contact_is_held_while_its_command_is_traversed(task, skill):
     event = int(np.flatnonzero(rows[:, 4])[0])
     assert rows[rows[:, 0] < rows[-1, 0] - 0.2, 3].all()
     assert rows[-1, 0] - rows[event, 0] < 0.1                              # the event is reported in 0.1 s
-    # after 0.5 s of settling, the normal force stays within ±30 % of F(t) (0.25 s means: the sensor is noisy)
-    settled = rows[rows[:, 0] >= rows[0, 0] + 0.5][:-3]
+    # after 1 s of settling once on the command (the setpoint first goes straight from where the head met
+    # the support to the command's nearest point, ExecutionConfig.approach, with F(t) held at that point's
+    # value meanwhile), the normal force stays within ±30 % of F(t) (0.25 s means: the sensor is noisy).
+    # In the first second it is up to 1.5 times F(t) (with the plant's former "sap" approximation and no
+    # approach, 0.5 s of settling sufficed).
+    on_command = entered + approach / ExecutionConfig().speed
+    settled = rows[rows[:, 0] >= on_command + 1.0][:-3]
     for k in range(0, len(settled) - 30, 30):
         seg = settled[k:k + 30]
         assert 0.7 <= seg[:, 1].mean() / seg[:, 2].mean() <= 1.3, seg[0, 0]
@@ -193,7 +200,7 @@ def test_a_contact_is_held_while_its_command_is_traversed(task, skill):
 def test_a_whole_execution_runs(task, skill):
     # the learned monitor (the default), as the acceptance asks; `pbd-drake evaluate` gives the rates over
     # seeds (10/10 with the learned monitor and no perturbation when this was written, 8/10 with the oracle)
-    result = simulate_execution(skill, task, preset="time", seed=0, config=ExecutionConfig(max_duration_s=20.0))
+    result = simulate_execution(skill, task, preset="time", seed=0, config=ExecutionConfig(max_duration_s=40.0))
     assert result.path == skill.path("time").states
     # free, head on the support, into the rebate, in order (258, both head vertices on the support, may
     # pass within a sample)
@@ -203,7 +210,7 @@ def test_a_whole_execution_runs(task, skill):
     assert result.stop_reason and (result.success == (result.stop_reason == "goal"))
     # the time preset's path is executed to the goal, truly
     assert result.success and result.true_state == 1 and result.state_sequence[-1] == 1, result.stop_reason
-    assert 0 < result.task_time_s <= 20.0 and result.wall_time_s > 0 and result.real_time_factor > 0
+    assert 0 < result.task_time_s <= 40.0 and result.wall_time_s > 0 and result.real_time_factor > 0
     assert set(result.computation_s) == {"process_monitor", "event_path_planner", "discrete_event_controller",
                                          "hybrid_controller"}
     assert all(v >= 0 for v in result.computation_s.values())

@@ -27,11 +27,22 @@ def add_jobs_option(parser) -> None:
 
 
 def add_lift_off_option(parser) -> None:
-    parser.add_argument("--lift-off", type=float, default=0.0, metavar="MM",
+    parser.add_argument("--lift-off", type=float, default=None, metavar="MM",
                         help="beyond the thesis: when a command's event leaves contacts (e.g. the head lifted off an "
                              "edge) and has not happened at its end, go on up to MM millimetres off those contacts, "
                              "along the learned normals toward where the demonstrations were in the next state "
-                             "(default: 0, held at the end; README, Chapter 4)")
+                             "(default: 3; 0 holds the end, as the thesis's robot did; README, Chapter 4)")
+
+
+def lift_off_m(args) -> float | None:
+    """``--lift-off`` in metres (``None``: the execution's default, 3 mm); a negative value is refused."""
+    from ..errors import InputError
+
+    if args.lift_off is None:
+        return None
+    if args.lift_off < 0:
+        raise InputError("must not be negative", source="--lift-off")
+    return args.lift_off * 1e-3
 
 
 def add_skill_options(parser, monitor_help: str) -> None:

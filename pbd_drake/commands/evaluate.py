@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import (JSON_SCHEMA_VERSION, add_geometry_option, add_jobs_option, add_json_option, add_lift_off_option,
+from . import (JSON_SCHEMA_VERSION, add_geometry_option, add_jobs_option, add_json_option, add_lift_off_option, lift_off_m,
                add_skill_options, load_skill, print_json, require_at_least_one)
 
 #: ``format`` of the trial-rows file ``--out`` writes.
@@ -55,8 +55,7 @@ def run(args) -> int:
     require_at_least_one(args, "trials", "jobs")
     if args.max_duration <= 0:
         raise InputError("must be positive", source="--max-duration")
-    if args.lift_off < 0:
-        raise InputError("must not be negative", source="--lift-off")
+    lift_off = lift_off_m(args)
     _, skill = load_skill(args)
     presets = skill.routes if args.presets is None else [s.strip() for s in args.presets.split(",") if s.strip()]
     unknown = [s for s in presets if s not in skill.routes]
@@ -65,7 +64,7 @@ def run(args) -> int:
                          f"(it has {', '.join(skill.routes)})", source="--presets")
     doc, rows = evaluate(args.skill, skill, presets, trials=args.trials, monitor=args.monitor,
                          perturbation=args.perturbation, jobs=args.jobs, first_seed=args.first_seed,
-                         max_duration_s=args.max_duration, replan=args.replan, lift_off_m=args.lift_off * 1e-3)
+                         max_duration_s=args.max_duration, replan=args.replan, lift_off_m=lift_off)
     if args.out is not None:
         write_json(args.out, trials_document(doc, rows), indent=1)
         doc["rows_file"] = str(args.out)
@@ -80,11 +79,15 @@ def run(args) -> int:
 
 def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str = "learned",
              perturbation: str = "default", jobs: int | None = None, first_seed: int = 0,
-             max_duration_s: float = 60.0, replan: bool = False, lift_off_m: float = 0.0) -> tuple[dict, list]:
-    """Run the trials with a progress line on stderr; ``(summary document, rows)``."""
+             max_duration_s: float = 60.0, replan: bool = False, lift_off_m: float | None = None) -> tuple[dict, list]:
+    """Run the trials with a progress line on stderr; ``(summary document, rows)``. ``lift_off_m``
+    ``None``: the execution's default (``ExecutionConfig.overrun``)."""
     import time
 
     from ..evaluation.monte_carlo import PerturbationModel, run_trials, summarise
+    from ..execution.diagram import ExecutionConfig
+
+    lift_off_m = ExecutionConfig.overrun if lift_off_m is None else float(lift_off_m)
 
     model = PerturbationModel() if perturbation == "default" else PerturbationModel.none()
 

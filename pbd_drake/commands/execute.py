@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import add_geometry_option, add_json_option, add_lift_off_option, add_skill_options, load_skill, print_json
+from . import add_geometry_option, add_json_option, add_lift_off_option, lift_off_m, add_skill_options, load_skill, print_json
 
 
 def add_parser(sub) -> None:
@@ -42,15 +42,14 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     if args.max_duration <= 0:
         raise InputError("must be positive", source="--max-duration")
-    if args.lift_off < 0:
-        raise InputError("must not be negative", source="--lift-off")
+    lift_off = lift_off_m(args)
     task, skill = load_skill(args)
     if args.preset not in skill.routes:
         raise InputError(f"no preset {args.preset!r} in this skill (it has {', '.join(skill.routes)})",
                          source="--preset")
     doc, result = execute_once(skill, task, args.preset, monitor=args.monitor, seed=args.seed,
                                max_duration_s=args.max_duration, html=args.html, replan=args.replan,
-                               lift_off_m=args.lift_off * 1e-3)
+                               lift_off_m=lift_off)
     if args.json:
         print_json(doc, indent=None)
         return 0
@@ -68,7 +67,7 @@ def run(args) -> int:
 
 
 def execute_once(skill, task, preset: str, *, monitor: str = "learned", seed: int = 0, max_duration_s: float = 120.0,
-                 html: Path | None = None, replan: bool = False, lift_off_m: float = 0.0):
+                 html: Path | None = None, replan: bool = False, lift_off_m: float | None = None):
     """One execution, with a self-contained Meshcat replay written to ``html`` if given:
     ``(result document, ExecutionResult)``. Progress goes to stderr."""
     from ..execution.diagram import ExecutionConfig
@@ -81,7 +80,8 @@ def execute_once(skill, task, preset: str, *, monitor: str = "learned", seed: in
         meshcat = Meshcat()
         meshcat.SetProperty("/Axes", "visible", False)
         meshcat.SetCameraPose(camera_in_world=[-0.55, -0.35, 0.55], target_in_world=[0.0, 0.0, 0.0])
-    config = ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan, overrun=lift_off_m)
+    config = ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan,
+                             overrun=ExecutionConfig.overrun if lift_off_m is None else float(lift_off_m))
     print(f"executing preset {preset} ({monitor} process monitor) ...", file=sys.stderr, flush=True)
     result = simulate_execution(skill, task, preset=preset, seed=seed, config=config, meshcat=meshcat)
     doc = {"preset": preset, "monitor": monitor, "seed": seed, **result.to_dict()}

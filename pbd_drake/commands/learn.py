@@ -44,13 +44,13 @@ def add_parser(sub) -> None:
     p.add_argument("--no-cross-validation", action="store_true",
                    help="skip the process monitor's leave-one-demonstration-out figures (faster)")
     p.add_argument("--seed", type=int, default=0, help="seed of the roadmaps' sampling (default: 0)")
-    p.add_argument("--keep-clear", action="store_true",
-                   help="beyond the thesis: plan every position command clear of the contacts other than its "
-                        "own two states' (10x cost within 1 mm of where another contact was demonstrated or "
-                        "within eps of another known boundary, demonstrations of the pair included; starts and "
-                        "ends chosen clear of other boundaries). All commands of the bundled set are then "
-                        "obstacle-free by ground truth, but the arm does not complete the task with them "
-                        "(README, Chapter 4)")
+    p.add_argument("--least-length", action="store_true",
+                   help="plan each position command by the thesis's least length alone (§4.3.6). By default "
+                        "(beyond the thesis) the commands keep clear of the contacts other than their own two "
+                        "states': 10x cost within 1 mm of where another contact was demonstrated or within eps "
+                        "of another known boundary, and starts and ends chosen clear of other boundaries. On the "
+                        "bundled set 13 of the 13 commands are then obstacle-free by ground truth, 8 with "
+                        "--least-length (README, Chapter 4)")
     add_json_option(p, "the report")
     p.set_defaults(run=run)
 
@@ -71,11 +71,12 @@ def run(args) -> int:
                 raise InputError("needs --stage commands or skill (Chapters 4-5)", source=option)
     recordings = load_recordings(args.demos)
     task = load_task(args.geometry)
-    if args.keep_clear and args.stage == "cspace":
-        raise InputError("needs --stage commands or skill (Chapters 4-5)", source="--keep-clear")
+    if args.least_length and args.stage == "cspace":
+        raise InputError("needs --stage commands or skill (Chapters 4-5)", source="--least-length")
     doc, text, learning = learn_document(recordings, task, stage=args.stage, weights=weights, pairs=args.pairs,
                                          seed=args.seed, thesis_only=args.thesis_only,
-                                         cross_validate=not args.no_cross_validation, keep_clear=args.keep_clear)
+                                         cross_validate=not args.no_cross_validation,
+                                         least_length=args.least_length)
     if args.stage != "cspace":
         _write_command_outputs(learning, doc, args.commands, args.plots, task)
     if args.out is not None:
@@ -105,7 +106,7 @@ def check_recordings(recordings, task) -> None:
 
 
 def learn_document(recordings, task, *, stage: str = "skill", weights=None, pairs: str = "presets", seed: int = 0,
-                   thesis_only: bool = False, cross_validate: bool = True, keep_clear: bool = False):
+                   thesis_only: bool = False, cross_validate: bool = True, least_length: bool = False):
     """Learn from ``recordings`` and score the result against ``task``'s truth where the recordings
     carry it: ``(document, text blocks, learning)``. ``learning`` is a :class:`.pipeline.Learning`
     (a ``CSpaceLearning`` for stage ``cspace``). Progress goes to stderr."""
@@ -123,7 +124,7 @@ def learn_document(recordings, task, *, stage: str = "skill", weights=None, pair
         cspace = learning
     else:
         learning = _learn(recordings, task, weights, pairs=pairs, seed=seed, thesis_only=thesis_only,
-                          cross_validate=stage == "skill" and cross_validate, keep_clear=keep_clear)
+                          cross_validate=stage == "skill" and cross_validate, least_length=least_length)
         cspace = learning.cspace
         doc["timings_s"] = learning.timings_s
     if has_truth:
@@ -134,9 +135,9 @@ def learn_document(recordings, task, *, stage: str = "skill", weights=None, pair
     return doc, text, learning
 
 
-def _learn(recordings, task, weights, *, pairs, seed, thesis_only, cross_validate, keep_clear=False):
+def _learn(recordings, task, weights, *, pairs, seed, thesis_only, cross_validate, least_length=False):
     from ..learning.pipeline import learn_skill
-    from ..learning.position_commands import KEEP_CLEAR, PositionParameters
+    from ..learning.position_commands import PositionParameters
 
     def command_progress(i, n, state, found, failed):
         _progress(f"  commands: state {state} ({i + 1}/{n}): {found} found" + (f", {failed} not" if failed else ""))
@@ -145,7 +146,7 @@ def _learn(recordings, task, weights, *, pairs, seed, thesis_only, cross_validat
                        pairs=pairs, seed=seed, refine_with_poses=not thesis_only, cross_validate=cross_validate,
                        progress=lambda stage: _progress(f"stage {stage} ..."), command_progress=command_progress,
                        keep_roadmaps=True,  # the report measures smoothing on the roadmaps' segments
-                       position=PositionParameters(**KEEP_CLEAR) if keep_clear else None)
+                       position=PositionParameters() if least_length else None)
 
 
 def _chapters_4_5(learning, recordings, task, doc: dict, has_truth: bool) -> list[str]:

@@ -154,9 +154,9 @@ def _skill(path: str):
 
 def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "learned",
               model: PerturbationModel = PerturbationModel(), max_duration_s: float = 60.0,
-              replan: bool = False, overrun: float = 0.0) -> TrialRow:
+              replan: bool = False, overrun: float | None = None) -> TrialRow:
     """One seeded trial of ``preset`` (a worker process loads the skill once); ``replan`` and
-    ``overrun`` [m] as :class:`..execution.diagram.ExecutionConfig`'s."""
+    ``overrun`` [m] as :class:`..execution.diagram.ExecutionConfig`'s (``None``: its default)."""
     from ..execution.diagram import ExecutionConfig
     from ..execution.run import simulate_execution
     from ..task import load_task
@@ -167,7 +167,7 @@ def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "le
     p = model.sample(seed)
     task = perturbed_task(_WORKER["task"], p)
     config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan,
-                                              overrun=overrun), p)
+                                              overrun=ExecutionConfig.overrun if overrun is None else overrun), p)
     r = simulate_execution(skill, task, preset=preset, seed=seed, config=config)
     return TrialRow(preset, int(seed), monitor, p.to_dict(), r.success, r.task_time_s, r.state_sequence,
                     r.stop_reason, r.true_state, r.computation_s, r.wall_time_s, r.replanned_path)
@@ -180,7 +180,7 @@ def _run(args):
 def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monitor: str = "learned",
                model: PerturbationModel = PerturbationModel(), jobs: int | None = None, first_seed: int = 0,
                max_duration_s: float = 60.0, progress=None, replan: bool = False,
-               overrun: float = 0.0) -> list[TrialRow]:
+               overrun: float | None = None) -> list[TrialRow]:
     """``trials`` seeded trials of each preset, over ``jobs`` worker processes (default: one per core).
 
     Seeds are ``first_seed … first_seed + trials − 1`` for every preset, so presets meet the same

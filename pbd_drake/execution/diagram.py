@@ -62,9 +62,21 @@ class ExecutionConfig:
     replan : bool
         On an unexpected state, continue on the event path planner's σ from it when A_D has
         one (off by default: the thesis's robot counted an unexpected state as a failure).
+    contact_approximation : str
+        The plant's discrete contact approximation (:func:`..task.drake_models.plant_config`).
+        ``"similar"`` by default: with ``"sap"`` (the demonstration rig's) the contact solver
+        failed to converge in 3 to 5 of 30 unperturbed runs, with the head chattering on an
+        edge; with ``"similar"`` in none of 60 (README, "Execution and evaluation").
     overrun : float [m]
         How far past a command's end the setpoint goes off the contacts its event leaves while
-        the event has not happened (:class:`..systems.discrete_event_controller.TimedCommand`).
+        the event has not happened (:class:`..systems.discrete_event_controller.TimedCommand`;
+        0: held at the end, as the thesis's robot did).
+    event_hold_s : float [s]
+        How long the process monitor must report a state ahead on the path before the
+        discrete event controller takes the event (0: at once, as in the thesis).
+    approach : bool
+        On an event, go straight from the measured pose to the next command's nearest point
+        at the command speed, instead of jumping there.
     """
 
     preset: str = "even"
@@ -79,7 +91,10 @@ class ExecutionConfig:
     contact: str = "hydroelastic"
     hydroelastic_modulus: float = 3e8
     replan: bool = False
-    overrun: float = 0.0
+    contact_approximation: str = "similar"
+    overrun: float = 0.003
+    event_hold_s: float = 0.05
+    approach: bool = True
 
 
 @dataclass
@@ -124,7 +139,8 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
         raise ValueError(f"contact must be 'point' or 'hydroelastic', not {config.contact!r}")
     builder = DiagramBuilder()
     contact_model = "point" if config.contact == "point" else "hydroelastic_with_fallback"
-    plant, scene_graph = AddMultibodyPlant(plant_config(rig.time_step, contact_model), builder)
+    plant, scene_graph = AddMultibodyPlant(plant_config(rig.time_step, contact_model, config.contact_approximation),
+                                           builder)
     plant.set_name("plant")
     models = AddSpindleTask(plant, task)
     if config.contact == "hydroelastic":
@@ -176,7 +192,8 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, speed=config.speed,
                                       timeout_s=config.timeout_s, unexpected_hold_s=config.unexpected_hold_s,
                                       rate=rig.sample_rate, constraint_sets=skill.cspace.states,
-                                      replan=config.replan, overrun=config.overrun),
+                                      replan=config.replan, overrun=config.overrun,
+                                      event_hold_s=config.event_hold_s, approach=config.approach),
              "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),

@@ -10,7 +10,7 @@ from . import process_monitor as pm
 from .command_set import CommandSet, supported_pairs, synthesise, wanted_pairs
 from .partial_cspace import CSpaceLearning, learn_cspace
 from .paths import demonstration_spans
-from .position_commands import PositionParameters
+from .position_commands import KEEP_CLEAR, PositionParameters
 from .skill import Preset, Provenance, Skill, recording_digest
 from .strategy import PRESETS, Automaton, Weights, avoided_route, build_automaton, path_commands, select_path
 
@@ -56,7 +56,9 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     ``pairs``: ``"presets"`` plans the commands of the presets' paths (and of ``weights``'
     path, and of the avoided route run as a control, :func:`.strategy.avoided_route`); ``"demonstrated"`` or ``"all"`` as :func:`.command_set.synthesise`.
     ``progress(stage)`` is called as each stage starts. ``position``: the position commands'
-    parameters (default: :class:`.position_commands.PositionParameters`, §4.3.7's rules).
+    parameters (default: §4.3.7's rules with :data:`.position_commands.KEEP_CLEAR`, the commands
+    kept clear of the contacts other than their own two states'; ``PositionParameters()`` is the
+    thesis's plain least length).
     """
     recordings = list(recordings)
     timings: dict[str, float] = {}
@@ -92,6 +94,7 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     only = {key for path in paths for key in path_commands(path)}
     if pairs != "presets":
         only |= {(s, a, b) for s, ways in wanted_pairs(spans, cspace.model, pairs).items() for a, b, _ in ways}
+    position = PositionParameters(**KEEP_CLEAR) if position is None else position
     commands: CommandSet = synthesise(cspace.model, spans, pairs="all", seed=seed, only=only, position=position,
                                       progress=command_progress, keep_roadmaps=keep_roadmaps)
     timings["commands"] = time.perf_counter() - t0

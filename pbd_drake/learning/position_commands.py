@@ -100,12 +100,9 @@ class PositionParameters:
         bounded region's test, which the thesis applies to region points only, applied to
         the demonstrated points as well), unless ``clearance_exempts_demonstrations``.
     clearance_penalty : float
-        An arc with a close end costs this many times its length (1, the default: the
-        thesis's plain least length, and the clearance is unused). Measured on the bundled
-        demonstrations with 10: 10 of the 13 commands obstacle-free by ground truth instead
-        of 8, but the time preset reached the goal in 2 of 5 unperturbed trials instead of
-        5 of 5 (the contact solver failed on the longer detours in states 5 and 258), so it
-        is off by default. :data:`KEEP_CLEAR` is the variant that clears all 13.
+        An arc with a close end costs this many times its length (1, this class's default:
+        the thesis's plain least length, and the clearance is unused; the learning pipeline
+        plans with :data:`KEEP_CLEAR`'s 10, which clears all 13 commands of the bundled set).
     clearance_exempts_demonstrations : bool
         The points of a demonstration of the command's own pair of events are never close:
         the demonstrator went that way from one event to the other. (Measured on the bundled
@@ -136,12 +133,12 @@ class PositionParameters:
 
 
 #: Overrides of :class:`PositionParameters` that keep the commands clear of every contact but
-#: their own two states' (``pbd-drake learn --keep-clear``). On the bundled demonstrations all
-#: 13 commands of the presets' paths are then obstacle-free by ground truth (8 by default), but
-#: in 9 unperturbed runs every execution timed out in state 258: the command's end there moves
-#: to a demonstration's exit where the demonstrator lifted the head off an edge, and the arm,
-#: holding the force along that edge's normal to the end, stays on it (README, Chapter 4; the
-#: execution's ``overrun`` lifts it off).
+#: their own two states': the learning pipeline's default (``pbd-drake learn``; ``--least-length``
+#: plans by the thesis's rule alone). On the bundled demonstrations all 13 commands of the
+#: presets' paths are then obstacle-free by ground truth (8 by least length). The end of state
+#: 258's command is then where a demonstrator lifted the head off an edge: held there, the arm
+#: stays on it, so the execution goes on past the end off that contact
+#: (``ExecutionConfig.overrun``, :mod:`.lift_off`; README, Chapter 4).
 KEEP_CLEAR = {"clearance_penalty": 10.0, "clearance_exempts_demonstrations": False, "clear_ends": True}
 
 

@@ -299,19 +299,21 @@ def AddIllustration(builder, scene_graph, meshcat):
     return MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration))
 
 
-def plant_config(time_step: float, contact_model: str = "point"):
+def plant_config(time_step: float, contact_model: str = "point", approximation: str = "sap"):
     """The ``MultibodyPlantConfig`` every diagram of the project uses.
 
     Point contact with SAP; ``sap_near_rigid_threshold = 0.1`` keeps the light head's
     contacts near their nominal stiffness (the default of 1 lets them sink ~0.3 mm).
     ``contact_model="hydroelastic_with_fallback"`` goes with :func:`UseHydroelasticContact`
     (the threshold of 1 would let the pressure fields sink past the oracle's contact
-    tolerance).
+    tolerance). ``approximation`` is the discrete contact approximation (``"sap"``,
+    ``"similar"``, ``"lagged"``; all solved by the SAP solver): the execution cell uses
+    ``"similar"`` (:class:`..execution.diagram.ExecutionConfig`).
     """
     from pydrake.multibody.plant import MultibodyPlantConfig
 
     return MultibodyPlantConfig(time_step=time_step, contact_model=contact_model,
-                                discrete_contact_approximation="sap", sap_near_rigid_threshold=0.1)
+                                discrete_contact_approximation=approximation, sap_near_rigid_threshold=0.1)
 
 
 def _fixed_frame(plant, name: str, X_WF):
