@@ -6,8 +6,8 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import (JSON_SCHEMA_VERSION, add_geometry_option, add_jobs_option, add_json_option, add_lift_off_option, lift_off_m,
-               add_skill_options, load_skill, print_json, require_at_least_one)
+from . import (JSON_SCHEMA_VERSION, add_geometry_option, add_jobs_option, add_json_option, add_lift_off_option,
+               add_skill_options, lift_off_m, load_skill, print_json, require_at_least_one)
 
 #: ``format`` of the trial-rows file ``--out`` writes.
 TRIALS_FORMAT = "pbd_drake.trials"

@@ -6,7 +6,8 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import add_geometry_option, add_json_option, add_lift_off_option, lift_off_m, add_skill_options, load_skill, print_json
+from . import (add_geometry_option, add_json_option, add_lift_off_option, add_skill_options, lift_off_m, load_skill,
+               print_json)
 
 
 def add_parser(sub) -> None:

@@ -65,8 +65,9 @@ class ExecutionConfig:
     contact_approximation : str
         The plant's discrete contact approximation (:func:`..task.drake_models.plant_config`).
         ``"similar"`` by default: with ``"sap"`` (the demonstration rig's) the contact solver
-        failed to converge in 3 to 5 of 30 unperturbed runs, with the head chattering on an
-        edge; with ``"similar"`` in none of 60 (README, "Execution and evaluation").
+        failed to converge in 3 to 6 of 30 unperturbed runs of the bundled skill, with the head
+        chattering on an edge; with ``"similar"`` in none of 60 (README, "Execution and
+        evaluation").
     overrun : float [m]
         How far past a command's end the setpoint goes off the contacts its event leaves while
         the event has not happened (:class:`..systems.discrete_event_controller.TimedCommand`;

@@ -165,10 +165,6 @@ class TimedCommand:
         """It goes on off the contacts its event leaves."""
         return self.overrun > 0
 
-    def nearest(self, p, characteristic_length: float) -> float:
-        """Arc length [m] of the command's point nearest to ``p = [y, z, θ]``."""
-        return float(self.s[int(np.argmin(self.distances(p, characteristic_length)))])
-
     def distances(self, p, characteristic_length: float) -> np.ndarray:
         """``(N,)`` metric distances [m] of the command's points from ``p = [y, z, θ]``."""
         w = np.array([1.0, 1.0, characteristic_length])
