@@ -87,7 +87,7 @@ def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str
     from ..evaluation.monte_carlo import PerturbationModel, run_trials, summarise
     from ..execution.diagram import ExecutionConfig
 
-    lift_off_m = ExecutionConfig.overrun if lift_off_m is None else float(lift_off_m)
+    lift_off_m = ExecutionConfig().with_overrun(lift_off_m).overrun
 
     model = PerturbationModel() if perturbation == "default" else PerturbationModel.none()
 

@@ -81,8 +81,7 @@ def execute_once(skill, task, preset: str, *, monitor: str = "learned", seed: in
         meshcat = Meshcat()
         meshcat.SetProperty("/Axes", "visible", False)
         meshcat.SetCameraPose(camera_in_world=[-0.55, -0.35, 0.55], target_in_world=[0.0, 0.0, 0.0])
-    config = ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan,
-                             overrun=ExecutionConfig.overrun if lift_off_m is None else float(lift_off_m))
+    config = ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan).with_overrun(lift_off_m)
     print(f"executing preset {preset} ({monitor} process monitor) ...", file=sys.stderr, flush=True)
     result = simulate_execution(skill, task, preset=preset, seed=seed, config=config, meshcat=meshcat)
     doc = {"preset": preset, "monitor": monitor, "seed": seed, **result.to_dict()}

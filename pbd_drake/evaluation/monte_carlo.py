@@ -166,8 +166,8 @@ def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "le
         _WORKER["task"] = load_task()
     p = model.sample(seed)
     task = perturbed_task(_WORKER["task"], p)
-    config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan,
-                                              overrun=ExecutionConfig.overrun if overrun is None else overrun), p)
+    config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s,
+                                              replan=replan).with_overrun(overrun), p)
     r = simulate_execution(skill, task, preset=preset, seed=seed, config=config)
     return TrialRow(preset, int(seed), monitor, p.to_dict(), r.success, r.task_time_s, r.state_sequence,
                     r.stop_reason, r.true_state, r.computation_s, r.wall_time_s, r.replanned_path)

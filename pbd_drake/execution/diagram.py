@@ -15,7 +15,7 @@ base-board with the rig's friction.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -96,6 +96,10 @@ class ExecutionConfig:
     overrun: float = 0.003
     event_hold_s: float = 0.05
     approach: bool = True
+
+    def with_overrun(self, overrun: float | None) -> "ExecutionConfig":
+        """This config with ``overrun`` [m] (``None``: keep this one's, e.g. the 3 mm default)."""
+        return self if overrun is None else replace(self, overrun=float(overrun))
 
 
 @dataclass
