@@ -98,3 +98,23 @@ def test_learn_commands_json(tmp_path):
     for name in ("fig_4_8_demonstrated.png", "fig_4_9_undemonstrated.png", "fig_4_11_force.png"):
         assert (tmp_path / name).stat().st_size > 10_000
     assert len(CommandSet.load(tmp_path / "commands.json").commands) == s["found"]
+
+
+def test_visits_of_no_duration_hold_the_one_sample_where_they_happened():
+    from pbd_drake.demonstration.recording import load_recordings
+    from pbd_drake.learning.datasets import spans as sample_spans
+    from pbd_drake.learning.paths import demonstration_spans
+
+    recordings = load_recordings()
+    ids = [list(range(len(r.triple_samples) + 1)) for r in recordings]
+    spans = demonstration_spans(recordings, ids)
+    instants = 0
+    for rec, visits in zip(recordings, spans):
+        for (start, end), sp in zip(sample_spans(rec), visits):
+            assert sp.instant == (end == start)
+            if sp.instant:
+                instants += 1
+                np.testing.assert_array_equal(sp.X, rec.pose[start:start + 1])
+            else:
+                assert len(sp.X) == end - start
+    assert instants > 0   # the bundled set has such visits (e.g. D2's ninth state)

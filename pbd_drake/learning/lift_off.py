@@ -41,7 +41,7 @@ def lift_direction(model: CSpaceModel, state: int, outgoing: int | None, x, span
     if not broken or not kept <= held:
         return np.zeros(3)
     surface = StateSurface(model, state)
-    samples = [sp.X for sp in spans_by_state.get(outgoing, []) if len(sp.X)]
+    samples = [sp.X for sp in spans_by_state.get(outgoing, []) if len(sp.X) and not sp.instant]
     if not samples:
         return np.zeros(3)
     X = np.vstack(samples)

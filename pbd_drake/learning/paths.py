@@ -35,6 +35,11 @@ class Span:
         Measured wrench ``[Fy, Fz, T]`` [N, N, N m] at the same samples.
     t : ndarray, shape (N,)
         Sample times [s].
+    instant : bool
+        The visit lasted no sample: two contact changes fell on one sample (e.g. a face
+        landing flat, both its vertices at once). ``X``, ``W`` and ``t`` then hold the one
+        sample where it happened (the first of the state after it), so that Chapter 4 can
+        command the pass through it; its length is 0.
     """
 
     demo: str
@@ -45,6 +50,7 @@ class Span:
     X: np.ndarray
     W: np.ndarray
     t: np.ndarray
+    instant: bool = False
 
 
 def demonstration_spans(recordings, state_ids) -> list[list[Span]]:
@@ -58,10 +64,13 @@ def demonstration_spans(recordings, state_ids) -> list[list[Span]]:
         visits = []
         bounds = datasets.spans(rec)
         for r, (start, end) in enumerate(bounds):
+            instant = end == start and start < len(rec.t)
+            if instant:
+                end = start + 1
             visits.append(Span(
                 demo=rec.metadata.name, index=r, state=int(ids[r]),
                 previous=int(ids[r - 1]) if r > 0 else None,
                 next=int(ids[r + 1]) if r + 1 < len(bounds) else None,
-                X=rec.pose[start:end], W=rec.wrench[start:end], t=rec.t[start:end]))
+                X=rec.pose[start:end], W=rec.wrench[start:end], t=rec.t[start:end], instant=instant))
         out.append(visits)
     return out

@@ -46,9 +46,11 @@ def automaton_from(cspace: CSpaceLearning, spans) -> Automaton:
     rho = cspace.model.characteristic_length
     lengths = [[path_length(sp.X, rho) for sp in demo] for demo in spans]
     samples: dict[int, list] = {}
+    lasting = {sp.state for demo in spans for sp in demo if not sp.instant}
     for demo in spans:
-        for sp in demo:
-            samples.setdefault(sp.state, []).append(sp.X)
+        for sp in demo:  # a visit of no duration counts only where the state has no other
+            if not sp.instant or sp.state not in lasting:
+                samples.setdefault(sp.state, []).append(sp.X)
     model = cspace.model
     dofs = {s: model.dof(s, np.vstack(samples[s]) if s in samples else None) if s in model.states
             else max(0, 4 - len(labels)) for s, labels in cspace.state_labels.items()}
