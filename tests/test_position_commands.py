@@ -248,3 +248,63 @@ def test_the_roadmap_joins_each_node_to_its_nearest_region_points():
                 np.linalg.norm(M[j] - M[i]) < 0.5}
         got = {int(b if a == i else a) for a, b in near if i in (a, b)}
         assert set(sorted(want, key=lambda j: np.linalg.norm(M[j] - M[i]))[:3]) <= got
+
+
+def test_a_visit_of_no_duration_is_commanded_as_its_one_point(toy):
+    """Put down on the plane exactly at the high wall: state 10 lasted no sample between the
+    free state and the wall (two contacts made at one sample). Its command is that point."""
+    from pbd_drake.learning.force_commands import force_command
+    from pbd_drake.systems.discrete_event_controller import TimedCommand
+
+    model, demos = toy
+    x = np.array([[Y_HI, Z0, 0.02, 0.0]])
+    free = np.tile([Y_HI - 0.005, Z0 + 0.01, 0.02, 0.0], (10, 1))
+    demos = demos + [[Span("I", 0, 2, None, 10, free, np.zeros((10, 3)), np.arange(10) / 120.0),
+                      Span("I", 1, 10, 2, 12, x, np.zeros((1, 3)), np.zeros(1), instant=True)]]
+    roadmap, cmd = _plan(model, demos, 10, 2, 12, clear_ends=True)
+    assert cmd.demonstrated and cmd.sources == ["I"] and len(cmd.X) == 1 and cmd.length == 0.0
+    np.testing.assert_allclose(cmd.X[0, :2], x[0, :2], atol=1e-9)
+    force = force_command(model, roadmap, cmd)
+    assert force.F.shape == (1, 3) and np.all(np.isfinite(force.F))
+    from pbd_drake.learning.command_set import Command
+    timed = TimedCommand.of(Command(cmd, force), RHO)
+    np.testing.assert_allclose(timed.at(0.0)[:3], cmd.X[0, :3])
+    np.testing.assert_allclose(timed.at(1.0)[:3], cmd.X[0, :3])   # held: nothing to play out
+
+
+def test_points_within_eps_of_a_boundary_count_on_its_free_side():
+    """Every demonstrated point of the free state lies within eps of the wall: no point clears
+    it, yet the free side is a valid sub-region (the measured side there is noise's)."""
+    cons = {"bve-2": _constraint("bve-2", 1.0, 0.0, 0.0)}
+    model = CSpaceModel(cons, {2: [], 11: ["bve-2"]}, free_state=2, goal_state=11, characteristic_length=RHO)
+    rng = np.random.default_rng(3)
+    X = np.column_stack([rng.uniform(-1.5 * NOISE, 1.5 * NOISE, 50), np.linspace(0, 0.02, 50), np.zeros(50), np.zeros(50)])
+    strict = br.bounded_region(model, 2, [11], [X], 3.0, clear_patterns_only=True)
+    assert len(strict.patterns) == 0 and not strict.contains(np.array([[0.01, 0.0, 0.0, 0.0]])).any()
+    region = br.bounded_region(model, 2, [11], [X], 3.0)
+    assert region.patterns.tolist() == [[1]]
+    assert region.contains(np.array([[0.01, 0.0, 0.0, 0.0], [-0.01, 0.0, 0.0, 0.0]])).tolist() == [True, False]
+
+
+def test_bridging_joins_components_by_their_shortest_free_arc_within_the_radius():
+    import networkx as nx
+
+    model = CSpaceModel({}, {2: []}, free_state=2, goal_state=2, characteristic_length=RHO)
+    surface = pc.StateSurface(model, 2)
+    region = br.bounded_region(model, 2, [], [], 3.0)       # no boundaries: every line is free
+    rng = np.random.default_rng(2)
+    a = rng.uniform(0, 0.01, (20, 4)) * [1, 1, 0, 0]        # two clusters 30 mm apart along y ...
+    b = a + [0.04, 0.0, 0.0, 0.0]
+    far = a + [0.0, 0.5, 0.0, 0.0]                          # ... and one 500 mm off
+    points = np.vstack([a, b, far])
+    M = surface.metric(points)
+    G = nx.Graph()
+    for o in (0, 20, 40):                                   # each cluster a chain
+        nx.add_path(G, range(o, o + 20))
+    inter = np.zeros(len(points), dtype=bool)
+    params = pc.PositionParameters(roadmap_neighbours=12, line_check_step=0.001)
+    added = pc._bridge_components(G, surface, region, points, M, inter, 0.1, params)
+    assert added == 1 and nx.number_connected_components(G) == 2
+    (u, v), = [e for e in G.edges if (e[0] < 20) != (e[1] < 20) and max(e) < 40]
+    cross = np.linalg.norm(M[:20, None] - M[None, 20:40], axis=2)
+    assert np.isclose(np.linalg.norm(M[u] - M[v]), cross.min())

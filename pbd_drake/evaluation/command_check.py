@@ -52,7 +52,10 @@ def check_command(task, X: np.ndarray, state: int, incoming: int | None, outgoin
         body = body[:-n_tail] if len(body) > n_tail else body[:0]
     depth = float(task.oracle.penetration_many(D[:stop + 1]).max()) if len(D) else 0.0
     wrong = float(np.mean(body != state)) if len(body) else 0.0
-    ok_head = bool(np.all((head == state) | (head == incoming)) and (ids[0] != outgoing or len(D) == 1))
+    if len(D) == 1:  # the pass through a state visited for no sample (Span.instant): on its next boundary
+        ok_head = bool(ids[0] in (state, outgoing))
+    else:
+        ok_head = bool(np.all((head == state) | (head == incoming)) and ids[0] != outgoing)
     seen = tuple(dict.fromkeys(int(i) for i in ids[:stop + 1]))
     scored = np.concatenate([head[(head != state) & (head != incoming)], body[body != state]])
     n_scored = max(len(head) + len(body), 1)

@@ -114,7 +114,7 @@ class BoundedRegion:
 
 def bounded_region(model: CSpaceModel, state: int, boundary_states: list[int], interior: list[np.ndarray],
                    eps_factor: float, min_conditioning: float = 0.0, seen: dict | None = None,
-                   seen_radius: float = 0.0) -> BoundedRegion:
+                   seen_radius: float = 0.0, clear_patterns_only: bool = False) -> BoundedRegion:
     """The bounded region of ``state``, validated by its demonstrated points ``interior``.
 
     Boundaries whose fit separates vertex from offset worse than ``min_conditioning``
@@ -129,7 +129,13 @@ def bounded_region(model: CSpaceModel, state: int, boundary_states: list[int], i
                            {lab: tree for lab, tree in (seen or {}).items() if lab in labels}, seen_radius)
     if labels and interior:
         s, clear = region.signs(np.vstack(interior))
-        region.patterns = np.unique(s[clear], axis=0) if clear.any() else region.patterns
+        if clear_patterns_only:
+            region.patterns = np.unique(s[clear], axis=0) if clear.any() else region.patterns
+        else:
+            # within eps of a boundary the measured side is the noise's: a point of γ is not in
+            # that contact, so it counts on the boundary's free side
+            s = np.where(region.near(np.vstack(interior)), 1, s)
+            region.patterns = np.unique(s, axis=0)
     return region
 
 
@@ -139,7 +145,7 @@ def seen_trees(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Sp
     w = np.array([1.0, 1.0, model.characteristic_length, 1.0])
     samples: dict[str, list] = {}
     for b in boundary_states(model, state):
-        X = [sp.X for sp in spans_by_state.get(b, []) if len(sp.X)]
+        X = [sp.X for sp in spans_by_state.get(b, []) if len(sp.X) and not sp.instant]
         for lab in model.states[b]:
             samples.setdefault(lab, []).extend(X)
     return {lab: cKDTree(np.vstack(S) * w) for lab, S in samples.items() if S}

@@ -131,6 +131,10 @@ class PositionParameters:
         demonstrated ones (:func:`_clear_ends`): a start within ``eps`` of the next state's
         boundary, or an end beyond a boundary the next state does not hold, is passed over
         when another demonstration's is clear.
+    bridge_factor : float
+        Beyond the thesis: components of ``K`` left apart are joined by their shortest free
+        arcs up to this × the mean ``md`` long (:func:`_bridge_components`; 0, this class's
+        default: not joined, the thesis's graph).
     """
 
     md_factor: float = 3.0
@@ -150,6 +154,7 @@ class PositionParameters:
     clearance_penalty: float = 1.0
     clearance_exempts_demonstrations: bool = True
     clear_ends: bool = False
+    bridge_factor: float = 0.0
 
 
 #: Overrides of :class:`PositionParameters` that keep the commands clear of every contact but
@@ -163,7 +168,7 @@ class PositionParameters:
 #: points (``line_check_step``, ``roadmap_neighbours``): without them another demonstrator's
 #: free-space command ran 5.5 mm deep through the left support's lip (README, Chapter 4).
 KEEP_CLEAR = {"clearance_penalty": 10.0, "clearance_exempts_demonstrations": False, "clear_ends": True,
-              "line_check_step": 0.001, "roadmap_neighbours": 12}
+              "line_check_step": 0.001, "roadmap_neighbours": 12, "bridge_factor": 1.0}
 
 
 @dataclass
@@ -350,6 +355,64 @@ def _near_pairs(tree: cKDTree, M: np.ndarray, region: np.ndarray, radius: float,
     return np.unique(np.sort(np.column_stack([i[keep], other[keep]]), axis=1), axis=0).reshape(-1, 2)
 
 
+def _bridge_components(G: nx.Graph, surface: StateSurface, region: BoundedRegion, points: np.ndarray,
+                       M: np.ndarray, inter: np.ndarray, radius: float, params: "PositionParameters") -> int:
+    """Join ``G``'s connected components by their shortest free arcs up to ``radius`` (metric).
+
+    Beyond the thesis, the component-joining step of a probabilistic roadmap: ``mcd_l`` (5 % of
+    ``md``) keeps the thesis's arcs short enough for its four-point line test, and on a surface
+    of three dimensions the likely free regions around separate boundary segments then stay
+    apart (another demonstrator's state of one head contact: 552 components, the ways in and
+    out in different ones). Candidate arcs are each node's ``roadmap_neighbours`` nearest nodes
+    of other components within ``radius``, shortest first; an arc is added when its two
+    components are still apart and its straight line stays in the bounded region (tested every
+    ``line_check_step``, like every arc of ``K``), Kruskal's way, so that each join is the
+    shortest free one found. Returns the arcs added.
+    """
+    comps = list(nx.connected_components(G))
+    if len(comps) < 2:
+        return 0
+    comp = np.empty(len(points), dtype=int)
+    for c, nodes in enumerate(comps):
+        comp[list(nodes)] = c
+    found = []
+    for c in range(len(comps)):  # each node's nearest nodes of the other components
+        inside = comp == c
+        outside = np.flatnonzero(~inside)
+        k = min(max(params.roadmap_neighbours, 1), len(outside))
+        d, j = cKDTree(M[outside]).query(M[inside], k=k, distance_upper_bound=radius)
+        d, j = d.reshape(-1, k), j.reshape(-1, k)
+        keep = np.isfinite(d)
+        a = np.broadcast_to(np.flatnonzero(inside)[:, None], j.shape)[keep]
+        b = outside[np.minimum(j[keep], len(outside) - 1)]
+        found.append(np.column_stack([np.minimum(a, b), np.maximum(a, b)]))
+    pair = np.unique(np.vstack(found), axis=0)
+    if not len(pair):
+        return 0
+    order = np.argsort(np.linalg.norm(M[pair[:, 0]] - M[pair[:, 1]], axis=1), kind="stable")
+    pair = pair[order]
+    uf = nx.utils.UnionFind(range(len(comps)))
+    added, eps = 0, float(region.eps.max()) if len(region.eps) else 0.0
+    for start in range(0, len(pair), 256):  # in batches: most joins are found among the shortest
+        chunk = pair[start:start + 256]
+        chunk = chunk[[uf[comp[x]] != uf[comp[y]] for x, y in chunk]]
+        if not len(chunk):
+            continue
+        x, y = chunk[:, 0], chunk[:, 1]
+        flip = ~inter[x] & inter[y]  # the demonstrated end first, as in build_roadmap
+        x, y = np.where(flip, y, x), np.where(flip, x, y)
+        free = lines_are_free(surface, region, points[x], points[y], params.line_checks, params.line_check_step,
+                              np.where(inter[x], eps, 0.0))
+        for u, v in zip(x[free], y[free]):
+            if uf[comp[u]] != uf[comp[v]]:
+                uf.union(comp[u], comp[v])
+                G.add_edge(int(u), int(v), weight=float(np.linalg.norm(M[u] - M[v])))
+                added += 1
+        if len({uf[c] for c in range(len(comps))}) == 1:
+            break
+    return added
+
+
 def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]],
                   params: PositionParameters, rng: np.random.Generator) -> Roadmap:
     """Boundary and interior segments, likely free regions and graph ``K`` of ``state``."""
@@ -418,11 +481,14 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
                                           params.line_check_step, skip)
             for a, b in pairs[ok]:
                 G.add_edge(int(a), int(b), weight=float(np.linalg.norm(M[a] - M[b])))
+        if params.bridge_factor > 0 and mds:
+            _bridge_components(G, surface, region, points, M, inter, params.bridge_factor * float(np.mean(mds)),
+                               params)
     distance, near = {}, {}
     clearance_used = params.clearance_penalty != 1.0 and params.clearance > 0
     if clearance_used and len(points):
         for b in boundary_states(model, state):
-            S = [sp.X for sp in spans_by_state.get(b, []) if len(sp.X)]
+            S = [sp.X for sp in spans_by_state.get(b, []) if len(sp.X) and not sp.instant]
             if S:
                 distance[b] = cKDTree(surface.metric(np.vstack(S))).query(M)[0]
     if clearance_used and len(points) and region.labels:
@@ -494,7 +560,9 @@ def _clear_ends(roadmap: Roadmap, incoming: int | None, outgoing: int, starts: l
 
     A start must clear the boundaries that ``incoming`` does not hold, an end those that
     ``outgoing`` does not hold; a start within ``eps`` of the next state's boundary would make
-    the event at once, an end beyond another boundary would make another. Demonstrations of
+    the event at once, an end beyond another boundary would make another. A visit of no
+    duration (:attr:`.paths.Span.instant`) is the exception: there the demonstrator made the
+    next event at once, so its start may lie on the next state's boundary. Demonstrations of
     the pair with both ends clear are preferred; failing that, any clear start and end; the
     candidates are kept as they are when none is clear.
     """
@@ -502,12 +570,14 @@ def _clear_ends(roadmap: Roadmap, incoming: int | None, outgoing: int, starts: l
     if not region.labels:
         return starts, ends, demonstrating
 
-    def clear(x, other):
-        held = set(model.states.get(other, ())) if other is not None else set()
+    def clear(x, *others):
+        held = {lab for other in others if other is not None for lab in model.states.get(other, ())}
         within = region.near(x[None])[0]
         return not any(within[k] for k, lab in enumerate(region.labels) if lab not in held)
 
-    ok_start = {i: clear(roadmap.interior[i].X[0], incoming) for i in starts}
+    # a visit of no duration starts on the next state's boundary: the demonstrator made both events at once
+    ok_start = {i: clear(roadmap.interior[i].X[0], incoming,
+                         *((outgoing,) if roadmap.interior[i].span.instant else ())) for i in starts}
     ok_end = {i: clear(roadmap.interior[i].X[-1], outgoing) for i in ends}
     both = [i for i in demonstrating if ok_start[i] and ok_end[i]]
     if both:
