@@ -284,6 +284,9 @@ def test_points_within_eps_of_a_boundary_count_on_its_free_side():
     region = br.bounded_region(model, 2, [11], [X], 3.0)
     assert region.patterns.tolist() == [[1]]
     assert region.contains(np.array([[0.01, 0.0, 0.0, 0.0], [-0.01, 0.0, 0.0, 0.0]])).tolist() == [True, False]
+    # one point clear of the wall, behind it: the thesis's rule applies, and only that side is valid
+    clear = br.bounded_region(model, 2, [11], [np.vstack([X, [[-0.01, 0.0, 0.0, 0.0]]])], 3.0)
+    assert clear.patterns.tolist() == [[-1]]
 
 
 def test_bridging_joins_components_by_their_shortest_free_arc_within_the_radius():

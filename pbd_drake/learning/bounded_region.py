@@ -117,6 +117,11 @@ def bounded_region(model: CSpaceModel, state: int, boundary_states: list[int], i
                    seen_radius: float = 0.0, clear_patterns_only: bool = False) -> BoundedRegion:
     """The bounded region of ``state``, validated by its demonstrated points ``interior``.
 
+    A sign pattern is valid where a demonstrated point clears every boundary by ``eps`` and has
+    it (the thesis's validation, with the points too close to call left out). Where no point
+    clears them all, the patterns of every point count instead, each boundary within ``eps``
+    on its free side (``clear_patterns_only``: not even then, no valid sub-region).
+
     Boundaries whose fit separates vertex from offset worse than ``min_conditioning``
     (:attr:`.regression.Fit.conditioning`) are left out: their lines are right only near
     their few data and cut the surface elsewhere at random.
@@ -128,14 +133,15 @@ def bounded_region(model: CSpaceModel, state: int, boundary_states: list[int], i
     region = BoundedRegion(model, labels, eps, np.zeros((0, len(labels)), dtype=int),
                            {lab: tree for lab, tree in (seen or {}).items() if lab in labels}, seen_radius)
     if labels and interior:
-        s, clear = region.signs(np.vstack(interior))
-        if clear_patterns_only:
-            region.patterns = np.unique(s[clear], axis=0) if clear.any() else region.patterns
-        else:
-            # within eps of a boundary the measured side is the noise's: a point of γ is not in
-            # that contact, so it counts on the boundary's free side
-            s = np.where(region.near(np.vstack(interior)), 1, s)
-            region.patterns = np.unique(s, axis=0)
+        X = np.vstack(interior)
+        s, clear = region.signs(X)
+        if clear.any():
+            region.patterns = np.unique(s[clear], axis=0)
+        elif not clear_patterns_only:
+            # no demonstrated point clears every boundary by eps: each point's pattern then counts
+            # a boundary it is within eps of on its free side (it is not in that contact; its
+            # measured side there is the noise's)
+            region.patterns = np.unique(np.where(region.near(X), 1, s), axis=0)
     return region
 
 
