@@ -575,9 +575,10 @@ def _clear_ends(roadmap: Roadmap, incoming: int | None, outgoing: int, starts: l
         within = region.near(x[None])[0]
         return not any(within[k] for k, lab in enumerate(region.labels) if lab not in held)
 
-    # a visit of no duration starts on the next state's boundary: the demonstrator made both events at once
+    # a visit of no duration starts on its own next state's boundary: the demonstrator made both events at once
     ok_start = {i: clear(roadmap.interior[i].X[0], incoming,
-                         *((outgoing,) if roadmap.interior[i].span.instant else ())) for i in starts}
+                         *((roadmap.interior[i].span.next,) if roadmap.interior[i].span.instant else ()))
+                for i in starts}
     ok_end = {i: clear(roadmap.interior[i].X[-1], outgoing) for i in ends}
     both = [i for i in demonstrating if ok_start[i] and ok_end[i]]
     if both:
@@ -592,8 +593,11 @@ def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
                           params: PositionParameters) -> PositionCommand:
     """The least-cost ``P(t)`` on ``roadmap``'s surface from ``incoming`` to ``outgoing``."""
     state = roadmap.surface.state
-    starts = [i for i, s in enumerate(roadmap.interior) if s.span.previous == incoming]
-    ends = [i for i, s in enumerate(roadmap.interior) if s.span.next == outgoing]
+    # a visit of no duration is the pass between its own two events, not a way in or out for others
+    starts = [i for i, s in enumerate(roadmap.interior) if s.span.previous == incoming
+              and (not s.span.instant or s.span.next == outgoing)]
+    ends = [i for i, s in enumerate(roadmap.interior) if s.span.next == outgoing
+            and (not s.span.instant or s.span.previous == incoming)]
     if not starts or not ends:
         missing = "incoming" if not starts else "outgoing"
         raise CommandError(f"state {state}: no demonstration enters it from {incoming} and leaves for {outgoing} "
