@@ -270,6 +270,12 @@ def test_a_visit_of_no_duration_is_commanded_as_its_one_point(toy):
     timed = TimedCommand.of(Command(cmd, force), RHO)
     np.testing.assert_allclose(timed.at(0.0)[:3], cmd.X[0, :3])
     np.testing.assert_allclose(timed.at(1.0)[:3], cmd.X[0, :3])   # held: nothing to play out
+    # the pass serves its own two events only: not a way out for a visit entered from elsewhere
+    roadmap, other = _plan(model, demos, 10, 11, 12, clear_ends=True)
+    instant = [i for i, s in enumerate(roadmap.interior) if s.span.instant]
+    assert "I" not in other.sources and len(instant) == 1
+    ends = {roadmap.offsets[i] + len(roadmap.interior[i].X) - 1 for i in instant}
+    assert not ends & set(int(n) for n in np.flatnonzero((roadmap.points == other.X[-1]).all(axis=1)))
 
 
 def test_points_within_eps_of_a_boundary_count_on_its_free_side():
