@@ -304,16 +304,19 @@ def test_bridging_joins_components_by_their_shortest_free_arc_within_the_radius(
     rng = np.random.default_rng(2)
     a = rng.uniform(0, 0.01, (20, 4)) * [1, 1, 0, 0]        # two clusters 30 mm apart along y ...
     b = a + [0.04, 0.0, 0.0, 0.0]
-    far = a + [0.0, 0.5, 0.0, 0.0]                          # ... and one 500 mm off
-    points = np.vstack([a, b, far])
+    far = a + [0.0, 0.5, 0.0, 0.0]                          # ... one 500 mm off ...
+    loose = a + [0.02, 0.0, 0.0, 0.0]                       # ... and region points alone between them
+    points = np.vstack([a, b, far, loose])
     M = surface.metric(points)
     G = nx.Graph()
-    for o in (0, 20, 40):                                   # each cluster a chain
+    for o in (0, 20, 40, 60):                               # each cluster a chain
         nx.add_path(G, range(o, o + 20))
     inter = np.zeros(len(points), dtype=bool)
+    inter[:60] = True                                       # the first three hold demonstrated points
     params = pc.PositionParameters(roadmap_neighbours=12, line_check_step=0.001)
     added = pc._bridge_components(G, surface, region, points, M, inter, 0.1, params)
-    assert added == 1 and nx.number_connected_components(G) == 2
+    assert added == 1 and nx.number_connected_components(G) == 3   # a+b joined; far and loose apart
     (u, v), = [e for e in G.edges if (e[0] < 20) != (e[1] < 20) and max(e) < 40]
     cross = np.linalg.norm(M[:20, None] - M[None, 20:40], axis=2)
     assert np.isclose(np.linalg.norm(M[u] - M[v]), cross.min())
+    assert not any(60 <= max(e) and min(e) < 60 for e in G.edges)   # the region-only cluster is not a terminal

@@ -175,3 +175,25 @@ def test_the_presets_stay_within_the_selectable_paths(bundled):
     assert sel.complete and 1 <= len(found) < sel.simple_paths
     for name, w in PRESETS.items():
         assert tuple(select_path(bundled, w).states) in found, name
+
+
+def test_a_blocked_pass_is_avoided_by_the_next_cheapest_path_and_kept_in_files():
+    from dataclasses import replace
+
+    seqs = [[1, 2, 9], [1, 3, 4, 9], [5, 3, 2, 9]]
+    lengths = [[100 * MM, 100 * MM, 0], [40 * MM, 40 * MM, 40 * MM, 0], [10 * MM, 10 * MM, 10 * MM, 0]]
+    A = build_automaton(seqs, lengths=lengths, dofs={1: 4, 2: 3, 3: 3, 4: 3, 5: 3}, start=1, goal=9)
+    assert select_path(A, PRESETS["time"]).states == [1, 3, 2, 9]
+    # no command in 3 from 1 to 2: the time path is the next cheapest one, through 4
+    B = replace(A, blocked=frozenset({(3, 1, 2)}))
+    assert select_path(B, PRESETS["time"]).states == [1, 3, 4, 9]
+    assert B.blocks([1, 3, 2, 9]) == [(3, 1, 2)] and B.blocks([3, 2, 9], from_start=False) == []
+    # planned from state 3 (its way in unknown), the pass is not judged
+    assert select_path(B, PRESETS["time"], start=3).states == [3, 2, 9]
+    assert Automaton.from_dict(B.to_dict()) == B
+    assert Automaton.from_dict({k: v for k, v in A.to_dict().items() if k != "blocked"}) == A   # older files
+    with pytest.raises(InputError, match=r"blocked\[0\]"):
+        Automaton.from_dict({**B.to_dict(), "blocked": [[3, 1]]})
+    # every way blocked: a clear error
+    with pytest.raises(StrategyError, match="passes without a command"):
+        select_path(replace(A, blocked=frozenset({(1, None, 2), (1, None, 3)})), PRESETS["time"])

@@ -157,6 +157,10 @@ def seen_trees(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Sp
     return {lab: cKDTree(np.vstack(S) * w) for lab, S in samples.items() if S}
 
 
+#: Intermediate points tested at once by :func:`lines_are_free` (a few hundred MB of work arrays).
+LINE_POINTS_PER_BATCH = 500_000
+
+
 def lines_are_free(surface: StateSurface, region: BoundedRegion, A: np.ndarray, B: np.ndarray,
                     checks: int, step: float = 0.0, skip: np.ndarray | None = None) -> np.ndarray:
     """Whether each straight line ``A[i]``–``B[i]`` stays in the bounded region (its
@@ -172,6 +176,12 @@ def lines_are_free(surface: StateSurface, region: BoundedRegion, A: np.ndarray, 
         n = np.maximum(n, np.ceil(length / step).astype(int) - 1)
     if not n.any():
         return np.ones(len(A), dtype=bool)
+    if n.sum() > LINE_POINTS_PER_BATCH and len(A) > 1:  # in batches of lines, so that memory stays bounded
+        cut = np.searchsorted(np.cumsum(n), np.arange(1, int(np.ceil(n.sum() / LINE_POINTS_PER_BATCH)))
+                              * LINE_POINTS_PER_BATCH)
+        parts = np.split(np.arange(len(A)), np.unique(np.clip(cut, 1, len(A) - 1)))
+        return np.concatenate([lines_are_free(surface, region, A[i], B[i], checks, step,
+                                              None if skip is None else skip[i]) for i in parts])
     line = np.repeat(np.arange(len(A)), n)
     s = ((np.arange(len(line)) - np.repeat(np.cumsum(n) - n, n)) + 1) / np.repeat(n + 1, n)
     waive = None

@@ -74,6 +74,15 @@ class CommandSet:
     point_states: list[int] = field(default_factory=list)
     roadmaps: dict[int, Roadmap] = field(default_factory=dict, repr=False)
 
+    def merged(self, other: "CommandSet") -> "CommandSet":
+        """This set with ``other``'s commands, failures, point states and roadmaps added (both
+        planned with the same parameters and seed)."""
+        return CommandSet({**self.commands, **other.commands},
+                          {k: v for k, v in {**self.failures, **other.failures}.items()
+                           if k not in self.commands and k not in other.commands},
+                          self.position_parameters, self.force_parameters, self.seed,
+                          sorted(set(self.point_states) | set(other.point_states)), {**self.roadmaps, **other.roadmaps})
+
     def get(self, state: int, incoming: int | None, outgoing: int) -> Command:
         """The command for a pair, or a :class:`CommandError` naming it."""
         key = (state, incoming, outgoing)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -15,7 +15,7 @@ from .partial_cspace import CSpaceLearning, learn_cspace
 from .paths import demonstration_spans
 from .position_commands import KEEP_CLEAR, PositionParameters
 from .skill import Preset, Provenance, Skill, recording_digest
-from .strategy import PRESETS, Automaton, Weights, avoided_route, build_automaton, path_commands, select_path
+from .strategy import PRESETS, Automaton, StrategyError, Weights, avoided_route, build_automaton, path_commands, select_path
 
 
 @dataclass
@@ -38,6 +38,10 @@ class Learning:
     skill: Skill
     monitor_score: pm.MonitorScore | None
     timings_s: dict[str, float] = field(default_factory=dict)
+
+
+#: Times the presets' paths are chosen again, each time with the passes that had no command blocked.
+MAX_RESELECTIONS = 10
 
 
 def automaton_from(cspace: CSpaceLearning, spans) -> Automaton:
@@ -97,27 +101,46 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
 
     t0 = stage("strategy")
     automaton = automaton_from(cspace, spans)
-    presets = {name: Preset(w, select_path(automaton, w)) for name, w in PRESETS.items()}
-    if weights is not None:
-        presets["custom"] = Preset(weights, select_path(automaton, weights))
     routes = {demo[0].demo: [sp.state for sp in demo] for demo in spans if demo}
     supported = supported_pairs(cspace.model, spans)
+    chosen = {**PRESETS, **({"custom": weights} if weights is not None else {})}
 
     def plannable(route):  # a command can be planned in every state (or it is a point)
-        return all(k in supported for k in path_commands(route))
+        return all(k in supported and k not in automaton.blocked for k in path_commands(route))
 
-    avoided = avoided_route(automaton, routes, [p.path.states for p in presets.values()], feasible=plannable)
+    def select():
+        presets = {name: Preset(w, select_path(automaton, w)) for name, w in chosen.items()}
+        return presets, avoided_route(automaton, routes, [p.path.states for p in presets.values()], feasible=plannable)
+
+    presets, avoided = select()
     timings["strategy"] = time.perf_counter() - t0
 
     t0 = stage("commands")
     # the presets' and the control's commands always; with "demonstrated" or "all", those pairs too
-    paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
-    only = {key for path in paths for key in path_commands(path)}
+    position = PositionParameters(**KEEP_CLEAR) if position is None else position
+    only: set = set()
     if pairs != "presets":
         only |= {(s, a, b) for s, ways in wanted_pairs(spans, cspace.model, pairs).items() for a, b, _ in ways}
-    position = PositionParameters(**KEEP_CLEAR) if position is None else position
-    commands: CommandSet = synthesise(cspace.model, spans, pairs="all", seed=seed, only=only, position=position,
-                                      progress=command_progress, keep_roadmaps=keep_roadmaps)
+    commands: CommandSet | None = None
+    for _ in range(MAX_RESELECTIONS):
+        paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
+        wanted = only | {key for path in paths for key in path_commands(path)}
+        new = wanted - (set(commands.commands) | set(commands.failures) if commands else set())
+        if new:
+            more = synthesise(cspace.model, spans, pairs="all", seed=seed, only=new, position=position,
+                              progress=command_progress, keep_roadmaps=keep_roadmaps)
+            commands = more if commands is None else commands.merged(more)
+        failed = {k for path in paths for k in path_commands(path) if k in commands.failures}
+        if not failed:
+            break
+        # beyond the thesis: a pass no command could be planned for is blocked, and the paths chosen again
+        before = automaton, presets, avoided
+        automaton = replace(automaton, blocked=automaton.blocked | failed)
+        try:
+            presets, avoided = select()
+        except StrategyError:  # some weights have no path left: keep the paths, and their missing commands
+            automaton, presets, avoided = before
+            break
     timings["commands"] = time.perf_counter() - t0
 
     t0 = stage("process monitor")

@@ -52,6 +52,11 @@ from .state_surface import StateSurface, path_length
 LOOP_FACTOR = 3.0
 #: Undemonstrated points put at least between two via points (bridges for the force).
 MIN_BRIDGE_POINTS = 4
+#: Farthest a point may move (metric) [m] when projected onto a learned C-surface and still
+#: count as a boundary segment's or a likely free region's point (:func:`_projected_near`).
+PROJECTION_TOLERANCE = 0.005
+#: Arcs tried at most between two components of a roadmap when joining them (:func:`_bridge_components`).
+BRIDGE_ATTEMPTS = 16
 
 
 class CommandError(ValueError):
@@ -259,16 +264,26 @@ def interior_segments(surface: StateSurface, spans: list[Span], model: CSpaceMod
     return out
 
 
+def _projected_near(surface: StateSurface, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``X`` projected onto the surface, and whether each point moved less than
+    :data:`PROJECTION_TOLERANCE` (metric): where the learned constraints are near dependent the
+    projection can run off (seen: metres), and such a point stands for nothing demonstrated."""
+    P = surface.project(X)
+    return P, np.linalg.norm(surface.metric(P) - surface.metric(X), axis=1) < PROJECTION_TOLERANCE
+
+
 def boundary_segments(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]], window: int):
-    """Every boundary state's spans projected onto its own C-surface."""
+    """Every boundary state's spans projected onto its own C-surface (the points whose
+    projection ran off dropped, :func:`_projected_near`)."""
     out = []
     for b in boundary_states(model, state):
         surf = StateSurface(model, b)
         for sp in spans_by_state.get(b, []):
             if len(sp.X) < 2:
                 continue
-            X = surf.project(_smooth(sp.X, window))
-            out.append(Segment(sp, X, surf.metric(X)))
+            X, near = _projected_near(surf, _smooth(sp.X, window))
+            if near.sum() >= 2:
+                out.append(Segment(sp, X[near], surf.metric(X[near])))
     return out
 
 
@@ -289,7 +304,8 @@ def likely_free_region(surface: StateSurface, region: BoundedRegion, segment: Se
             B = surface.tangent_basis(r)
             u = B @ rng.normal(size=B.shape[1])
             Q[i] = surface.from_metric(surface.metric(r) + d * u / np.linalg.norm(u))[0]
-        Q = surface.project(Q)
+        Q, near = _projected_near(surface, Q)
+        Q = Q[near]
         kept.append(Q[region.contains(Q)])
     return np.vstack(kept) if kept else np.zeros((0, 4))
 
@@ -356,60 +372,67 @@ def _near_pairs(tree: cKDTree, M: np.ndarray, region: np.ndarray, radius: float,
 
 
 def _bridge_components(G: nx.Graph, surface: StateSurface, region: BoundedRegion, points: np.ndarray,
-                       M: np.ndarray, inter: np.ndarray, radius: float, params: "PositionParameters") -> int:
-    """Join ``G``'s connected components by their shortest free arcs up to ``radius`` (metric).
+                       M: np.ndarray, inter: np.ndarray, radius: float, params: "PositionParameters",
+                       attempts: int | None = None) -> int:
+    """Join ``G``'s components that hold demonstrated points by their shortest free arcs up to
+    ``radius`` (metric).
 
     Beyond the thesis, the component-joining step of a probabilistic roadmap: ``mcd_l`` (5 % of
     ``md``) keeps the thesis's arcs short enough for its four-point line test, and on a surface
     of three dimensions the likely free regions around separate boundary segments then stay
     apart (another demonstrator's state of one head contact: 552 components, the ways in and
-    out in different ones). Candidate arcs are each node's ``roadmap_neighbours`` nearest nodes
-    of other components within ``radius``, shortest first; an arc is added when its two
-    components are still apart and its straight line stays in the bounded region (tested every
-    ``line_check_step``, like every arc of ``K``), Kruskal's way, so that each join is the
-    shortest free one found. Returns the arcs added.
+    out in different ones). Only components holding interior-segment points (``inter``) are
+    joined: a command starts and ends on them, and region points alone in a component are
+    reached through arcs within ``mcd_l`` or not at all. Candidates are each node's
+    ``roadmap_neighbours`` nearest nodes of the other such components within ``radius``,
+    shortest first; an arc is added when its two components are still apart and its straight
+    line stays in the bounded region (tested every ``line_check_step``, like every arc of
+    ``K``), Kruskal's way, so that each join is the shortest free one found. At most
+    ``attempts`` arcs are tried between any two components. Returns the arcs added.
     """
-    comps = list(nx.connected_components(G))
+    attempts = BRIDGE_ATTEMPTS if attempts is None else attempts
+    comps = [c for c in nx.connected_components(G) if inter[list(c)].any()]
     if len(comps) < 2:
         return 0
-    comp = np.empty(len(points), dtype=int)
+    comp = np.full(len(points), -1, dtype=int)
     for c, nodes in enumerate(comps):
         comp[list(nodes)] = c
     found = []
     for c in range(len(comps)):  # each node's nearest nodes of the other components
-        inside = comp == c
-        outside = np.flatnonzero(~inside)
+        inside = np.flatnonzero(comp == c)
+        outside = np.flatnonzero((comp >= 0) & (comp != c))
         k = min(max(params.roadmap_neighbours, 1), len(outside))
         d, j = cKDTree(M[outside]).query(M[inside], k=k, distance_upper_bound=radius)
         d, j = d.reshape(-1, k), j.reshape(-1, k)
         keep = np.isfinite(d)
-        a = np.broadcast_to(np.flatnonzero(inside)[:, None], j.shape)[keep]
+        a = np.broadcast_to(inside[:, None], j.shape)[keep]
         b = outside[np.minimum(j[keep], len(outside) - 1)]
         found.append(np.column_stack([np.minimum(a, b), np.maximum(a, b)]))
     pair = np.unique(np.vstack(found), axis=0)
     if not len(pair):
         return 0
-    order = np.argsort(np.linalg.norm(M[pair[:, 0]] - M[pair[:, 1]], axis=1), kind="stable")
-    pair = pair[order]
+    pair = pair[np.argsort(np.linalg.norm(M[pair[:, 0]] - M[pair[:, 1]], axis=1), kind="stable")]
+    # the shortest few of each pair of components, in order of length
+    key = np.sort(np.column_stack([comp[pair[:, 0]], comp[pair[:, 1]]]), axis=1)
+    rank = np.zeros(len(pair), dtype=int)
+    seen: dict[tuple, int] = {}
+    for n, (u, v) in enumerate(map(tuple, key)):
+        rank[n] = seen.get((u, v), 0)
+        seen[(u, v)] = rank[n] + 1
+    pair = pair[rank < attempts]
+    x, y = pair[:, 0], pair[:, 1]
+    flip = ~inter[x] & inter[y]  # the demonstrated end first, as in build_roadmap
+    x, y = np.where(flip, y, x), np.where(flip, x, y)
+    eps = float(region.eps.max()) if len(region.eps) else 0.0
+    free = lines_are_free(surface, region, points[x], points[y], params.line_checks, params.line_check_step,
+                          np.where(inter[x], eps, 0.0))
     uf = nx.utils.UnionFind(range(len(comps)))
-    added, eps = 0, float(region.eps.max()) if len(region.eps) else 0.0
-    for start in range(0, len(pair), 256):  # in batches: most joins are found among the shortest
-        chunk = pair[start:start + 256]
-        chunk = chunk[[uf[comp[x]] != uf[comp[y]] for x, y in chunk]]
-        if not len(chunk):
-            continue
-        x, y = chunk[:, 0], chunk[:, 1]
-        flip = ~inter[x] & inter[y]  # the demonstrated end first, as in build_roadmap
-        x, y = np.where(flip, y, x), np.where(flip, x, y)
-        free = lines_are_free(surface, region, points[x], points[y], params.line_checks, params.line_check_step,
-                              np.where(inter[x], eps, 0.0))
-        for u, v in zip(x[free], y[free]):
-            if uf[comp[u]] != uf[comp[v]]:
-                uf.union(comp[u], comp[v])
-                G.add_edge(int(u), int(v), weight=float(np.linalg.norm(M[u] - M[v])))
-                added += 1
-        if len({uf[c] for c in range(len(comps))}) == 1:
-            break
+    added = 0
+    for u, v in zip(x[free], y[free]):
+        if uf[comp[u]] != uf[comp[v]]:
+            uf.union(comp[u], comp[v])
+            G.add_edge(int(u), int(v), weight=float(np.linalg.norm(M[u] - M[v])))
+            added += 1
     return added
 
 

@@ -35,7 +35,7 @@ without its data (time and reliability need lengths, reliability needs DOFs) is 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from numbers import Integral
 
 import networkx as nx
@@ -146,6 +146,11 @@ class Automaton:
         The areas whose costs could be computed from the data given.
     scale : dict of area → float
         Mean raw cost of each area over the arcs (the normaliser of eq. 5.5).
+    blocked : frozenset of (state, incoming, outgoing)
+        Beyond the thesis: passes through a state that no command could be planned for
+        (Chapter 4's failures, ``incoming`` ``None`` at the start): :func:`select_path` picks the
+        least-cost path that makes none of them. Empty: every path of ``A_D`` is open, as in
+        the thesis.
     """
 
     arcs: dict[tuple[int, int], EventArc]
@@ -155,6 +160,15 @@ class Automaton:
     task_dof: int
     areas: tuple[str, ...]
     scale: dict[str, float]
+    blocked: frozenset = frozenset()
+
+    def blocks(self, states, from_start: bool = True) -> list[tuple]:
+        """The blocked passes a state sequence makes (its first state's only ``from_start``: a
+        path planned from a later state has an unknown way in)."""
+        if not self.blocked:
+            return []
+        keys = path_commands(list(states))
+        return [k for k in (keys if from_start else keys[1:]) if k in self.blocked]
 
     @property
     def states(self) -> list[int]:
@@ -188,6 +202,7 @@ class Automaton:
             "dofs": {str(k): v for k, v in sorted(self.dofs.items())},
             "arcs": [{"source": a.source, "target": a.target, "count": a.count, "lengths": a.lengths,
                       "costs": a.costs} for a in self.arcs.values()],
+            "blocked": [list(k) for k in sorted(self.blocked, key=lambda k: tuple(-1 if v is None else v for v in k))],
         }
 
     @classmethod
@@ -250,7 +265,17 @@ class Automaton:
             fail(exc.message, exc.field or "")
         if list(automaton.areas) != areas:
             fail(f"areas {areas} are not those the data give ({list(automaton.areas)})", "areas")
-        return automaton
+        blocked = d.get("blocked", [])  # files from before it have none
+        if not isinstance(blocked, list):
+            fail(f"expected a list, got {type(blocked).__name__}", "blocked")
+        keys = set()
+        for i, k in enumerate(blocked):
+            if not isinstance(k, list) or len(k) != 3:
+                fail("expected [state, incoming or null, outgoing]", f"blocked[{i}]")
+            keys.add((state_id(k[0], **at(f"blocked[{i}][0]")),
+                      None if k[1] is None else state_id(k[1], **at(f"blocked[{i}][1]")),
+                      state_id(k[2], **at(f"blocked[{i}][2]"))))
+        return replace(automaton, blocked=frozenset(keys))
 
 
 def build_automaton(sequences, *, lengths=None, dofs: dict | None = None, task_dof: int = 4,
@@ -387,9 +412,14 @@ class EventPath:
         return list(zip(self.states[:-1], self.states[1:]))
 
 
+#: Simple paths :func:`select_path` tries, cheapest first, for one that makes no blocked pass.
+MAX_PATHS_TRIED = 10_000
+
+
 def select_path(automaton: Automaton, weights: Weights, start: int | None = None,
                 goal: int | None = None) -> EventPath:
-    """The least-cost event path from ``start`` to ``goal`` (default: the automaton's)."""
+    """The least-cost event path from ``start`` to ``goal`` (default: the automaton's) that makes
+    none of the automaton's blocked passes (:attr:`Automaton.blocked`)."""
     start = automaton.start if start is None else start
     goal = automaton.goal if goal is None else goal
     if not any(weights.as_dict()[a] > 0 for a in automaton.areas):
@@ -403,6 +433,19 @@ def select_path(automaton: Automaton, weights: Weights, start: int | None = None
         states = nx.dijkstra_path(g, start, goal, weight="cost")
     except nx.NetworkXNoPath:
         raise StrategyError(f"no demonstrated event path from state {start} to state {goal}") from None
+    from_start = start == automaton.start
+    if automaton.blocks(states, from_start):  # the next cheapest simple paths, until one makes no blocked pass
+        for n, states in enumerate(nx.shortest_simple_paths(g, start, goal, weight="cost")):
+            if not automaton.blocks(states, from_start):
+                break
+            if n >= MAX_PATHS_TRIED:
+                states = None
+                break
+        else:
+            states = None
+        if states is None:
+            raise StrategyError(f"no demonstrated event path from state {start} to state {goal} that makes none "
+                                f"of the {len(automaton.blocked)} passes without a command")
     total = float(sum(g.edges[e]["cost"] for e in zip(states[:-1], states[1:])))
     return EventPath([int(s) for s in states], automaton.path_costs(states), total)
 
