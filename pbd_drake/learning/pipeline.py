@@ -143,6 +143,14 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
         except StrategyError:  # some weights have no path left: keep the paths, and their missing commands
             automaton, presets, avoided = before
             break
+    # the commands of the paths finally chosen (and the pairs asked for); what an earlier choice
+    # needed and the final paths do not is dropped (a blocked pass stays in automaton.blocked)
+    paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
+    wanted = only | {key for path in paths for key in path_commands(path)}
+    commands = replace(commands, commands={k: c for k, c in commands.commands.items() if k in wanted},
+                       failures={k: f for k, f in commands.failures.items() if k in wanted},
+                       roadmaps={s: r for s, r in commands.roadmaps.items() if any(k[0] == s for k in wanted)},
+                       point_states=[s for s in commands.point_states if any(k[0] == s for k in wanted)])
     timings["commands"] = time.perf_counter() - t0
 
     t0 = stage("process monitor")
