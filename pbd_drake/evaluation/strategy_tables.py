@@ -42,7 +42,8 @@ def strategy_report(learning) -> dict:
                       "start": A.start, "goal": A.goal, "scale": A.scale,
                       "dofs": {str(k): v for k, v in A.dofs.items()},
                       "arcs": [{"source": a.source, "target": a.target, "count": a.count, "costs": a.costs}
-                               for a in A.arcs.values()]},
+                               for a in A.arcs.values()],
+                      "blocked": A.to_dict()["blocked"]},
         "presets": presets,
         "avoided": avoided,
         "distinct_paths": len({tuple(p["path"]) for p in presets.values()}),
@@ -89,6 +90,9 @@ def format_strategy_report(doc: dict) -> str:
         if p["commands_missing"]:
             out.append(f"  {'':<15} no command for (state, from, to) {p['commands_missing']}")
     out.append(f"  {doc['distinct_paths']} distinct paths (time and reliability costs use lengths in mm)")
+    blocked = doc["automaton"].get("blocked")
+    if blocked:
+        out.append(f"  chosen around {len(blocked)} passes with no command (state, from, to): {blocked}")
     sel = doc.get("selectable_paths")
     if sel:
         if sel["complete"]:
