@@ -130,9 +130,7 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
             more = synthesise(cspace.model, spans, pairs="all", seed=seed, only=new, position=position,
                               progress=command_progress, keep_roadmaps=keep_roadmaps)
             commands = more if commands is None else commands.merged(more)
-        # a state whose C-surface is a point has no command to play either (§4.3.1, requirement 3)
-        failed = {k for path in paths for k in path_commands(path)
-                  if k in commands.failures or k[0] in commands.point_states}
+        failed = {k for path in paths for k in path_commands(path) if k in commands.failures}
         if not failed:
             break
         # beyond the thesis: a pass no command could be planned for is blocked, and the paths chosen again
