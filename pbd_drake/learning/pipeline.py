@@ -15,6 +15,7 @@ from .partial_cspace import CSpaceLearning, learn_cspace
 from .paths import demonstration_spans
 from .position_commands import KEEP_CLEAR, PositionParameters
 from .skill import Preset, Provenance, Skill, recording_digest
+from .state_surface import StateSurface
 from .strategy import PRESETS, Automaton, StrategyError, Weights, avoided_route, build_automaton, path_commands, select_path
 
 
@@ -102,11 +103,15 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     t0 = stage("strategy")
     automaton = automaton_from(cspace, spans)
     routes = {demo[0].demo: [sp.state for sp in demo] for demo in spans if demo}
-    supported = supported_pairs(cspace.model, spans)
+    # the control route's passes: each demonstrated over at least one sample (a one-point pass through
+    # a visit of no sample is the least sure of commands; with them the bundled control was D1's
+    # route, which timed out in 54295 or 1339 in 5 of 5 runs)
+    supported = supported_pairs(cspace.model, [[sp for sp in demo if not sp.instant] for demo in spans])
     chosen = {**PRESETS, **({"custom": weights} if weights is not None else {})}
 
-    def plannable(route):  # a command can be planned in every state (or it is a point)
-        return all(k in supported and k not in automaton.blocked for k in path_commands(route))
+    def plannable(route):  # a command can be planned in every state: lasting, not blocked, not a point
+        return all(k in supported and k not in automaton.blocked and StateSurface(cspace.model, k[0]).dimension > 0
+                   for k in path_commands(route))
 
     def select():
         presets = {name: Preset(w, select_path(automaton, w)) for name, w in chosen.items()}
