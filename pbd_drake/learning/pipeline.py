@@ -126,16 +126,19 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     only: set = set()
     if pairs != "presets":
         only |= {(s, a, b) for s, ways in wanted_pairs(spans, cspace.model, pairs).items() for a, b, _ in ways}
+    def needed():  # the passes of the chosen paths
+        paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
+        return {key for path in paths for key in path_commands(path)}
+
     commands: CommandSet | None = None
     for _ in range(MAX_RESELECTIONS):
-        paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
-        wanted = only | {key for path in paths for key in path_commands(path)}
-        new = wanted - (set(commands.commands) | set(commands.failures) if commands else set())
+        on_paths = needed()
+        new = (only | on_paths) - (set(commands.commands) | set(commands.failures) if commands else set())
         if new:
             more = synthesise(cspace.model, spans, pairs="all", seed=seed, only=new, position=position,
                               progress=command_progress, keep_roadmaps=keep_roadmaps)
             commands = more if commands is None else commands.merged(more)
-        failed = {k for path in paths for k in path_commands(path) if k in commands.failures}
+        failed = on_paths & set(commands.failures)
         if not failed:
             break
         # beyond the thesis: a pass no command could be planned for is blocked, and the paths chosen again
@@ -148,8 +151,7 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
             break
     # the commands of the paths finally chosen (and the pairs asked for); what an earlier choice
     # needed and the final paths do not is dropped (a blocked pass stays in automaton.blocked)
-    paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
-    wanted = only | {key for path in paths for key in path_commands(path)}
+    wanted = only | needed()
     commands = replace(commands, commands={k: c for k, c in commands.commands.items() if k in wanted},
                        failures={k: f for k, f in commands.failures.items() if k in wanted},
                        roadmaps={s: r for s, r in commands.roadmaps.items() if any(k[0] == s for k in wanted)},
