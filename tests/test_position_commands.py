@@ -314,7 +314,9 @@ def test_bridging_joins_components_by_their_shortest_free_arc_within_the_radius(
     inter = np.zeros(len(points), dtype=bool)
     inter[:60] = True                                       # the first three hold demonstrated points
     params = pc.PositionParameters(roadmap_neighbours=12, line_check_step=0.001)
-    added = pc._bridge_components(G, surface, region, points, M, inter, 0.1, params)
+    from pbd_drake.learning.roadmap_bridge import bridge_components
+
+    added = bridge_components(G, surface, region, points, M, inter, 0.1, params)
     assert added == 1 and nx.number_connected_components(G) == 3   # a+b joined; far and loose apart
     (u, v), = [e for e in G.edges if (e[0] < 20) != (e[1] < 20) and max(e) < 40]
     cross = np.linalg.norm(M[:20, None] - M[None, 20:40], axis=2)

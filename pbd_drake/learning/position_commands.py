@@ -42,6 +42,7 @@ from scipy.signal import savgol_filter
 from scipy.spatial import cKDTree
 
 from .bounded_region import BoundedRegion, boundary_states, bounded_region, lines_are_free, seen_trees
+from .roadmap_bridge import bridge_components
 from .cspace import CSpaceModel
 from .paths import Span
 from .state_surface import StateSurface, path_length
@@ -55,8 +56,6 @@ MIN_BRIDGE_POINTS = 4
 #: Farthest a point may move (metric) [m] when projected onto a learned C-surface and still
 #: count as a boundary segment's or a likely free region's point (:func:`_projected_near`).
 PROJECTION_TOLERANCE = 0.005
-#: Arcs tried at most between two components of a roadmap when joining them (:func:`_bridge_components`).
-BRIDGE_ATTEMPTS = 16
 
 
 class CommandError(ValueError):
@@ -138,7 +137,7 @@ class PositionParameters:
         when another demonstration's is clear.
     bridge_factor : float
         Beyond the thesis: components of ``K`` left apart are joined by their shortest free
-        arcs up to this × the mean ``md`` long (:func:`_bridge_components`; 0, this class's
+        arcs up to this × the mean ``md`` long (:func:`.roadmap_bridge.bridge_components`; 0, this class's
         default: not joined, the thesis's graph).
     """
 
@@ -371,71 +370,6 @@ def _near_pairs(tree: cKDTree, M: np.ndarray, region: np.ndarray, radius: float,
     return np.unique(np.sort(np.column_stack([i[keep], other[keep]]), axis=1), axis=0).reshape(-1, 2)
 
 
-def _bridge_components(G: nx.Graph, surface: StateSurface, region: BoundedRegion, points: np.ndarray,
-                       M: np.ndarray, inter: np.ndarray, radius: float, params: "PositionParameters",
-                       attempts: int | None = None) -> int:
-    """Join ``G``'s components that hold demonstrated points by their shortest free arcs up to
-    ``radius`` (metric).
-
-    Beyond the thesis, the component-joining step of a probabilistic roadmap: ``mcd_l`` (5 % of
-    ``md``) keeps the thesis's arcs short enough for its four-point line test, and on a surface
-    of three dimensions the likely free regions around separate boundary segments then stay
-    apart (another demonstrator's state of one head contact: 552 components, the ways in and
-    out in different ones). Only components holding interior-segment points (``inter``) are
-    joined: a command starts and ends on them, and region points alone in a component are
-    reached through arcs within ``mcd_l`` or not at all. Candidates are each node's
-    ``roadmap_neighbours`` nearest nodes of the other such components within ``radius``,
-    shortest first; an arc is added when its two components are still apart and its straight
-    line stays in the bounded region (tested every ``line_check_step``, like every arc of
-    ``K``), Kruskal's way, so that each join is the shortest free one found. At most
-    ``attempts`` arcs are tried between any two components. Returns the arcs added.
-    """
-    attempts = BRIDGE_ATTEMPTS if attempts is None else attempts
-    comps = [c for c in nx.connected_components(G) if inter[list(c)].any()]
-    if len(comps) < 2:
-        return 0
-    comp = np.full(len(points), -1, dtype=int)
-    for c, nodes in enumerate(comps):
-        comp[list(nodes)] = c
-    found = []
-    for c in range(len(comps)):  # each node's nearest nodes of the other components
-        inside = np.flatnonzero(comp == c)
-        outside = np.flatnonzero((comp >= 0) & (comp != c))
-        k = min(max(params.roadmap_neighbours, 1), len(outside))
-        d, j = cKDTree(M[outside]).query(M[inside], k=k, distance_upper_bound=radius)
-        d, j = d.reshape(-1, k), j.reshape(-1, k)
-        keep = np.isfinite(d)
-        a = np.broadcast_to(inside[:, None], j.shape)[keep]
-        b = outside[np.minimum(j[keep], len(outside) - 1)]
-        found.append(np.column_stack([np.minimum(a, b), np.maximum(a, b)]))
-    pair = np.unique(np.vstack(found), axis=0)
-    if not len(pair):
-        return 0
-    pair = pair[np.argsort(np.linalg.norm(M[pair[:, 0]] - M[pair[:, 1]], axis=1), kind="stable")]
-    # the shortest few of each pair of components, in order of length
-    key = np.sort(np.column_stack([comp[pair[:, 0]], comp[pair[:, 1]]]), axis=1)
-    rank = np.zeros(len(pair), dtype=int)
-    seen: dict[tuple, int] = {}
-    for n, (u, v) in enumerate(map(tuple, key)):
-        rank[n] = seen.get((u, v), 0)
-        seen[(u, v)] = rank[n] + 1
-    pair = pair[rank < attempts]
-    x, y = pair[:, 0], pair[:, 1]
-    flip = ~inter[x] & inter[y]  # the demonstrated end first, as in build_roadmap
-    x, y = np.where(flip, y, x), np.where(flip, x, y)
-    eps = float(region.eps.max()) if len(region.eps) else 0.0
-    free = lines_are_free(surface, region, points[x], points[y], params.line_checks, params.line_check_step,
-                          np.where(inter[x], eps, 0.0))
-    uf = nx.utils.UnionFind(range(len(comps)))
-    added = 0
-    for u, v in zip(x[free], y[free]):
-        if uf[comp[u]] != uf[comp[v]]:
-            uf.union(comp[u], comp[v])
-            G.add_edge(int(u), int(v), weight=float(np.linalg.norm(M[u] - M[v])))
-            added += 1
-    return added
-
-
 def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]],
                   params: PositionParameters, rng: np.random.Generator) -> Roadmap:
     """Boundary and interior segments, likely free regions and graph ``K`` of ``state``."""
@@ -505,7 +439,7 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
             for a, b in pairs[ok]:
                 G.add_edge(int(a), int(b), weight=float(np.linalg.norm(M[a] - M[b])))
         if params.bridge_factor > 0 and mds:
-            _bridge_components(G, surface, region, points, M, inter, params.bridge_factor * float(np.mean(mds)),
+            bridge_components(G, surface, region, points, M, inter, params.bridge_factor * float(np.mean(mds)),
                                params)
     distance, near = {}, {}
     clearance_used = params.clearance_penalty != 1.0 and params.clearance > 0
