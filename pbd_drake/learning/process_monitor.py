@@ -60,7 +60,7 @@ CAP = 100.0
 
 #: ``d_0`` of the extent feature [m] (held-out samples right on the bundled set: 0.849 with 20 mm,
 #: 0.847 with 10 mm, 0.794 with 3 mm, 0.840 without the feature).
-EXTENT_SCALE = 0.02
+EXTENT_SCALE = 0.01
 
 #: Most data points kept per constraint for the extent feature.
 SUPPORT_POINTS = 400
@@ -292,15 +292,17 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
     Wd = -W * np.array([1.0, 1.0, 1.0 / rho])   # the supports' reaction: the recordings hold the push
     sw = float(np.mean(np.asarray(wrench_noise, dtype=float)[:2]))
     scale2 = (Wd ** 2).sum(axis=1) + (3.0 * sw) ** 2           # |w̃|² + (3σ_w)², per sample
-    load0 = 0.1 * np.sqrt(scale2)                              # a contact carries ≳ 10 % of the load
+    load0 = np.maximum(0.1 * np.sqrt(scale2), 3.0 * sw)        # a contact carries ≳ 10 % of the load, above the noise
     near = np.exp(-0.5 * Z ** 2)
     sq = np.minimum(Z ** 2, CAP)
     far = np.zeros_like(Z)
     if trees:
         Xw = X * np.array([1.0, 1.0, rho, 1.0])
-        used = {lab for s in states for lab in model.states[s]}   # only the candidates' own constraints
-        for lab in used & set(trees):
+        used = {lab for s in states for lab in model.states[s]}   # the candidates' own constraints,
+        close = {labels[k] for k in np.flatnonzero((near > 1e-3).any(axis=0))}  # and those near enough to count
+        for lab in (used | close) & set(trees):
             far[:, index[lab]] = np.minimum((trees[lab].query(Xw)[0] / EXTENT_SCALE) ** 2, CAP)
+    near = near * np.exp(-far)    # on a C-surface far from where its contact was seen is little evidence of it
     out = np.zeros((len(X), len(states), len(FEATURES)))
     near_all = near.sum(axis=1)
     for j, s in enumerate(states):
