@@ -10,7 +10,10 @@ demonstrations never visited:
 
    - ``residual``: ``−Σ_{k∈Ω_s} min(z_k², 100)``, ``z_k = φ_k(x) / σ_k`` (the C-surface
      residuals of Chapter 3, ``σ_k`` the fit's RMSE): the state's contacts should be closed;
-   - ``unexplained``: ``−Σ_{k∉Ω_s} exp(−z_k² / 2)``: other learned contacts should be open;
+   - ``unexplained``: ``−Σ_{k∉Ω_s} exp(−z_k² / 2) exp(−(d_k / d_0)²)``: other learned contacts
+     should be open; lying on a learned C-surface far from where its contact was seen (``d_k``,
+     below) is little evidence of that contact (without the second factor, a free-space path
+     crossing the line of a lip contact 8 mm past its data was taken for that contact: seed 1);
    - ``force_residual``: ``−|w̃ − Ñ_sᵀ λ|² / (|w̃|² + 9σ_w²)``, the fraction of the
      supports' reaction (the recorded wrench is the push into the supports; its negation in
      dual coordinates ``w̃ = −[Fy, Fz, T/ρ]``) that the state's contact
@@ -58,8 +61,11 @@ FEATURES = ("residual", "unexplained", "force_residual", "pulling", "unloaded", 
 #: Cap on a squared, normalised residual: one wild sample must not decide alone.
 CAP = 100.0
 
-#: ``d_0`` of the extent feature [m] (held-out samples right on the bundled set: 0.849 with 20 mm,
-#: 0.847 with 10 mm, 0.794 with 3 mm, 0.840 without the feature).
+#: ``d_0`` of the extent and unexplained features [m]. Held-out samples right, with the unexplained
+#: feature weighted by extent: bundled set 0.848, seed 1 0.861, seed 3 0.740 (20 mm: seed 1 0.861,
+#: seed 3 0.776). 10 mm because the executions leave the demonstrations' paths: with 20 mm the
+#: seed-1 time path's free-space move is still taken for lip contact 55 for 67 ms at 8 mm from its
+#: data, with 10 mm it is not; unperturbed, seed 1's time path then reaches the goal in 5 of 5.
 EXTENT_SCALE = 0.01
 
 #: Most data points kept per constraint for the extent feature.
