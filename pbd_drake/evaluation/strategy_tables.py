@@ -19,8 +19,7 @@ def strategy_report(learning) -> dict:
     skill = learning.skill
     A = skill.automaton
     def missing(states):
-        return [list(k) for k in path_commands(states) if k not in skill.commands.commands
-                and k[0] not in skill.commands.point_states]
+        return [list(k) for k in path_commands(states) if k not in skill.commands.commands]
 
     presets = {name: {"weights": p.weights.as_dict(), "path": p.path.states, "events": len(p.path.events),
                       "costs": p.path.costs, "total": p.path.total, "commands_missing": missing(p.path.states)}

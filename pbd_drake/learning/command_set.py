@@ -5,8 +5,9 @@ For every demonstrated state with a demonstrated way in and a way out, one roadm
 was entered from and a state it was left for: the pairs some demonstration went through
 directly (*demonstrated*) and, when ``pairs="all"``, the other combinations (*undemonstrated*,
 thesis Table 4.1), except going straight back where it came from. A pair the roadmap cannot
-connect is kept as a failure with its reason. States whose C-surface is a single point are
-listed, not planned (§4.3.1, requirement 3).
+connect is kept as a failure with its reason. States whose C-surface is a single point have no
+path to plan (§4.3.1, requirement 3); they are listed, and commanded by their point, held and
+left as the demonstrations left it (:mod:`.point_commands`, beyond the thesis).
 
 Files are JSON, ``format = "pbd_drake.commands"`` with a ``schema_version``; arrays are lists
 of rows ``[y, z, θ, δ]`` [m, m, rad, m] and ``[Fy, Fz, T]`` [N, N, N m]; each point's
@@ -29,11 +30,12 @@ from ..inputs import Fields, finite_array, finite_float, integer, optional_float
 from ..jsonfile import check_format, read_json, write_json
 from .cspace import CSpaceModel, state_id
 from .force_commands import ForceCommand, ForceParameters, force_command
+from .lift_off import lift_direction
 from .paths import Span
+from .point_commands import plan_point_command
 from .position_commands import (CommandError, PositionCommand, PositionParameters, Roadmap, build_roadmap,
                                 plan_position_command, spans_by_state)
 from .state_surface import StateSurface
-from .lift_off import lift_direction
 
 FORMAT = "pbd_drake.commands"
 SCHEMA_VERSION = 1
@@ -61,8 +63,8 @@ class CommandSet:
     commands : dict of (state, incoming, outgoing) → Command
     failures : dict of (state, incoming, outgoing) → str
     point_states : list of int
-        States whose C-surface is a point (dimension 0): no motion to command there, and
-        noisy demonstrations cannot lie on them (§4.3.1, requirement 3).
+        States whose C-surface is a point (dimension 0): no path to plan there (§4.3.1,
+        requirement 3); their commands are one point each (:mod:`.point_commands`).
     roadmaps : dict of state → Roadmap (kept in memory for reports; not written)
     """
 
@@ -321,6 +323,12 @@ def synthesise(model: CSpaceModel, spans: list[list[Span]], *, pairs: str = "all
         wanted = {s: w for s, w in wanted.items() if w}
     roadmaps = {}
     points = sorted(s for s in wanted if StateSurface(model, s).dimension <= 0)
+    for state in points:   # a point held and left as demonstrated (beyond the thesis: .point_commands)
+        for a, b, _ in wanted[state]:
+            try:
+                commands[(state, a, b)] = Command(*plan_point_command(model, state, a, b, by, force))
+            except CommandError as exc:
+                failures[(state, a, b)] = str(exc)
     wanted = {s: w for s, w in wanted.items() if s not in points}
     for i, state in enumerate(sorted(wanted)):
         rng = np.random.default_rng([seed, state])  # per state: the same whichever states are planned
