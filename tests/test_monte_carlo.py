@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -118,3 +119,15 @@ def test_the_avoided_route_is_in_the_skill_and_runs(learned):
     assert row.preset == "avoided" and row.state_sequence[0] == 2
     summary, = summarise([row], skill)
     assert summary.weights is None and summary.path == skill.avoided.path.states
+
+
+def test_trials_run_in_the_world_of_the_geometry_file_given(learned):
+    """evaluate --geometry FILE: the trials simulate FILE's supports, not the bundled task's."""
+    from pbd_drake.evaluation import monte_carlo
+    from pbd_drake.task import load_task
+
+    wide = Path(__file__).resolve().parents[1] / "benchmarks" / "geometries" / "wide.yaml"
+    run_trials(learned[0], ["time"], 1, model=PerturbationModel.none(), jobs=1, max_duration_s=0.05, geometry=wide)
+    assert monte_carlo._WORKER["task"].geometry.sha256 == load_task(wide).geometry.sha256
+    run_trials(learned[0], ["time"], 1, model=PerturbationModel.none(), jobs=1, max_duration_s=0.05)
+    assert monte_carlo._WORKER["task"].geometry.sha256 == load_task().geometry.sha256

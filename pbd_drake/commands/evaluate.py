@@ -66,7 +66,8 @@ def run(args) -> int:
                          f"(it has {', '.join(skill.routes)})", source="--presets")
     doc, rows = evaluate(args.skill, skill, presets, trials=args.trials, monitor=args.monitor,
                          perturbation=args.perturbation, jobs=args.jobs, first_seed=args.first_seed,
-                         max_duration_s=args.max_duration, replan=args.replan, lift_off_m=lift_off)
+                         max_duration_s=args.max_duration, replan=args.replan, lift_off_m=lift_off,
+                         geometry=args.geometry)
     if args.out is not None:
         write_json(args.out, trials_document(doc, rows), indent=1)
         doc["rows_file"] = str(args.out)
@@ -81,9 +82,11 @@ def run(args) -> int:
 
 def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str = "learned",
              perturbation: str = "default", jobs: int | None = None, first_seed: int = 0,
-             max_duration_s: float = 60.0, replan: bool = False, lift_off_m: float | None = None) -> tuple[dict, list]:
+             max_duration_s: float = 60.0, replan: bool = False, lift_off_m: float | None = None,
+             geometry=None) -> tuple[dict, list]:
     """Run the trials with a progress line on stderr; ``(summary document, rows)``. ``lift_off_m``
-    ``None``: the execution's default (``ExecutionConfig.overrun``)."""
+    ``None``: the execution's default (``ExecutionConfig.overrun``); ``geometry``: the task's
+    geometry file (``None``: the bundled one)."""
     import time
 
     from ..evaluation.monte_carlo import PerturbationModel, run_trials, summarise
@@ -107,7 +110,7 @@ def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str
     start = time.perf_counter()
     rows = run_trials(skill_path, presets, trials, monitor=monitor, model=model, jobs=jobs,
                       first_seed=first_seed, max_duration_s=max_duration_s, progress=progress, replan=replan,
-                      overrun=lift_off_m)
+                      overrun=lift_off_m, geometry=geometry)
     wall = time.perf_counter() - start
     doc = {"skill": str(skill_path), "monitor": monitor, "perturbation": perturbation, "replan": replan,
            "lift_off_m": lift_off_m,

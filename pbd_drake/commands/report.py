@@ -53,7 +53,8 @@ def run(args) -> int:
         check_trials_parameters(path, t, learning.skill)
     evaluations = trial_docs
     if not trial_docs:
-        evaluations = run_evaluations(learning.skill, task, args.out, trials=args.runs, jobs=args.jobs)
+        evaluations = run_evaluations(learning.skill, task, args.out, trials=args.runs, jobs=args.jobs,
+                                      geometry=args.geometry)
     path = write(args.out, doc, evaluations, learning, task, command="pbd-drake " + " ".join(sys.argv[1:]))
     if args.json:
         print_json({"report": str(path), "figures": sorted(str(p) for p in path.parent.glob("*.png"))})
@@ -75,9 +76,10 @@ def learn_for_report(recordings, task):
 
 
 def run_evaluations(skill, task, out_dir: Path, *, trials: int, jobs: int | None,
-                    perturbations=PERTURBATIONS) -> list[dict]:
+                    perturbations=PERTURBATIONS, geometry: Path | None = None) -> list[dict]:
     """Save ``skill`` to ``out_dir/skill.json`` and evaluate every route under each perturbation
-    setting; each result is also written as ``out_dir/trials_<perturbation>.json``."""
+    setting, in the world of the ``geometry`` file (``None``: the bundled one); each result is
+    also written as ``out_dir/trials_<perturbation>.json``."""
     from ..jsonfile import write_json
     from .evaluate import evaluate, format_table, trials_document
 
@@ -85,7 +87,8 @@ def run_evaluations(skill, task, out_dir: Path, *, trials: int, jobs: int | None
     skill_path = skill.save(out_dir / "skill.json")
     docs = []
     for perturbation in perturbations:
-        doc, rows = evaluate(skill_path, skill, skill.routes, trials=trials, perturbation=perturbation, jobs=jobs)
+        doc, rows = evaluate(skill_path, skill, skill.routes, trials=trials, perturbation=perturbation, jobs=jobs,
+                             geometry=geometry)
         write_json(out_dir / f"trials_{perturbation}.json", trials_document(doc, rows), indent=1)
         print(format_table(doc), file=sys.stderr, flush=True)
         docs.append(doc)

@@ -54,7 +54,7 @@ def run(args) -> int:
     # in a child process, so that the replay's Meshcat server ends with it, before the trials
     execution, _ = isolated(execute_once, skill, task, first, html=out / "execution.html",
                             meshcat_host=args.meshcat_host)
-    evaluations = run_evaluations(skill, task, out, trials=args.trials, jobs=args.jobs)
+    evaluations = run_evaluations(skill, task, out, trials=args.trials, jobs=args.jobs, geometry=args.geometry)
     report = write(out / "report", doc, evaluations, learning, task, command="pbd-drake " + " ".join(sys.argv[1:]))
     files = {"skill": str(out / "skill.json"), "learning": str(learning_file), "execution_html": execution["html"],
              "trials": [str(out / f"trials_{e['perturbation']}.json") for e in evaluations], "report": str(report)}

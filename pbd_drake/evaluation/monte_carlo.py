@@ -154,16 +154,17 @@ def _skill(path: str):
 
 def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "learned",
               model: PerturbationModel = PerturbationModel(), max_duration_s: float = 60.0,
-              replan: bool = False, overrun: float | None = None) -> TrialRow:
-    """One seeded trial of ``preset`` (a worker process loads the skill once); ``replan`` and
-    ``overrun`` [m] as :class:`..execution.diagram.ExecutionConfig`'s (``None``: its default)."""
+              replan: bool = False, overrun: float | None = None, geometry: str | None = None) -> TrialRow:
+    """One seeded trial of ``preset`` (a worker process loads the skill and the task once); ``replan``
+    and ``overrun`` [m] as :class:`..execution.diagram.ExecutionConfig`'s (``None``: its default);
+    ``geometry``: the task's geometry file (``None``: the bundled one)."""
     from ..execution.diagram import ExecutionConfig
     from ..execution.run import simulate_execution
     from ..task import load_task
 
     skill = _skill(str(skill_path))
-    if "task" not in _WORKER:
-        _WORKER["task"] = load_task()
+    if _WORKER.get("geometry", "") != geometry:
+        _WORKER.update(geometry=geometry, task=load_task(geometry))
     p = model.sample(seed)
     task = perturbed_task(_WORKER["task"], p)
     config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s,
@@ -180,8 +181,9 @@ def _run(args):
 def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monitor: str = "learned",
                model: PerturbationModel = PerturbationModel(), jobs: int | None = None, first_seed: int = 0,
                max_duration_s: float = 60.0, progress=None, replan: bool = False,
-               overrun: float | None = None) -> list[TrialRow]:
-    """``trials`` seeded trials of each preset, over ``jobs`` worker processes (default: one per core).
+               overrun: float | None = None, geometry: str | Path | None = None) -> list[TrialRow]:
+    """``trials`` seeded trials of each preset, over ``jobs`` worker processes (default: one per core),
+    in the world of ``geometry`` (a geometry file; ``None``: the bundled task).
 
     Seeds are ``first_seed … first_seed + trials − 1`` for every preset, so presets meet the same
     perturbations. Presets whose event paths are equal share their trials: the weights reach the
@@ -197,7 +199,8 @@ def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monit
     runner: dict[tuple, str] = {}            # event path → the preset that runs it
     for preset in presets:
         runner.setdefault(tuple(skill.path(preset).states), preset)
-    work = [(str(skill_path), preset, first_seed + k, monitor, model, max_duration_s, replan, overrun)
+    geometry = None if geometry is None else str(geometry)
+    work = [(str(skill_path), preset, first_seed + k, monitor, model, max_duration_s, replan, overrun, geometry)
             for preset in runner.values() for k in range(trials)]
     jobs = max(1, min(jobs or os.cpu_count() or 1, len(work)))
     done: dict[tuple, TrialRow] = {}

@@ -30,7 +30,7 @@ from ..inputs import Fields, finite_array, finite_float, integer, optional_float
 from ..jsonfile import check_format, read_json, write_json
 from .cspace import CSpaceModel, state_id
 from .force_commands import ForceCommand, ForceParameters, force_command
-from .lift_off import lift_direction
+from .lift_off import leave_direction
 from .paths import Span
 from .point_commands import plan_point_command
 from .position_commands import (CommandError, PositionCommand, PositionParameters, Roadmap, build_roadmap,
@@ -337,7 +337,7 @@ def synthesise(model: CSpaceModel, spans: list[list[Span]], *, pairs: str = "all
         for a, b, _ in wanted[state]:
             try:
                 p = plan_position_command(roadmap, a, b, position)
-                p.lift = lift_direction(model, state, b, p.X[-1], by)
+                p.lift = leave_direction(model, state, b, p.X[-1], by)
             except CommandError as exc:
                 failures[(state, a, b)] = str(exc)
                 failed += 1

@@ -7,6 +7,12 @@ end, the arm stays in contact. :func:`lift_direction` gives, for such an event, 
 off the contacts to be left, within the ones that stay, learned from the demonstrations; the
 discrete event controller goes on that way past the command's end while the event has not
 happened (``ExecutionConfig.overrun``, ``--lift-off``).
+
+An event may also break some contacts and make others (the head's vertex rolling from one
+learned edge onto the next: ``{hve-1, hve-2} → {hve-3}``). There no side of a broken
+contact's surface says where to go; :func:`approach_direction` points from the command's end
+toward where the demonstrations were first seen in the next state after this one, the
+contacts both states hold kept closed. :func:`leave_direction` picks the one that applies.
 """
 
 from __future__ import annotations
@@ -21,6 +27,10 @@ from .state_surface import StateSurface
 #: Samples of the next state within this distance [m] of a contact's learned surface tell on
 #: which side of it the contact is left (:func:`lift_direction`).
 LIFT_SIDE_DISTANCE = 2e-3
+
+#: Samples at the start of each following visit that say where the demonstrations went next
+#: (:func:`approach_direction`; 83 ms at 120 Hz).
+FOLLOWING_SAMPLES = 10
 
 
 def lift_direction(model: CSpaceModel, state: int, outgoing: int | None, x, spans_by_state: dict[int, list[Span]]
@@ -62,3 +72,46 @@ def lift_direction(model: CSpaceModel, state: int, outgoing: int | None, x, span
         d = d - Q @ (Q.T @ d)
     n = np.linalg.norm(d)
     return (surface.from_metric(d / n)[0][:3]) if n > 1e-9 else np.zeros(3)
+
+
+def approach_direction(model: CSpaceModel, state: int, outgoing: int | None, x,
+                       spans_by_state: dict[int, list[Span]]) -> np.ndarray:
+    """Direction ``dp/ds`` (3,) at ``x`` toward where the demonstrations were first seen in
+    ``outgoing`` after ``state`` (the mean of the first :data:`FOLLOWING_SAMPLES` of each such
+    visit), with the normals of the contacts both states hold taken out; unit metric length,
+    zeros when no demonstration went from ``state`` to ``outgoing``."""
+    if outgoing is None or outgoing not in model.states or state not in model.states:
+        return np.zeros(3)
+    following = [sp.X[:FOLLOWING_SAMPLES] for sp in spans_by_state.get(outgoing, [])
+                 if sp.previous == state and len(sp.X) and not sp.instant]
+    if not following:
+        return np.zeros(3)
+    surface = StateSurface(model, state)
+    x = np.asarray(x, dtype=float)
+    d = (np.vstack(following).mean(axis=0) - x) * surface.scale
+    d[3] = 0.0                                   # δ is not commanded
+    labels = list(model.states[state])
+    kept = [labels.index(lab) for lab in labels if lab in set(model.states[outgoing])]
+    if kept:
+        J = model.gradient(state, x)[kept] / surface.scale
+        J[:, 3] = 0.0
+        if np.any(J):
+            Q = np.linalg.qr(J.T)[0][:, :np.linalg.matrix_rank(J)]
+            d = d - Q @ (Q.T @ d)
+    n = np.linalg.norm(d)
+    return surface.from_metric(d / n)[0][:3] if n > 1e-9 else np.zeros(3)
+
+
+def leave_direction(model: CSpaceModel, state: int, outgoing: int | None, x,
+                    spans_by_state: dict[int, list[Span]]) -> np.ndarray:
+    """The way past a command's end at ``x`` (3,): :func:`lift_direction` when the event only
+    breaks contacts, :func:`approach_direction` when it breaks some and makes others, zeros
+    when it breaks none (the command's end already lies on the next state's surface)."""
+    if outgoing is None or outgoing not in model.states or state not in model.states:
+        return np.zeros(3)
+    held, kept = set(model.states[state]), set(model.states[outgoing])
+    if not held - kept:
+        return np.zeros(3)
+    if kept <= held:
+        return lift_direction(model, state, outgoing, x, spans_by_state)
+    return approach_direction(model, state, outgoing, x, spans_by_state)

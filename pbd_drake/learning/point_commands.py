@@ -12,10 +12,9 @@ point held and left the way the demonstrations left it:
   of the samples, or the state's surfaces do not meet where it was demonstrated);
 - ``F``: the mean cleaned demonstrated wrench (:func:`.force_commands.clean_segment_force`)
   of the visits that left for ``outgoing`` (of every visit if none did);
-- ``lift``: when the event only breaks contacts, :func:`.lift_off.lift_direction`; otherwise
-  (it breaks some and makes others) the way from the point to where the demonstrations were
-  first seen in ``outgoing`` after this state, with the normals of the contacts both states
-  hold taken out so that those stay closed.
+- ``lift``: :func:`.lift_off.leave_direction`: off the contacts the event breaks, or, when it
+  also makes others, toward where the demonstrations were first seen in ``outgoing`` after
+  this state, the contacts both states hold kept closed.
 
 The discrete event controller plays a one-point command as it plays any command's end: it
 holds the point, and with ``--lift-off`` goes on along ``lift`` until the event happens.
@@ -29,13 +28,10 @@ import numpy as np
 
 from .cspace import CSpaceModel
 from .force_commands import ForceCommand, ForceParameters, clean_segment_force
-from .lift_off import lift_direction
+from .lift_off import leave_direction
 from .paths import Span
 from .position_commands import PROJECTION_TOLERANCE, CommandError, PositionCommand
 from .state_surface import StateSurface
-
-#: Samples at the start of each following visit that say where the demonstrations went next.
-FOLLOWING_SAMPLES = 10
 
 
 def state_point(model: CSpaceModel, state: int, visits: list[Span]) -> np.ndarray:
@@ -50,26 +46,6 @@ def state_point(model: CSpaceModel, state: int, visits: list[Span]) -> np.ndarra
     return x
 
 
-def approach_direction(model: CSpaceModel, state: int, outgoing: int, x, following: list[Span]) -> np.ndarray:
-    """Unit metric direction ``(3,)`` from ``x`` toward the first samples of ``following`` (the
-    visits of ``outgoing`` entered from ``state``), the contacts both states hold kept closed."""
-    if not following:
-        return np.zeros(3)
-    surface = StateSurface(model, state)
-    target = np.vstack([sp.X[:FOLLOWING_SAMPLES] for sp in following]).mean(axis=0)
-    d = (target - x) * surface.scale
-    d[3] = 0.0                                   # δ is not commanded
-    kept = sorted(set(model.states[state]) & set(model.states.get(outgoing, ())))
-    if kept:
-        J = np.vstack([model.gradient(state, x)[model.states[state].index(lab)] for lab in kept]) / surface.scale
-        J[:, 3] = 0.0
-        if np.any(J):
-            Q = np.linalg.qr(J.T)[0][:, :np.linalg.matrix_rank(J)]
-            d = d - Q @ (Q.T @ d)
-    n = np.linalg.norm(d)
-    return surface.from_metric(d / n)[0][:3] if n > 1e-9 else np.zeros(3)
-
-
 def plan_point_command(model: CSpaceModel, state: int, incoming: int | None, outgoing: int,
                        spans_by_state: dict[int, list[Span]], params: ForceParameters
                        ) -> tuple[PositionCommand, ForceCommand]:
@@ -80,11 +56,7 @@ def plan_point_command(model: CSpaceModel, state: int, incoming: int | None, out
     x = state_point(model, state, visits)
     leaving = [sp for sp in visits if sp.next == outgoing]
     F = np.mean(np.vstack([clean_segment_force(model, state, sp.X, sp.W, params)[1] for sp in leaving]), axis=0)
-    lift = lift_direction(model, state, outgoing, x, spans_by_state)
-    if not np.any(lift):
-        following = [sp for sp in spans_by_state.get(outgoing, []) if sp.previous == state and len(sp.X)
-                     and not sp.instant]
-        lift = approach_direction(model, state, outgoing, x, following)
+    lift = leave_direction(model, state, outgoing, x, spans_by_state)
     demonstrated = any(sp.previous == incoming and sp.next == outgoing for sp in visits)
     position = PositionCommand(
         state=state, incoming=incoming, outgoing=outgoing, demonstrated=demonstrated, X=x[None].copy(),

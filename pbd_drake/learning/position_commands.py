@@ -203,9 +203,9 @@ class PositionCommand:
     graph_size : (int, int)
         Nodes and arcs of ``K``.
     lift : ndarray, shape (3,)
-        When ``outgoing`` holds fewer contacts than ``state`` (the event leaves some): the
-        direction ``dp/ds`` [m/m, m/m, rad/m] off the contacts it leaves, per metre of metric
-        length, at the path's end (:func:`.lift_off.lift_direction`); zeros otherwise.
+        When the event leaves contacts: the direction ``dp/ds`` [m/m, m/m, rad/m] off them (or,
+        when it also makes others, toward where the demonstrations went next), per metre of
+        metric length, at the path's end (:func:`.lift_off.leave_direction`); zeros otherwise.
     """
 
     state: int
