@@ -83,10 +83,9 @@ def run_set(name: str, geometry: Path | None, seed: int | None, work: Path, tria
         learned.write_text(out)
     doc = json.loads(learned.read_text())
     row["learn_ok"] = True
-    point_states = set(doc.get("commands_summary", {}).get("point_states", []))
     scored = {(c["state"], c["incoming"], c["outgoing"]): c for c in doc.get("commands", [])}
     paths = {tuple(p["path"]) for p in doc["presets"].values()}
-    needed = sorted({k for p in paths for k in path_commands(list(p)) if k[0] not in point_states},
+    needed = sorted({k for p in paths for k in path_commands(list(p))},   # point states' commands too
                     key=lambda k: tuple(-1 if v is None else v for v in k))
     planned = [k for k in needed if k in scored]
     free = [k for k in planned if scored[k]["obstacle_free"]]
