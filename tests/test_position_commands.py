@@ -231,6 +231,49 @@ def test_a_demonstrated_end_near_a_boundary_may_leave_it():
         == [True]
 
 
+def test_a_line_between_two_demonstrated_points_may_leave_a_boundary_at_either_end():
+    model, region = _wall_region()
+    region.patterns = np.array([[1]])               # only the free side, y > 0
+    surface = pc.StateSurface(model, 2)
+    A = np.array([[0.002, 0.0, 0.0, 0.0]])          # demonstrated, clear of the wall
+    B = np.array([[0.0003, 0.01, 0.0, 0.0]])        # demonstrated, within eps of it (about to touch)
+    skip = np.array([3 * NOISE])
+    assert br.lines_are_free(surface, region, A, B, 4, 0.001, skip).tolist() == [False]
+    assert br.lines_are_free(surface, region, A, B, 4, 0.001, skip, both_ends=True).tolist() == [True]
+    # but a line between them through the wall is not free whatever its ends
+    C = np.array([[0.002, 0.02, 0.0, 0.0]])
+    through = np.array([[-0.004, 0.01, 0.0, 0.0]])
+    assert br.lines_are_free(surface, region, A, through, 4, 0.001, skip, both_ends=True).tolist() == [False]
+    assert br.lines_are_free(surface, region, A, C, 4, 0.001, skip, both_ends=True).tolist() == [True]
+
+
+def test_crossing_arcs_between_demonstrations_are_checked_like_every_arc():
+    """Two demonstrations slide on the plane z = 0 (state 10) on either side of a known
+    boundary, the wall y = 20 mm of state 13. With mcd_d large (one sample of a demonstration
+    that jumps, e.g. where the head's spring relaxes, sets it) the thesis's D joins them by
+    arcs across that wall; checked like every arc of K, none is added."""
+    cons = {"bve-1": _constraint("bve-1", 0.0, 1.0, Z0), "bve-4": _constraint("bve-4", 1.0, 0.0, 0.02)}
+    model = CSpaceModel(cons, {2: [], 10: ["bve-1"], 13: ["bve-1", "bve-4"]}, free_state=2, goal_state=13,
+                        characteristic_length=RHO)
+    n = 60
+    th = np.linspace(-0.1, 0.1, n)
+
+    def span(name, y):
+        X = np.column_stack([np.full(n, y), np.full(n, Z0), th, np.zeros(n)])
+        return Span(name, 0, 10, None, 2, X, np.zeros((n, 3)), np.arange(n) / 120.0)
+
+    by = {10: [span("T0", 0.012), span("T1", 0.028)]}
+
+    def crossing_arcs(step):
+        rm = pc.build_roadmap(model, 10, by, pc.PositionParameters(line_check_step=step, mcd_d=0.03),
+                              np.random.default_rng(0))
+        seg = rm.segment_of
+        return [(a, b) for a, b in rm.graph.edges if seg[a] >= 0 and seg[b] >= 0 and seg[a] != seg[b]]
+
+    assert len(crossing_arcs(0.0)) > 100     # the thesis's D, unchecked: across the wall everywhere
+    assert crossing_arcs(0.001) == []
+
+
 def test_the_roadmap_joins_each_node_to_its_nearest_region_points():
     from scipy.spatial import cKDTree
 

@@ -162,12 +162,14 @@ LINE_POINTS_PER_BATCH = 500_000
 
 
 def lines_are_free(surface: StateSurface, region: BoundedRegion, A: np.ndarray, B: np.ndarray,
-                    checks: int, step: float = 0.0, skip: np.ndarray | None = None) -> np.ndarray:
+                    checks: int, step: float = 0.0, skip: np.ndarray | None = None,
+                    both_ends: bool = False) -> np.ndarray:
     """Whether each straight line ``A[i]``–``B[i]`` stays in the bounded region (its
     intermediate points, projected onto the surface, are all inside): at least ``checks`` of
     them, and with ``step > 0`` at most ``step`` apart (metric). ``skip`` ``(N,)`` [m]: the
     points that close to ``A[i]`` are not tested (``A[i]`` is a demonstrated point, free by the
-    process monitor's word, and so is what lies within a boundary's ``eps`` of it)."""
+    process monitor's word, and so is what lies within a boundary's ``eps`` of it);
+    ``both_ends``: ``B[i]`` is a demonstrated point too, and ``skip`` applies at both ends."""
     if len(A) == 0:
         return np.ones(len(A), dtype=bool)
     n = np.full(len(A), checks, dtype=int)
@@ -181,15 +183,19 @@ def lines_are_free(surface: StateSurface, region: BoundedRegion, A: np.ndarray, 
                               * LINE_POINTS_PER_BATCH)
         parts = np.split(np.arange(len(A)), np.unique(np.clip(cut, 1, len(A) - 1)))
         return np.concatenate([lines_are_free(surface, region, A[i], B[i], checks, step,
-                                              None if skip is None else skip[i]) for i in parts])
+                                              None if skip is None else skip[i], both_ends) for i in parts])
     line = np.repeat(np.arange(len(A)), n)
     s = ((np.arange(len(line)) - np.repeat(np.cumsum(n) - n, n)) + 1) / np.repeat(n + 1, n)
     waive = None
     if skip is not None:
         tested = s * length[line] >= skip[line]
+        if both_ends:
+            tested &= (1 - s) * length[line] >= skip[line]
         line, s = line[tested], s[tested]
         # boundaries the demonstrated end lies within eps of: it was free there, so is the line near it
-        waive = region.near(A)[line] & (skip[line] > 0)[:, None] if len(region.labels) else None
+        if len(region.labels):
+            near = region.near(A) | (region.near(B) if both_ends else False)
+            waive = near[line] & (skip[line] > 0)[:, None]
     P = A[line] * (1 - s)[:, None] + B[line] * s[:, None]
     inside = region.contains(surface.project(P), waive)
     free = np.ones(len(A), dtype=bool)

@@ -416,13 +416,26 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
         if mcd_d > 0:
             along = np.concatenate([np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(sg.M, axis=0), axis=1))]
                                     for sg in interior] + [np.zeros(len(r)) for r in regions])
+            crossing = []
             for a, b in tree.query_pairs(mcd_d):
                 if not (inter[a] and inter[b]):
                     continue
                 d = float(np.linalg.norm(M[a] - M[b]))
                 # within one segment only where its path went away and came back (a loop)
                 if segment_of[a] != segment_of[b] or abs(along[a] - along[b]) >= LOOP_FACTOR * d + mcd_d:
-                    G.add_edge(a, b, weight=d)
+                    crossing.append((a, b, d))
+            # beyond the thesis: a crossing's straight line must stay in the bounded region too (one
+            # step of a demonstration that jumps, e.g. where the head's spring relaxes as a contact is
+            # left, makes mcd_d 18 mm, and another demonstrator's free-space command then took such
+            # an arc through a support; line_check_step 0 keeps the thesis's unchecked crossings)
+            if crossing and params.line_check_step > 0:
+                ab = np.array([(a, b) for a, b, _ in crossing], dtype=int)
+                eps = float(region.eps.max()) if len(region.eps) else 0.0
+                free = lines_are_free(surface, region, points[ab[:, 0]], points[ab[:, 1]], params.line_checks,
+                                      params.line_check_step, np.full(len(ab), eps), both_ends=True)
+                crossing = [c for c, ok in zip(crossing, free) if ok]
+            for a, b, d in crossing:
+                G.add_edge(a, b, weight=d)
         # L and the interior–region arcs of K (within mcd_l)
         if mcd_l > 0:
             pairs = _near_pairs(tree, M, ~inter, mcd_l, params.roadmap_neighbours)
