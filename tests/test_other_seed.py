@@ -1,4 +1,5 @@
-"""Learning off the bundled set: another demonstrator seed's recordings learn a whole skill, and it runs.
+"""Learning off the bundled set: another demonstrator seed's recordings learn a whole skill, and its
+time preset reaches the goal.
 
 Seed 1's D1 reaches states with five and six learned labels (the head's back flat on the left
 rebate's back wall while the body sits in the right rebate's corner); before a state's DOF was
@@ -22,7 +23,9 @@ def cli(*args, timeout=900):
 def seed1_skill(tmp_path_factory):
     folder = tmp_path_factory.mktemp("seed1")
     demos = folder / "demos"
-    out = cli("demonstrate", "--seed", 1, "--strategy", "D1", "D2", "--out", demos)
+    # all six strategies: from two or four of them (D1 D2, D2 D3, D2-D5) the free state's roadmap
+    # did not join the start to 13, or the run timed out in 13
+    out = cli("demonstrate", "--seed", 1, "--out", demos)
     assert out.returncode == 0, out.stderr
     skill = folder / "skill.json"
     out = cli("learn", "--demos", demos, "--no-cross-validation", "--out", skill, "--json")
@@ -40,10 +43,11 @@ def test_another_seed_learns_a_whole_skill(seed1_skill):
     assert set(doc["presets"]) >= {"time", "reliability", "effort", "demonstrations", "even"}
 
 
-def test_another_seeds_skill_executes_its_time_preset(seed1_skill):
-    skill, _ = seed1_skill
-    out = cli("execute", "--skill", skill, "--preset", "time", "--max-duration", 40, "--json")
+def test_another_seeds_skill_executes_its_time_preset_to_the_goal(seed1_skill):
+    skill, doc = seed1_skill
+    out = cli("execute", "--skill", skill, "--preset", "time", "--max-duration", 60, "--json")
     assert out.returncode == 0, out.stderr
     row = json.loads(out.stdout)
-    assert row["preset"] == "time" and row["stop_reason"]
-    assert row["state_sequence"][0] == 2                      # it started in the free state and ran
+    assert row["preset"] == "time" and row["stop_reason"] == "goal", row["stop_reason"]
+    assert row["success"] and row["true_state"] == doc["presets"]["time"]["path"][-1]
+    assert row["state_sequence"][0] == 2
