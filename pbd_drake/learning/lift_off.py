@@ -65,13 +65,26 @@ def lift_direction(model: CSpaceModel, state: int, outgoing: int | None, x, span
         g = phi_gradient(params, x[None])[0] / surface.scale
         d += side * g / max(np.linalg.norm(g[:3]), 1e-12)
     d[3] = 0.0                                   # δ is not commanded
-    if kept:
-        J = model.gradient(outgoing, x) / surface.scale
-        J[:, 3] = 0.0
-        Q = np.linalg.qr(J.T)[0][:, :np.linalg.matrix_rank(J)] if np.any(J) else np.zeros((4, 0))
-        d = d - Q @ (Q.T @ d)
+    return _unit_step(surface, _keeping_closed(model, sorted(kept), x, d, surface.scale))
+
+
+def _keeping_closed(model: CSpaceModel, labels, x, d, scale) -> np.ndarray:
+    """Metric direction ``d`` (4,) with the learned normals of ``labels`` at ``x`` taken out, so that
+    those contacts stay closed (δ is not commanded)."""
+    if not labels:
+        return d
+    J = np.vstack([phi_gradient(model.constraints[lab].params, np.atleast_2d(x))[0] for lab in labels]) / scale
+    J[:, 3] = 0.0
+    if not np.any(J):
+        return d
+    Q = np.linalg.qr(J.T)[0][:, :np.linalg.matrix_rank(J)]
+    return d - Q @ (Q.T @ d)
+
+
+def _unit_step(surface: StateSurface, d) -> np.ndarray:
+    """``dp/ds`` (3,) of unit metric length along metric direction ``d``; zeros if ``d`` is."""
     n = np.linalg.norm(d)
-    return (surface.from_metric(d / n)[0][:3]) if n > 1e-9 else np.zeros(3)
+    return surface.from_metric(d / n)[0][:3] if n > 1e-9 else np.zeros(3)
 
 
 def approach_direction(model: CSpaceModel, state: int, outgoing: int | None, x,
@@ -90,16 +103,8 @@ def approach_direction(model: CSpaceModel, state: int, outgoing: int | None, x,
     x = np.asarray(x, dtype=float)
     d = (np.vstack(following).mean(axis=0) - x) * surface.scale
     d[3] = 0.0                                   # δ is not commanded
-    labels = list(model.states[state])
-    kept = [labels.index(lab) for lab in labels if lab in set(model.states[outgoing])]
-    if kept:
-        J = model.gradient(state, x)[kept] / surface.scale
-        J[:, 3] = 0.0
-        if np.any(J):
-            Q = np.linalg.qr(J.T)[0][:, :np.linalg.matrix_rank(J)]
-            d = d - Q @ (Q.T @ d)
-    n = np.linalg.norm(d)
-    return surface.from_metric(d / n)[0][:3] if n > 1e-9 else np.zeros(3)
+    kept = sorted(set(model.states[state]) & set(model.states[outgoing]))
+    return _unit_step(surface, _keeping_closed(model, kept, x, d, surface.scale))
 
 
 def leave_direction(model: CSpaceModel, state: int, outgoing: int | None, x,

@@ -11,7 +11,7 @@ point held and left the way the demonstrations left it:
   ``c_γ`` (the projection must land within :data:`.position_commands.PROJECTION_TOLERANCE`
   of the samples, or the state's surfaces do not meet where it was demonstrated);
 - ``F``: the mean cleaned demonstrated wrench (:func:`.force_commands.clean_segment_force`)
-  of the visits that left for ``outgoing`` (of every visit if none did);
+  of the visits that left for ``outgoing``;
 - ``lift``: :func:`.lift_off.leave_direction`: off the contacts the event breaks, or, when it
   also makes others, toward where the demonstrations were first seen in ``outgoing`` after
   this state, the contacts both states hold kept closed.
