@@ -109,7 +109,7 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     supported = supported_pairs(cspace.model, [[sp for sp in demo if not sp.instant] for demo in spans])
     chosen = {**PRESETS, **({"custom": weights} if weights is not None else {})}
 
-    def plannable(route):  # a command can be planned in every state: lasting, not blocked, not a point
+    def plannable(route):  # every pass lasting, not blocked, on a surface (not a point state's one-point command)
         return all(k in supported and k not in automaton.blocked and StateSurface(cspace.model, k[0]).dimension > 0
                    for k in path_commands(route))
 

@@ -42,7 +42,7 @@ from scipy.signal import savgol_filter
 from scipy.spatial import cKDTree
 
 from .bounded_region import BoundedRegion, boundary_states, bounded_region, lines_are_free, seen_trees
-from .roadmap_bridge import bridge_components
+from .roadmap_bridge import bridge_components, free_crossings
 from .cspace import CSpaceModel
 from .paths import Span
 from .state_surface import StateSurface, path_length
@@ -424,16 +424,8 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
                 # within one segment only where its path went away and came back (a loop)
                 if segment_of[a] != segment_of[b] or abs(along[a] - along[b]) >= LOOP_FACTOR * d + mcd_d:
                     crossing.append((a, b, d))
-            # beyond the thesis: a crossing's straight line must stay in the bounded region too (one
-            # step of a demonstration that jumps, e.g. where the head's spring relaxes as a contact is
-            # left, makes mcd_d 18 mm, and another demonstrator's free-space command then took such
-            # an arc through a support; line_check_step 0 keeps the thesis's unchecked crossings)
-            if crossing and params.line_check_step > 0:
-                ab = np.array([(a, b) for a, b, _ in crossing], dtype=int)
-                eps = float(region.eps.max()) if len(region.eps) else 0.0
-                free = lines_are_free(surface, region, points[ab[:, 0]], points[ab[:, 1]], params.line_checks,
-                                      params.line_check_step, np.full(len(ab), eps), both_ends=True)
-                crossing = [c for c, ok in zip(crossing, free) if ok]
+            if params.line_check_step > 0:   # 0 keeps the thesis's unchecked crossings
+                crossing = free_crossings(surface, region, points, crossing, params)
             for a, b, d in crossing:
                 G.add_edge(a, b, weight=d)
         # L and the interior–region arcs of K (within mcd_l)

@@ -1,7 +1,9 @@
 """Joining the pieces of a state's roadmap ``K`` (beyond the thesis; :mod:`.position_commands`).
 
 A probabilistic roadmap's component-joining step: components of ``K`` that hold demonstrated
-points are joined by their shortest arcs whose straight lines stay in the bounded region.
+points are joined by their shortest arcs whose straight lines stay in the bounded region
+(:func:`bridge_components`); and the arcs that join two demonstrations where they cross are
+kept only where their straight lines do too (:func:`free_crossings`).
 """
 
 from __future__ import annotations
@@ -82,3 +84,23 @@ def bridge_components(G: nx.Graph, surface: StateSurface, region: BoundedRegion,
             G.add_edge(int(u), int(v), weight=float(np.linalg.norm(M[u] - M[v])))
             added += 1
     return added
+
+
+def free_crossings(surface: StateSurface, region: BoundedRegion, points: np.ndarray, crossing: list[tuple],
+                   params) -> list[tuple]:
+    """The arcs ``(a, b, length)`` of ``crossing`` (the thesis's D: two demonstrated points within
+    ``mcd_d``) whose straight lines stay in the bounded region, checked every
+    ``params.line_check_step`` like every arc of ``K``; either demonstrated end may leave the
+    boundaries it lies within ``eps`` of.
+
+    Beyond the thesis, which adds them unchecked: ``mcd_d`` is a demonstration's largest step,
+    and one step where the head's spring relaxes as a contact is left made it 18 mm in another
+    demonstrator's free state, whose command 2 → 13 then took two such arcs through the supports.
+    """
+    if not crossing:
+        return []
+    ab = np.array([(a, b) for a, b, _ in crossing], dtype=int)
+    eps = float(region.eps.max()) if len(region.eps) else 0.0
+    free = lines_are_free(surface, region, points[ab[:, 0]], points[ab[:, 1]], params.line_checks,
+                          params.line_check_step, np.full(len(ab), eps), both_ends=True)
+    return [c for c, ok in zip(crossing, free) if ok]
