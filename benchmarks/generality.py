@@ -7,8 +7,9 @@ the presets select; then it prints one table row per set:
 
 - learn ok (or the one-line error it gave);
 - the presets' commands: planned / needed, and of those planned, obstacle-free by ground
-  truth (``pbd-drake learn --json``'s ``commands[].obstacle_free``: no penetration, no sample
-  in a state other than the command's own);
+  truth (``pbd-drake learn --json``'s ``commands[].obstacle_free``: on the state's true
+  C-surface, where force control presses it, no penetration and no sample in a state other
+  than the command's own) and, stricter, with the points as they are (``strict_free``);
 - the monitor's held-out accuracy (and the true-geometry oracle's, for reference);
 - the successes of each distinct path, and the stop reasons of the failed runs.
 
@@ -89,7 +90,9 @@ def run_set(name: str, geometry: Path | None, seed: int | None, work: Path, tria
                     key=lambda k: tuple(-1 if v is None else v for v in k))
     planned = [k for k in needed if k in scored]
     free = [k for k in planned if scored[k]["obstacle_free"]]
+    strict = [k for k in planned if scored[k].get("strict_free")]
     row["commands"] = {"needed": len(needed), "planned": len(planned), "obstacle_free": len(free),
+                       "strict_free": len(strict),
                        "missing": [list(k) for k in needed if k not in scored],
                        "not_obstacle_free": [list(k) for k in planned if k not in free]}
     pm = doc.get("process_monitor", {})
@@ -120,10 +123,10 @@ def format_row(row: dict) -> list[str]:
     c = row["commands"]
     acc = row.get("monitor_accuracy")
     ref = row.get("monitor_oracle_reference")
-    out = [f"{head} learn ok; commands planned {c['planned']}/{c['needed']}, obstacle-free {c['obstacle_free']}/"
-           f"{c['planned']}; monitor held-out {acc:.3f}" + (f" (oracle {ref:.3f})" if ref is not None else "")
-           if acc is not None else f"{head} learn ok; commands planned {c['planned']}/{c['needed']}, "
-                                   f"obstacle-free {c['obstacle_free']}/{c['planned']}"]
+    commands = (f"{head} learn ok; commands planned {c['planned']}/{c['needed']}, obstacle-free "
+                f"{c['obstacle_free']}/{c['planned']} (strictly {c.get('strict_free', '?')})")
+    out = [commands + (f"; monitor held-out {acc:.3f}" + (f" (oracle {ref:.3f})" if ref is not None else "")
+                       if acc is not None else "")]
     if row.get("error"):
         out.append(f"    {row['error']}")
     for p in row.get("paths", []):
@@ -168,11 +171,12 @@ def main() -> int:
     needed = sum(r["commands"]["needed"] for r in ok)
     planned = sum(r["commands"]["planned"] for r in ok)
     free = sum(r["commands"]["obstacle_free"] for r in ok)
+    strict = sum(r["commands"].get("strict_free", 0) for r in ok)
     paths = [p for r in ok for p in r.get("paths", [])]
     good = [p for p in paths if p["successes"] >= 0.9 * p["trials"]]
     others = [r for r in rows if r["set"] != "bundled"]
     print(f"\nother than the bundled set: learn ok on {len(ok)}/{len(others)} sets; presets' commands planned {planned}/{needed}, "
-          f"obstacle-free {free}/{planned} ({100 * free / max(planned, 1):.0f} %); distinct paths reaching the goal "
+          f"obstacle-free {free}/{planned} ({100 * free / max(planned, 1):.0f} %; strictly {strict}); distinct paths reaching the goal "
           f"in ≥ 90 % of trials: {len(good)}/{len(paths)}; work files in {work}")
     if args.json:
         args.json.write_text(json.dumps({"format": FORMAT, "schema_version": SCHEMA_VERSION, "trials": args.trials,

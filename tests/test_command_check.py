@@ -23,12 +23,23 @@ def test_a_path_on_the_true_surface_is_obstacle_free(task):
     assert r.obstacle_free and r.penetration == 0 and r.wrong_state_fraction == 0 and r.states_seen == (state,)
 
 
-def test_a_path_pushed_into_the_support_is_not(task):
+def test_a_path_pushed_into_its_own_contact_is_pressed_back_but_strictly_not_free(task):
     X, state = _single_contact_path(task)
     Y = X.copy()
-    Y[:, 1] += 0.001  # 1 mm toward the left support: into its rebate bottom
+    Y[:, 1] += 0.001  # 1 mm toward the left support: into its rebate bottom, across the contact
     r = check_command(task, Y, state, None, 2)
-    assert not r.obstacle_free
+    assert r.strict_free is False          # as positions, the points are inside the support
+    assert r.obstacle_free and r.penetration == 0  # on the true surface (force control) they are clear
+    assert 0.0005 < r.off_surface <= 0.00101
+
+
+def test_a_path_that_slides_on_into_the_support_is_not(task):
+    pair = task.oracle.by_label["a-11"]
+    state = task.oracle.state_id(frozenset({"a-11"}))
+    u = np.linspace(0.021, 0.032, 45)   # on the true surface at θ = 0: clear up to 27 mm, then into the lip
+    X = place_on_surface(task.geometry, pair, u, np.zeros(45), np.full(45, 0.02))
+    r = check_command(task, X, state, None, 999)
+    assert not r.obstacle_free and not r.strict_free and r.penetration > 0.0005 and r.off_surface < 1e-9
 
 
 def test_resample_keeps_the_ends_and_fills_between():
@@ -46,26 +57,30 @@ def test_scoring_stops_at_the_event(task):
     Y = X.copy()
     Y[-10:, 1] -= 0.003             # the last quarter lifts off: the next state (free) is reached early
     Z = np.vstack([Y, Y[-1:] + [0, 0.004, 0, 0]])  # ...and then the path would push into the support
+    # the lift is a move across the contact, which position control does not execute (the event
+    # comes from the command's lift direction), so these are verdicts of the points as they are
     r = check_command(task, Z, state, None, free)
-    assert r.obstacle_free is True and r.states_seen == (state, free)  # a plain bool: JSON-ready
+    assert r.strict_free is True and isinstance(r.obstacle_free, bool)  # plain bools: JSON-ready
     r = check_command(task, Z, state, None, 999)     # toward another state, the same path fails
-    assert not r.obstacle_free
+    assert not r.strict_free
     r = check_command(task, Y[-5:], state, None, free)  # already at the next state at its start
-    assert not r.obstacle_free
+    assert not r.strict_free
 
 
 def test_a_path_that_strays_names_the_state_and_the_contacts(task):
     from pbd_drake.evaluation.command_tables import obstacle_verdict, other_state
 
-    X, state = _single_contact_path(task)
-    free = task.oracle.state_id(frozenset())
-    Y = X.copy()
-    Y[15:25, 1] -= 0.001                            # lifts off in the middle, then comes back
-    r = check_command(task, Y, state, None, 999)
+    pair = task.oracle.by_label["a-11"]
+    state = task.oracle.state_id(frozenset({"a-11"}))
+    theta = np.full(40, 0.05)
+    theta[15:25] = -0.05                           # turns in the middle: the head touches b-11 too
+    X = place_on_surface(task.geometry, pair, np.linspace(0.021, 0.026, 40), theta, np.full(40, 0.02))
+    both = task.oracle.state_id(frozenset({"a-11", "b-11"}))
+    r = check_command(task, X, state, None, 999)
     assert not r.obstacle_free and r.wrong_state_fraction > 0
-    assert [s for s, _ in r.other_states] == [free] and 0 < r.other_states[0][1] < 1
-    o = other_state(task, state, free, r.other_states[0][1])
-    assert o["extra_contacts"] == [] and o["missing_contacts"] == ["a-11"]
+    assert [s for s, _ in r.other_states] == [both] and 0 < r.other_states[0][1] < 1
+    o = other_state(task, state, both, r.other_states[0][1])
+    assert o["extra_contacts"] == ["b-11"] and o["missing_contacts"] == []
     row = {"obstacle_free": False, "penetration": 0.0, "wrong_state_fraction": r.wrong_state_fraction,
            "other_states": [o], "state": state, "incoming": None, "start_state": r.states_seen[0]}
-    assert f"{free} (-a-11)" in obstacle_verdict(row)
+    assert f"{both} (+b-11)" in obstacle_verdict(row)

@@ -74,6 +74,7 @@ def commands_report(command_set: CommandSet, model: CSpaceModel, task, rate_hz: 
             "number": n, "state": p.state, "incoming": p.incoming, "outgoing": p.outgoing,
             "demonstrated": p.demonstrated, "length": p.length, "demonstrated_length": p.demonstrated_length,
             "length_ratio": p.length_ratio, "obstacle_free": check.obstacle_free,
+            "strict_free": check.strict_free, "off_surface": check.off_surface,
             "demonstrated_detour": detour,
             "penetration": check.penetration, "wrong_state_fraction": check.wrong_state_fraction,
             "other_states": [other_state(task, p.state, s, frac) for s, frac in check.other_states],
@@ -89,6 +90,7 @@ def commands_report(command_set: CommandSet, model: CSpaceModel, task, rate_hz: 
         "failed": len(command_set.failures),
         "point_states": list(command_set.point_states),
         "obstacle_free": sum(r["obstacle_free"] for r in rows),
+        "strict_free": sum(bool(r["strict_free"]) for r in rows),
         "obstacle_free_demonstrated": sum(r["obstacle_free"] for r in dem),
         "obstacle_free_undemonstrated": sum(r["obstacle_free"] for r in rows if not r["demonstrated"]),
         "demonstrated_at_most_70_percent": sum(1 for r in dem if r["length_ratio"] is not None

@@ -139,6 +139,14 @@ class PositionParameters:
         Beyond the thesis: components of ``K`` left apart are joined by their shortest free
         arcs up to this × the mean ``md`` long (:func:`.roadmap_bridge.bridge_components`; 0, this class's
         default: not joined, the thesis's graph).
+    corridor : float [m]
+        Beyond the thesis: a likely free region's point farther than this (metric) from every
+        demonstrated configuration, of any state, is dropped. A boundary segment the
+        demonstrator slid along for 50 mm grows a region 150 mm wide by §4.3.7's rule, and an
+        unknown boundary (a support no demonstration touched from this state) can lie inside
+        it: seed 3's command in state 13 went 10 mm from every demonstration and 4.2 mm into
+        the right support there. What the demonstrator passed through is free, and so, likely,
+        is its near neighbourhood. 0 (this class's default, the thesis's): no such limit.
     """
 
     md_factor: float = 3.0
@@ -159,6 +167,7 @@ class PositionParameters:
     clearance_exempts_demonstrations: bool = True
     clear_ends: bool = False
     bridge_factor: float = 0.0
+    corridor: float = 0.0
 
 
 #: Overrides of :class:`PositionParameters` that keep the commands clear of every contact but
@@ -172,7 +181,7 @@ class PositionParameters:
 #: points (``line_check_step``, ``roadmap_neighbours``): without them another demonstrator's
 #: free-space command ran 5.5 mm deep through the left support's lip (README, Chapter 4).
 KEEP_CLEAR = {"clearance_penalty": 10.0, "clearance_exempts_demonstrations": False, "clear_ends": True,
-              "line_check_step": 0.001, "roadmap_neighbours": 12, "bridge_factor": 1.0}
+              "line_check_step": 0.001, "roadmap_neighbours": 12, "bridge_factor": 1.0, "corridor": 0.002}
 
 
 @dataclass
@@ -309,6 +318,18 @@ def likely_free_region(surface: StateSurface, region: BoundedRegion, segment: Se
     return np.vstack(kept) if kept else np.zeros((0, 4))
 
 
+def within_corridor(surface: StateSurface, regions: list[np.ndarray], spans_by_state: dict[int, list[Span]],
+                    corridor: float) -> list[np.ndarray]:
+    """Each region's points ``(n, 4)`` that lie within ``corridor`` (metric) [m] of some
+    demonstrated configuration of any state (:attr:`PositionParameters.corridor`)."""
+    seen = [sp.X for spans in spans_by_state.values() for sp in spans if len(sp.X)]
+    if not seen:
+        return [r[:0] for r in regions]
+    tree = cKDTree(surface.metric(np.vstack(seen)))
+    return [r[tree.query(surface.metric(r), distance_upper_bound=corridor)[0] <= corridor] if len(r) else r
+            for r in regions]
+
+
 # ---------------------------------------------------------------------------------------
 # the graph and the search (§4.3.6)
 # ---------------------------------------------------------------------------------------
@@ -382,6 +403,8 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
     bsegs = boundary_segments(model, state, spans_by_state, params.smoothing_window)
     mds = [params.md_factor * path_length(s.M) for s in bsegs]
     regions = [likely_free_region(surface, region, s, md, params.points_per_region, rng) for s, md in zip(bsegs, mds)]
+    if params.corridor > 0:
+        regions = within_corridor(surface, regions, spans_by_state, params.corridor)
     regions = [r for r in regions if len(r)]
     mcd_l = params.mcd_l_factor * float(np.mean(mds)) if mds else 0.0
     region_points = np.vstack(regions) if regions else np.zeros((0, 4))
