@@ -51,6 +51,12 @@ def test_the_report_sets_every_table_beside_the_thesis(learned, tmp_path):
         assert "distinct paths here, 4 in the thesis (**differs from the thesis**)" in text
     ours, n = normals_within(doc, 0.02)
     assert f"{ours}/{n}" in text and "4/16" in text
+    pm = doc["process_monitor"]                       # the deployed monitor beside the thesis's MLP
+    mlp = pm["baselines"]["mlp"]
+    assert mlp["protocol"] == pm["protocol"] and 0.0 < mlp["sample_accuracy"] < 1.0
+    assert f"| the thesis's MLP (pose and the wrench's spectrum in, one output per state) | " \
+           f"{mlp['sample_accuracy']:.3f} | {mlp['recognised']}/{mlp['events']} |" in text
+    assert f"| {pm['sample_accuracy']:.3f} | {pm['recognised']}/{pm['events']} |" in text
     for r in i["table_3_2"]:                          # each label pair kept apart, with its evidence
         for p in r.get("apart", []):
             assert f"- {r['true_constraint']}: {p['a']} / {p['b']}: {p['why']}" in text

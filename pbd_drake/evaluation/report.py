@@ -328,6 +328,16 @@ def _chapter_5(doc: dict, figures: dict) -> list[str]:
                     f"{thesis.PROCESS_MONITOR_ACCURACY:.0%}, and our learned surfaces cost another "
                     f"{max(ref - acc, 0):.3f}. The thesis's monitor also read the force in the frequency domain "
                     "and only had to tell apart the events on its selected paths."]
+        rows = [["deployed (learned C-surfaces, force evidence, filter over A_D)", f"{acc:.3f}",
+                 f"{pm['recognised']}/{pm['events']}", pm["events_within_50ms"]]]
+        rows += [["the thesis's MLP (pose and the wrench's spectrum in, one output per state)" if name == "mlp" else
+                  _md(name), f"{b['sample_accuracy']:.3f}", f"{b['recognised']}/{b['events']}", b["events_within_50ms"]]
+                 for name, b in pm.get("baselines", {}).items()]
+        if "oracle_reference_accuracy" in pm:
+            rows.append(["the true geometry's oracle on the same averaged poses (reference)",
+                         f"{pm['oracle_reference_accuracy']:.3f}", "", ""])
+        out += ["", *_table(["monitor (leave one demonstration out)", "samples right", "events recognised",
+                             "within 50 ms"], rows)]
         out += [""]
     return out
 

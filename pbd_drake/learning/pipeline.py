@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..task.metric import path_length
+from . import mlp_monitor
 from . import process_monitor as pm
 from .command_set import CommandSet, supported_pairs, synthesise, wanted_pairs
 from .partial_cspace import CSpaceLearning, learn_cspace
@@ -30,6 +31,9 @@ class Learning:
     skill : Skill
     monitor_score : MonitorScore or None
         Leave-one-demonstration-out figures (``None`` when skipped).
+    baselines : dict of str → MonitorScore
+        The same figures of other process monitors, not deployed: ``"mlp"``, the thesis's
+        (:mod:`.mlp_monitor`); empty when the scoring is skipped.
     timings_s : dict of stage → float
         Wall time of each stage [s].
     """
@@ -39,6 +43,7 @@ class Learning:
     skill: Skill
     monitor_score: pm.MonitorScore | None
     timings_s: dict[str, float] = field(default_factory=dict)
+    baselines: dict[str, pm.MonitorScore] = field(default_factory=dict)
 
 
 #: Times the presets' paths are chosen again, each time with the passes that had no command blocked.
@@ -163,6 +168,8 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     monitor = pm.train(cspace.model, recordings, support=support)
     score = (pm.cross_validate(cspace.model, recordings, data=cspace.data)
              if cross_validate and len(recordings) > 1 else None)
+    baselines = ({"mlp": mlp_monitor.cross_validate(recordings, cspace.model.characteristic_length, seed=seed)}
+                 if score is not None else {})
     timings["process_monitor"] = time.perf_counter() - t0
 
     provenance = Provenance(
@@ -173,4 +180,4 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
                     "position_parameters": commands.position_parameters.__dict__,
                     "force_parameters": commands.force_parameters.__dict__})
     skill = Skill(cspace.model, commands, automaton, presets, monitor, provenance, weights, avoided)
-    return Learning(cspace, spans, skill, score, timings)
+    return Learning(cspace, spans, skill, score, timings, baselines)
