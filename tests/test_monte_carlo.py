@@ -43,8 +43,27 @@ def test_a_trial_is_reproducible(learned):
     assert (a.success, a.stop_reason, a.true_state, a.task_time_s) == (b.success, b.stop_reason, b.true_state,
                                                                         b.task_time_s)
     assert a.state_sequence[0] == 2 and a.perturbation["grasp_stiffness"] != 1.0
+    assert (a.monitor_agreed, a.monitor_samples) == (b.monitor_agreed, b.monitor_samples)
+    assert 0 < a.monitor_agreed <= a.monitor_samples and a.monitor_samples >= 9.0 * 120 * 0.9   # ~120 Hz trace
     c = run_trial(learned[0], "time", seed=6, max_duration_s=1.0)
     assert c.perturbation != a.perturbation
+
+
+def test_the_monitors_agreement_is_counted_against_the_trials_true_world(task):
+    from types import SimpleNamespace
+
+    from pbd_drake.evaluation.coverage import place_on_surface
+    from pbd_drake.evaluation.monte_carlo import monitor_agreement, overall_agreement
+
+    pair = task.oracle.by_label["a-11"]
+    X = place_on_surface(task.geometry, pair, np.linspace(0.021, 0.026, 10), np.full(10, 0.05), np.full(10, 0.02))
+    state = task.oracle.state_id(frozenset({"a-11"}))
+    reported = np.array([2] * 3 + [state] * 7)              # the monitor lagged three samples behind
+    assert monitor_agreement(task, SimpleNamespace(configuration=X, contact_state=reported)) == (7, 10)
+    rows = [_row("time", 0, True, "goal"), _row("time", 1, True, "goal")]
+    rows[0].monitor_agreed, rows[0].monitor_samples = 7, 10
+    rows[1].monitor_agreed, rows[1].monitor_samples = 30, 30
+    assert overall_agreement(rows) == pytest.approx(37 / 40) and overall_agreement([_row("x", 0, True, "goal")]) is None
 
 
 def _row(preset, seed, success, reason, true_state=1, t=17.0):
@@ -81,6 +100,8 @@ def test_evaluate_cli(learned, tmp_path):
         for key in ("trials", "successes", "success_ci95", "mean_task_time_s", "failures"):
             assert key in s
         assert s["trials"] == 2 and s["successes"] == 0 and s["failures"] == {"max duration": 2}   # 3 s: too short
+        assert 0.0 <= s["monitor_agreement"] <= 1.0
+    assert 0.0 <= d["monitor_agreement"] <= 1.0            # over the distinct runs, by the true world's oracle
     assert "rows" not in d and d["rows_file"] == str(tmp_path / "trials.json")     # the rows go to --out
     saved = json.loads((tmp_path / "trials.json").read_text())
     assert [(r["preset"], r["seed"]) for r in saved["rows"]] == [("time", 0), ("time", 1), ("demonstrations", 0),

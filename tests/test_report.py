@@ -34,7 +34,7 @@ def _evaluation(doc, perturbation, successes):
     model = {"support_offset": 0.001, "support_rotation": 0.0087, "grasp_offset": 0.0005,
              "grasp_stiffness": [0.8, 1.2], "backlash": [0.5, 1.5]}
     return {"perturbation": perturbation, "perturbation_model": model, "trials_per_preset": 4,
-            "monitor": "learned", "presets": presets}
+            "monitor": "learned", "presets": presets, "monitor_agreement": 0.25 + 0.125 * successes}
 
 
 def test_the_report_sets_every_table_beside_the_thesis(learned, tmp_path):
@@ -51,6 +51,8 @@ def test_the_report_sets_every_table_beside_the_thesis(learned, tmp_path):
         assert "distinct paths here, 4 in the thesis (**differs from the thesis**)" in text
     ours, n = normals_within(doc, 0.02)
     assert f"{ours}/{n}" in text and "4/16" in text
+    for e in evaluations:                             # the monitor against the truth in the executions
+        assert f"at {e['monitor_agreement']:.1%} of the runs' samples" in text
     pm = doc["process_monitor"]                       # the deployed monitor beside the thesis's MLP
     mlp = pm["baselines"]["mlp"]
     assert mlp["protocol"] == pm["protocol"] and 0.0 < mlp["sample_accuracy"] < 1.0

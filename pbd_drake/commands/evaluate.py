@@ -89,7 +89,7 @@ def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str
     geometry file (``None``: the bundled one)."""
     import time
 
-    from ..evaluation.monte_carlo import PerturbationModel, run_trials, summarise
+    from ..evaluation.monte_carlo import PerturbationModel, overall_agreement, run_trials, summarise
     from ..execution.diagram import ExecutionConfig
 
     lift_off_m = ExecutionConfig().with_overrun(lift_off_m).overrun
@@ -121,6 +121,8 @@ def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str
            "skill_provenance": {"recordings": skill.provenance.recordings,
                                 "parameters": skill.provenance.parameters},
            "presets": {s.preset: s.to_dict() for s in summarise(rows, skill)}}
+    runs = {(tuple(skill.path(r.preset).states), r.seed): r for r in rows}   # presets on one path share its runs
+    doc["monitor_agreement"] = overall_agreement(list(runs.values()))
     return doc, rows
 
 
@@ -148,5 +150,10 @@ def format_table(doc: dict) -> str:
     for name, s in doc["presets"].items():
         if s["failures"]:
             out.append(f"{name} failures: " + "; ".join(f"{n}x {cause}" for cause, n in s["failures"].items()))
+    agreement = doc.get("monitor_agreement")
+    if agreement is not None:
+        out.append(f"process monitor: the true contact state at {agreement:.1%} of the runs' samples ("
+                   + ", ".join(f"{name} {s['monitor_agreement']:.1%}" for name, s in doc["presets"].items()
+                               if s.get("monitor_agreement") is not None) + ")")
     out.append(f"{doc['runs']} runs in {doc['wall_time_s']:.0f} s ({doc['trials_per_minute']:.1f} runs per minute)")
     return "\n".join(out)

@@ -136,9 +136,22 @@ class TrialRow:
     computation_s: dict
     wall_time_s: float
     replanned_path: list | None = None
+    #: trace samples at which the process monitor's state was the true one, and how many samples
+    #: (ground truth: scoring only; :func:`monitor_agreement`)
+    monitor_agreed: int = 0
+    monitor_samples: int = 0
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+def monitor_agreement(task, trace) -> tuple[int, int]:
+    """``(agreed, samples)``: at how many of an execution trace's samples the process monitor's
+    state (``trace.contact_state``) is the true contact state of the spindle's configuration
+    by ``task``'s oracle (the world the trial ran in). Scoring only."""
+    X = np.asarray(trace.configuration, dtype=float)
+    truth = np.array([task.oracle.state_id(task.oracle.active_contacts(x)) for x in X], dtype=np.int64)
+    return int(np.sum(truth == np.asarray(trace.contact_state))), len(X)
 
 
 _WORKER: dict = {}
@@ -170,8 +183,9 @@ def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "le
     config = perturbed_config(ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s,
                                               replan=replan).with_overrun(overrun), p)
     r = simulate_execution(skill, task, preset=preset, seed=seed, config=config)
+    agreed, samples = monitor_agreement(task, r.trace) if r.trace is not None else (0, 0)
     return TrialRow(preset, int(seed), monitor, p.to_dict(), r.success, r.task_time_s, r.state_sequence,
-                    r.stop_reason, r.true_state, r.computation_s, r.wall_time_s, r.replanned_path)
+                    r.stop_reason, r.true_state, r.computation_s, r.wall_time_s, r.replanned_path, agreed, samples)
 
 
 def _run(args):
@@ -252,6 +266,8 @@ class PresetSummary:
     mean_computation_s: dict
     failures: dict = field(default_factory=dict)   # cause → count
     false_goals: int = 0    # the monitor reported the goal, the truth was elsewhere
+    #: fraction of the trials' trace samples at which the monitor's state was the true one
+    monitor_agreement: float | None = None
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -288,5 +304,12 @@ def summarise(rows: list[TrialRow], skill) -> list[PresetSummary]:
             mean_task_time_s=float(np.mean([r.task_time_s for r in wins])) if wins else None,
             mean_computation_s={k: float(np.mean([r.computation_s.get(k, 0.0) for r in mine])) for k in names},
             failures=dict(fails.most_common()),
-            false_goals=sum(1 for r in mine if r.stop_reason == "goal" and not r.success)))
+            false_goals=sum(1 for r in mine if r.stop_reason == "goal" and not r.success),
+            monitor_agreement=overall_agreement(mine)))
     return out
+
+
+def overall_agreement(rows: list[TrialRow]) -> float | None:
+    """The monitor's agreement with the truth over all of ``rows``' trace samples (``None``: none)."""
+    samples = sum(r.monitor_samples for r in rows)
+    return sum(r.monitor_agreed for r in rows) / samples if samples else None

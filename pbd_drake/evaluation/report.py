@@ -372,6 +372,9 @@ def _table_5_2(evaluations: list[dict], figures: dict, doc: dict) -> list[str]:
         if fails:
             out += ["", "What stopped the failures:", ""]
             out += [f"- {name}: " + "; ".join(f"{k} ×{v}" for k, v in f.items()) for name, f in fails]
+        if e.get("monitor_agreement") is not None:
+            out += ["", f"The process monitor reported the true contact state (the oracle of the trial's own world) "
+                        f"at {e['monitor_agreement']:.1%} of the runs' samples."]
         out += ["", *_compare_5_2(e, doc), ""]
     out += ["Computation time is the wall time spent in the four HDS systems' updates per run, on this "
             "machine; the thesis's is of its PM, DEC and CC on a Motorola 68040 board, so only the ordering "
