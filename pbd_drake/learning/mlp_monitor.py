@@ -29,7 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from .process_monitor import WINDOW, MonitorScore, causal_average, score_run
+from .process_monitor import WINDOW, MonitorScore, causal_average, leave_one_out
 
 #: Wrench samples in the short-time spectrum (133 ms at 120 Hz): 9 frequency bins per channel.
 SPECTRUM_WINDOW = 16
@@ -127,25 +127,7 @@ def cross_validate(recordings, characteristic_length: float, seed: int = 0, prog
     The same figures as :func:`.process_monitor.cross_validate` (a :class:`.process_monitor.MonitorScore`).
     ``progress(i, n, name)`` is called after each fold.
     """
-    recordings = list(recordings)
-    if len(recordings) < 2:
-        raise InputError("leave-one-out needs at least two demonstrations")
-    correct = total = events = recognised = 0
-    delays: list[float] = []
-    confusion: dict[tuple[int, int], int] = {}
-    per_demo = {}
-    for i, held in enumerate(recordings):
-        monitor = MLPMonitor(characteristic_length, seed).fit(recordings[:i] + recordings[i + 1:])
-        truth = held.sample_states()
-        c, e, r, d, conf = score_run(truth, monitor.predict(held.pose, held.wrench), held.t)
-        correct += c
-        total += len(truth)
-        events += e
-        recognised += r
-        delays += d
-        for k, n in conf.items():
-            confusion[k] = confusion.get(k, 0) + n
-        per_demo[held.metadata.name] = c / len(truth)
-        if progress is not None:
-            progress(i, len(recordings), held.metadata.name)
-    return MonitorScore(correct / total, per_demo, events, recognised, delays, confusion)
+    def held_out(i, held, rest):
+        return MLPMonitor(characteristic_length, seed).fit(rest).predict(held.pose, held.wrench)
+
+    return leave_one_out(recordings, held_out, progress)

@@ -477,6 +477,18 @@ def cross_validate(model: CSpaceModel, recordings, *, data: dict | None = None, 
     DataSet of the recordings in this order) are refitted without the held-out run.
     ``progress(i, n, name)`` is called after each fold.
     """
+    def held_out(i, held, rest):
+        support = support_points(data, exclude=i) if data is not None else None
+        monitor = train(model, rest, support=support, window=window)
+        return monitor.track(model, held.pose, held.wrench, start=int(held.metadata.free_state))
+
+    return leave_one_out(recordings, held_out, progress)
+
+
+def leave_one_out(recordings, held_out, progress=None) -> MonitorScore:
+    """The :class:`MonitorScore` of a monitor design, leaving one demonstration out in turn:
+    ``held_out(i, held, rest)`` trains on ``rest`` and returns the states it reports for the
+    samples of ``held`` (recording ``i``), shape ``(N,)``. ``progress(i, n, name)`` after each fold."""
     recordings = list(recordings)
     if len(recordings) < 2:
         raise InputError("leave-one-out needs at least two demonstrations")
@@ -485,11 +497,8 @@ def cross_validate(model: CSpaceModel, recordings, *, data: dict | None = None, 
     confusion: dict[tuple[int, int], int] = {}
     per_demo = {}
     for i, held in enumerate(recordings):
-        support = support_points(data, exclude=i) if data is not None else None
-        monitor = train(model, recordings[:i] + recordings[i + 1:], support=support, window=window)
         truth = held.sample_states()
-        predicted = monitor.track(model, held.pose, held.wrench, start=int(held.metadata.free_state))
-        c, e, r, d, conf = score_run(truth, predicted, held.t)
+        c, e, r, d, conf = score_run(truth, held_out(i, held, recordings[:i] + recordings[i + 1:]), held.t)
         correct += c
         total += len(truth)
         events += e
