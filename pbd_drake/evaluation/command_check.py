@@ -100,7 +100,7 @@ def check_command(task, X: np.ndarray, state: int, incoming: int | None, outgoin
     return dataclasses.replace(ok, strict_free=strict.obstacle_free, off_surface=off)
 
 
-#: A vertex this close [m] to a convex corner of a support touches both of its edges: which of
+#: A vertex this close [m] to a convex corner of an edge polygon touches both of its edges: which of
 #: the two the oracle names (its convex-corner rule) turns on a hair, so either names the contact.
 CORNER_RADIUS = 0.001
 
