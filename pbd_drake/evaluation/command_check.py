@@ -64,11 +64,11 @@ def true_surface_phi(task, labels, X: np.ndarray) -> tuple[np.ndarray, np.ndarra
             np.stack([phi_gradient(p, X) for p in params], axis=1))
 
 
-def onto_true_surface(task, state: int, X: np.ndarray, iterations: int = 8) -> np.ndarray:
+def onto_true_surface(task, labels, X: np.ndarray, iterations: int = 8) -> np.ndarray:
     """``X`` ``(N, 4)`` moved the least (in ``(y, z, ρθ, δ)``, ρ the geometry's characteristic
-    length) onto the true C-surface of ``state``'s contacts: where force control presses it.
-    Gauss–Newton on the constraints; a state without contacts leaves ``X`` as it is."""
-    labels = sorted(task.oracle.contacts_of_state(state))
+    length) onto the true C-surface of contacts ``labels`` (a state's): where force control
+    presses it. Gauss–Newton on the constraints; no contacts leave ``X`` as it is."""
+    labels = sorted(labels)
     Y = np.array(X, dtype=float)
     if not labels:
         return Y
@@ -92,10 +92,10 @@ def check_command(task, X: np.ndarray, state: int, incoming: int | None, outgoin
     if ``outgoing`` is never reached, at its end, which lies on that boundary).
     """
     D = resample(np.asarray(X, dtype=float))
-    labels = _contacts(task, state) or []
+    labels = sorted(_contacts(task, state) or ())
     off = float(np.abs(true_surface_phi(task, labels, D)[0]).max()) if labels and len(D) else 0.0
     strict = _score(task, D, D, state, incoming, outgoing, tail, relaxed=False)
-    pressed = onto_true_surface(task, state, D) if labels else D
+    pressed = onto_true_surface(task, labels, D) if labels else D
     ok = _score(task, D, pressed, state, incoming, outgoing, tail, relaxed=True)
     return dataclasses.replace(ok, strict_free=strict.obstacle_free, off_surface=off)
 
@@ -115,22 +115,23 @@ def _contacts(task, state: int | None) -> frozenset[str] | None:
         return None
 
 
-def _corner_twin(g, label: str, other: str, x) -> bool:
+def _corner_twin(task, label: str, other: str, x) -> bool:
     """Whether contacts ``label`` and ``other`` are one vertex at one convex corner of two
     adjacent edges, the vertex within :data:`CORNER_RADIUS` of it, at configuration ``x``."""
-    (v, e), (w, f) = label.rsplit("-", 1), other.rsplit("-", 1)
-    if v != w:
+    a, b = task.oracle.by_label[label], task.oracle.by_label[other]
+    if a.vertex != b.vertex or a.edge_body != b.edge_body:
         return False
-    (eb, ei), (fb, fi) = g.edge_owner(int(e)), g.edge_owner(int(f))
-    poly = g.polygons[eb].vertices
+    g = task.geometry
+    (_, ei), (_, fi) = g.edge_owner(a.edge), g.edge_owner(b.edge)
+    poly = g.polygons[a.edge_body].vertices
     n = len(poly)
-    if eb != fb or (ei - fi) % n not in (1, n - 1):
+    if (ei - fi) % n not in (1, n - 1):
         return False
     corner = ei if (fi + 1) % n == ei else fi   # edge k runs from vertex k to vertex k + 1
     if not pg.convex_vertices(poly)[corner]:
         return False
-    vb, vi = g.vertex_owner(v)
-    return bool(np.linalg.norm(g.placed(vb, x)[vi] - g.placed(eb, x)[corner]) <= CORNER_RADIUS)
+    _, vi = g.vertex_owner(a.vertex)
+    return bool(np.linalg.norm(g.placed(a.vertex_body, x)[vi] - g.placed(a.edge_body, x)[corner]) <= CORNER_RADIUS)
 
 
 def _state_of(task, x, targets: list[tuple[int, frozenset[str]]], relaxed: bool) -> int:
@@ -140,7 +141,7 @@ def _state_of(task, x, targets: list[tuple[int, frozenset[str]]], relaxed: bool)
     C = task.oracle.active_contacts(x)
     if relaxed:
         for t, S in targets:
-            if all(a in S or any(_corner_twin(task.geometry, a, b, x) for b in S) for a in C):
+            if all(a in S or any(_corner_twin(task, a, b, x) for b in S) for a in C):
                 return t
     return task.oracle.state_id(C)
 
