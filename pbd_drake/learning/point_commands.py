@@ -8,7 +8,7 @@ them, and an event path through one needs something to play out there. The comma
 point held and left the way the demonstrations left it:
 
 - ``P``: the state's point, the mean of every demonstrated sample in the state projected onto
-  ``c_γ`` (the projection must land within :data:`.position_commands.PROJECTION_TOLERANCE`
+  ``c_γ`` (the projection must land within :data:`.likely_free.PROJECTION_TOLERANCE`
   of the samples, or the state's surfaces do not meet where it was demonstrated);
 - ``F``: the mean cleaned demonstrated wrench (:func:`.force_commands.clean_segment_force`)
   of the visits that left for ``outgoing``;
@@ -29,8 +29,9 @@ import numpy as np
 from .cspace import CSpaceModel
 from .force_commands import ForceCommand, ForceParameters, clean_segment_force
 from .lift_off import leave_direction
+from .likely_free import PROJECTION_TOLERANCE
 from .paths import Span
-from .position_commands import PROJECTION_TOLERANCE, CommandError, PositionCommand
+from .position_commands import CommandError, PositionCommand
 from .state_surface import StateSurface
 
 

@@ -11,7 +11,7 @@ the process entered ``γ`` from ``α`` to one where it left ``γ`` for ``β``:
    *bounded region*: every known boundary ``φ_k`` (a constraint of some boundary state, not
    of ``γ``) at least ``eps_k`` away, on a side that some demonstrated point of ``γ`` is on for
    all of them at once (a *valid bounded sub-region*, a sign pattern of the boundary
-   inequality set).
+   inequality set) (:mod:`.likely_free`, :mod:`.bounded_region`).
 3. **Interior segments** (§4.3.5): ``γ``'s own demonstrated spans, smoothed along time and
    projected onto ``c_γ``, their ends projected onto the boundary they meet.
 4. **Graphs** (§4.3.6, networkx): ``L`` joins region points closer than ``mcd_l`` whose
@@ -42,6 +42,7 @@ from scipy.signal import savgol_filter
 from scipy.spatial import cKDTree
 
 from .bounded_region import BoundedRegion, boundary_states, bounded_region, lines_are_free, seen_trees
+from .likely_free import likely_free_region, projected_near, within_corridor
 from .roadmap_bridge import bridge_components, free_crossings
 from .cspace import CSpaceModel
 from .paths import Span
@@ -53,9 +54,6 @@ from .state_surface import StateSurface, path_length
 LOOP_FACTOR = 3.0
 #: Undemonstrated points put at least between two via points (bridges for the force).
 MIN_BRIDGE_POINTS = 4
-#: Farthest a point may move (metric) [m] when projected onto a learned C-surface and still
-#: count as a boundary segment's or a likely free region's point (:func:`_projected_near`).
-PROJECTION_TOLERANCE = 0.005
 
 
 class CommandError(ValueError):
@@ -272,62 +270,19 @@ def interior_segments(surface: StateSurface, spans: list[Span], model: CSpaceMod
     return out
 
 
-def _projected_near(surface: StateSurface, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``X`` projected onto the surface, and whether each point moved less than
-    :data:`PROJECTION_TOLERANCE` (metric): where the learned constraints are near dependent the
-    projection can run off (seen: metres), and such a point stands for nothing demonstrated."""
-    P = surface.project(X)
-    return P, np.linalg.norm(surface.metric(P) - surface.metric(X), axis=1) < PROJECTION_TOLERANCE
-
-
 def boundary_segments(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]], window: int):
     """Every boundary state's spans projected onto its own C-surface (the points whose
-    projection ran off dropped, :func:`_projected_near`)."""
+    projection ran off dropped, :func:`projected_near`)."""
     out = []
     for b in boundary_states(model, state):
         surf = StateSurface(model, b)
         for sp in spans_by_state.get(b, []):
             if len(sp.X) < 2:
                 continue
-            X, near = _projected_near(surf, _smooth(sp.X, window))
+            X, near = projected_near(surf, _smooth(sp.X, window))
             if near.sum() >= 2:
                 out.append(Segment(sp, X[near], surf.metric(X[near])))
     return out
-
-
-def likely_free_region(surface: StateSurface, region: BoundedRegion, segment: Segment, md: float, count: int,
-                       rng: np.random.Generator) -> np.ndarray:
-    """Points ``(≤ count, 4)`` on ``c_γ`` within ``md`` of the segment, in the bounded region."""
-    if md <= 0:
-        return np.zeros((0, 4))
-    kept = []
-    for _ in range(4):  # a few rounds of candidates; most land inside near a demonstrated boundary
-        n = count - sum(len(k) for k in kept)
-        if n <= 0:
-            break
-        R = segment.X[rng.integers(len(segment.X), size=n)]
-        dst = md * (1.0 - rng.random(n))  # uniform on (0, md]
-        Q = np.empty_like(R)
-        for i, (r, d) in enumerate(zip(R, dst)):
-            B = surface.tangent_basis(r)
-            u = B @ rng.normal(size=B.shape[1])
-            Q[i] = surface.from_metric(surface.metric(r) + d * u / np.linalg.norm(u))[0]
-        Q, near = _projected_near(surface, Q)
-        Q = Q[near]
-        kept.append(Q[region.contains(Q)])
-    return np.vstack(kept) if kept else np.zeros((0, 4))
-
-
-def within_corridor(surface: StateSurface, regions: list[np.ndarray], spans_by_state: dict[int, list[Span]],
-                    corridor: float) -> list[np.ndarray]:
-    """Each region's points ``(n, 4)`` that lie within ``corridor`` (metric) [m] of some
-    demonstrated configuration of any state (:attr:`PositionParameters.corridor`)."""
-    seen = [sp.X for spans in spans_by_state.values() for sp in spans if len(sp.X)]
-    if not seen:
-        return [r[:0] for r in regions]
-    tree = cKDTree(surface.metric(np.vstack(seen)))
-    return [r[tree.query(surface.metric(r), distance_upper_bound=corridor)[0] <= corridor] if len(r) else r
-            for r in regions]
 
 
 # ---------------------------------------------------------------------------------------
@@ -402,7 +357,7 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
                             params.seen_radius)
     bsegs = boundary_segments(model, state, spans_by_state, params.smoothing_window)
     mds = [params.md_factor * path_length(s.M) for s in bsegs]
-    regions = [likely_free_region(surface, region, s, md, params.points_per_region, rng) for s, md in zip(bsegs, mds)]
+    regions = [likely_free_region(surface, region, s.X, md, params.points_per_region, rng) for s, md in zip(bsegs, mds)]
     if params.corridor > 0:
         regions = within_corridor(surface, regions, spans_by_state, params.corridor)
     regions = [r for r in regions if len(r)]
