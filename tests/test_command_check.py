@@ -63,8 +63,14 @@ def test_scoring_stops_at_the_event(task):
     assert r.strict_free is True and isinstance(r.obstacle_free, bool)  # plain bools: JSON-ready
     r = check_command(task, Z, state, None, 999)     # toward another state, the same path fails
     assert not r.strict_free
-    r = check_command(task, Y[-5:], state, None, free)  # already at the next state at its start
-    assert not r.strict_free
+    # already at the next state at its start (the head drawn 3 mm in, off the contact): a pass through
+    # the state, the event fires on entry and what follows is never executed (here: 3 mm into a support)
+    P = np.vstack([X[-6:] + [0, 0, 0, 0.003], X[-1:] + [0, 0.003, 0, 0]])
+    assert task.oracle.penetration_many(P[:-1]).max() == 0 and task.oracle.penetration_many(P[-1:])[0] > 0.002
+    r = check_command(task, P, state, None, free)
+    assert r.strict_free is True and r.penetration == 0
+    r = check_command(task, P, state, None, 999)  # toward another state the start is a stray
+    assert r.strict_free is False
 
 
 def test_a_path_that_strays_names_the_state_and_the_contacts(task):

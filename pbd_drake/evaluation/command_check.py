@@ -5,7 +5,9 @@ millimetre apart, and resampled denser here), it makes no contact but its state'
 the state it leads to is reached, and penetrates nothing: no point is inside a support both as it is and pressed
 onto its state's true C-surface. The first points may still be in the state it was entered from (the start lies on
 that boundary); once the next state is reached the event has happened, so the rest of the
-path (never executed: the controller switches commands on the event) is not scored.
+path (never executed: the controller switches commands on the event) is not scored. A command
+whose start is already in the next state is a pass through its state (the two contact changes
+closer than the oracle's tolerance): the event fires on entry, and only the start is scored.
 
 Why pressed, and why a missing contact of its own state is no obstacle: the hybrid
 controller commands position only along the learned C-surface and force across it, so a
@@ -155,7 +157,7 @@ def _score(task, D: np.ndarray, pressed: np.ndarray, state: int, incoming: int |
     targets = [(t, S) for t in (state, incoming, outgoing) if (S := _contacts(task, t)) is not None]
     ids = np.array([_state_of(task, x, targets, relaxed) for x in D])
     n_tail = max(1, int(np.ceil(tail * len(D))))
-    reached = np.flatnonzero(ids[1:] == outgoing) + 1 if outgoing is not None else np.array([], dtype=int)
+    reached = np.flatnonzero(ids == outgoing) if outgoing is not None else np.array([], dtype=int)
     stop = int(reached[0]) if len(reached) else len(D)   # the event: scoring ends here
     head = ids[:min(n_tail, stop)]
     body = ids[min(n_tail, stop):stop]
@@ -166,10 +168,9 @@ def _score(task, D: np.ndarray, pressed: np.ndarray, state: int, incoming: int |
         depth = np.minimum(depth, task.oracle.penetration_many(pressed[:stop + 1]))
     depth = float(depth.max())
     wrong = float(np.mean(body != state)) if len(body) else 0.0
-    if len(D) == 1:  # the pass through a state visited for no sample (Span.instant): on its next boundary
-        ok_head = bool(ids[0] in (state, outgoing))
-    else:
-        ok_head = bool(np.all((head == state) | (head == incoming)) and ids[0] != outgoing)
+    # a start already in the state it leads to is a pass through the state (Span.instant, or two
+    # contact changes closer than the oracle's tolerance): the event fires on entry
+    ok_head = bool(np.all((head == state) | (head == incoming)))
     seen = tuple(dict.fromkeys(int(i) for i in ids[:stop + 1]))
     scored = np.concatenate([head[(head != state) & (head != incoming)], body[body != state]])
     n_scored = max(len(head) + len(body), 1)
