@@ -70,6 +70,20 @@ class BoundedRegion:
         """Whether each configuration is within ``eps`` of each boundary, shape ``(N, k)``."""
         return np.abs(self.phi(X)) < self.eps
 
+    def across(self, X, held=()) -> np.ndarray:
+        """Whether each configuration ``(N, 4)`` lies across a known boundary (``labels`` ``held``
+        excepted) from the side every valid pattern is on: in that contact or beyond it."""
+        X = np.atleast_2d(X)
+        out = np.zeros(len(X), dtype=bool)
+        if not self.labels or not len(self.patterns):
+            return out
+        P = self.phi(X)
+        for k, lab in enumerate(self.labels):
+            side = self.patterns[:, k]
+            if lab not in held and (side == side[0]).all():
+                out |= side[0] * P[:, k] < 0
+        return out
+
     def signs(self, X) -> tuple[np.ndarray, np.ndarray]:
         """Sign pattern of each configuration, and whether it clears every boundary by ``eps``."""
         P = self.phi(X)

@@ -22,7 +22,7 @@ the process entered ``γ`` from ``α`` to one where it left ``γ`` for ``β``:
    The least-cost path (Dijkstra, cost = distance in the C-space metric) from start to end
    is the command's via points.
 5. **The path**: demonstrated points between via points of one interior segment, a cubic
-   spline (by arc length) through the via points elsewhere, every point projected onto
+   spline (by arc length; shape-preserving, PCHIP) through the via points elsewhere, every point projected onto
    ``c_γ``.
 
 Parameters follow §4.3.7 by default (:class:`PositionParameters`); every one can be
@@ -33,11 +33,12 @@ The compression ``δ`` is not commanded: in states without a head contact it is 
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import networkx as nx
 import numpy as np
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import PchipInterpolator
 from scipy.signal import savgol_filter
 from scipy.spatial import cKDTree
 
@@ -145,6 +146,10 @@ class PositionParameters:
         it: seed 3's command in state 13 went 10 mm from every demonstration and 4.2 mm into
         the right support there. What the demonstrator passed through is free, and so, likely,
         is its near neighbourhood. 0 (this class's default, the thesis's): no such limit.
+    trim_across : bool
+        Beyond the thesis: an interior segment's end points that lie across a known boundary
+        neither the state nor the state at that end holds are cut off (:func:`trimmed_across`);
+        ``False`` (this class's default, the thesis's): every demonstrated point is kept.
     """
 
     md_factor: float = 3.0
@@ -166,6 +171,7 @@ class PositionParameters:
     clear_ends: bool = False
     bridge_factor: float = 0.0
     corridor: float = 0.0
+    trim_across: bool = False
 
 
 #: Overrides of :class:`PositionParameters` that keep the commands clear of every contact but
@@ -179,7 +185,8 @@ class PositionParameters:
 #: points (``line_check_step``, ``roadmap_neighbours``): without them another demonstrator's
 #: free-space command ran 5.5 mm deep through the left support's lip (README, Chapter 4).
 KEEP_CLEAR = {"clearance_penalty": 10.0, "clearance_exempts_demonstrations": False, "clear_ends": True,
-              "line_check_step": 0.001, "roadmap_neighbours": 12, "bridge_factor": 1.0, "corridor": 0.002}
+              "line_check_step": 0.001, "roadmap_neighbours": 12, "bridge_factor": 1.0, "corridor": 0.002,
+              "trim_across": True}
 
 
 @dataclass
@@ -270,6 +277,33 @@ def interior_segments(surface: StateSurface, spans: list[Span], model: CSpaceMod
     return out
 
 
+def trimmed_across(segment: Segment, region: BoundedRegion, model: CSpaceModel) -> Segment:
+    """``segment`` without the points at either end that lie across a known boundary that neither
+    the state nor the state at that end holds (:meth:`.BoundedRegion.across`), with its span's
+    samples cut alike; as it is if fewer than two points would remain.
+
+    A demonstration's label changes once the contact is outside the oracle's tolerance (0.3 mm
+    on the bundled geometry), so the last samples of a face's visit may already be turning off
+    it, and projected back onto the face they are pushed into a support that the demonstrator
+    had turned away from (seed 1: the end of state 258's visit in D6, 0.85 mm into the left
+    support's lip, beyond the learned boundary of the lip's contact).
+    """
+    sp = segment.span
+    if sp.instant or len(segment.X) < 3:
+        return segment
+    held = [set(model.states.get(other, ())) if other is not None else set() for other in (sp.previous, sp.next)]
+    a, b = 0, len(segment.X)
+    head, tail = region.across(segment.X, held[0]), region.across(segment.X, held[1])
+    while a < b and head[a]:
+        a += 1
+    while b > a and tail[b - 1]:
+        b -= 1
+    if (a, b) == (0, len(segment.X)) or b - a < 2:
+        return segment
+    cut = dataclasses.replace(sp, X=sp.X[a:b], W=sp.W[a:b], t=sp.t[a:b])
+    return Segment(cut, segment.X[a:b], segment.M[a:b])
+
+
 def boundary_segments(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]], window: int):
     """Every boundary state's spans projected onto its own C-surface (the points whose
     projection ran off dropped, :func:`projected_near`)."""
@@ -355,6 +389,8 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
                             params.min_boundary_conditioning,
                             seen_trees(model, state, spans_by_state) if params.seen_radius > 0 else None,
                             params.seen_radius)
+    if params.trim_across:
+        interior = [trimmed_across(s, region, model) for s in interior]
     bsegs = boundary_segments(model, state, spans_by_state, params.smoothing_window)
     mds = [params.md_factor * path_length(s.M) for s in bsegs]
     regions = [likely_free_region(surface, region, s.X, md, params.points_per_region, rng) for s, md in zip(bsegs, mds)]
@@ -442,7 +478,10 @@ def _render(roadmap: Roadmap, nodes: list[int], step: float) -> tuple[np.ndarray
     """The path through ``nodes`` and where each of its points comes from.
 
     Along one interior segment the path is that segment's demonstrated points; elsewhere
-    a cubic spline by arc length through the via points, sampled every ``step``. Every
+    a shape-preserving cubic spline (PCHIP) by arc length through the via points, sampled every
+    ``step``: each coordinate stays between its values at the two via points of an arc, within
+    the box of the straight arc that ``K`` checked (a natural cubic spline swung past two via
+    points of seed 1's state 5 by 1 mm, into the lip's contact). Every
     point is projected onto the surface. Returns ``X`` ``(N, 4)`` and ``origin`` ``(N, 2)``:
     ``[interior segment, sample]`` of each point, ``[-1, -1]`` where it is undemonstrated.
     """
@@ -473,7 +512,7 @@ def _render(roadmap: Roadmap, nodes: list[int], step: float) -> tuple[np.ndarray
         # at least a few points even across a short jump, so that F(t) can be bridged there
         n = max(int(np.ceil(s[-1] / step)), MIN_BRIDGE_POINTS + 1) if s[-1] > 0 else 0
         if n and len(V) >= 3:
-            P = CubicSpline(s, V, axis=0, bc_type="natural")(np.linspace(0, s[-1], n + 1))
+            P = PchipInterpolator(s, V, axis=0)(np.linspace(0, s[-1], n + 1))
         elif n:
             P = np.column_stack([np.interp(np.linspace(0, s[-1], n + 1), s, V[:, k]) for k in range(4)])
         else:
