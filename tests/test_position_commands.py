@@ -365,3 +365,43 @@ def test_bridging_joins_components_by_their_shortest_free_arc_within_the_radius(
     cross = np.linalg.norm(M[:20, None] - M[None, 20:40], axis=2)
     assert np.isclose(np.linalg.norm(M[u] - M[v]), cross.min())
     assert not any(60 <= max(e) and min(e) < 60 for e in G.edges)   # the region-only cluster is not a terminal
+
+
+def test_segment_ends_across_a_boundary_the_next_state_does_not_hold_are_cut(toy):
+    """A visit of the plane (10) from the low wall that ends past the high wall's line, toward the
+    free state: its last points lie across a known boundary (the high wall's) that neither state
+    holds, and are cut, with the span's samples alike. Toward the high wall itself they stay."""
+    model, demos = toy
+    surface = pc.StateSurface(model, 10)
+    X = np.column_stack([np.linspace(0.002, Y_HI + 0.002, 60), np.full(60, Z0), np.zeros(60), np.zeros(60)])
+    W = np.arange(180.0).reshape(60, 3)
+    spans = pc.spans_by_state(demos)
+    region = br.bounded_region(model, 10, br.boundary_states(model, 10), [s.X for s in spans[10]], 3.0)
+    assert region.across(X).tolist() == (X[:, 0] > Y_HI).tolist()
+    assert not region.across(X, held={"bve-3"}).any()
+    for nxt, kept in ((2, int(np.sum(X[:, 0] <= Y_HI))), (12, 60)):
+        span = Span("T", 1, 10, 11, nxt, X, W, np.arange(60) / 120.0)
+        seg = pc.trimmed_across(pc.Segment(span, X, surface.metric(X)), region, model)
+        assert len(seg.X) == len(seg.M) == len(seg.span.X) == len(seg.span.W) == kept
+        np.testing.assert_array_equal(seg.span.W, W[:kept])
+        assert (seg.X[-1, 0] <= Y_HI) == (nxt == 2)
+
+
+def test_the_path_between_via_points_never_swings_past_them(toy):
+    """Unevenly spaced via points on the plane: a natural cubic spline overshoots the long arc's
+    ends; the shape-preserving one keeps each coordinate between its two via points' values."""
+    import networkx as nx
+
+    model, _ = toy
+    surface = pc.StateSurface(model, 10)
+    V = np.array([[0.000, Z0, 0.0, 0.0], [0.0005, Z0, 0.01, 0.0], [0.001, Z0, 0.0, 0.0],
+                  [0.020, Z0, 0.02, 0.0], [0.0205, Z0, 0.0, 0.0]])
+    roadmap = pc.Roadmap(surface, None, [], [], nx.Graph(), V, np.full(len(V), -1), [], 0.0, 0.0)
+    X, origin = pc._render(roadmap, list(range(len(V))), 0.0005)
+    assert (origin == -1).all() and len(X) > 40
+    s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(surface.metric(V), axis=0), axis=1))]
+    t = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(surface.metric(X), axis=0), axis=1))]
+    for k in range(len(V) - 1):  # the points between each pair of via points (by arc length, roughly)
+        on = (t >= s[k] - 1e-9) & (t <= s[k + 1] + 1e-9)
+        lo, hi = np.minimum(V[k], V[k + 1]) - 1e-9, np.maximum(V[k], V[k + 1]) + 1e-9
+        assert np.all((X[on, :3] >= lo[:3] - 2e-4) & (X[on, :3] <= hi[:3] + 2e-4)), k
