@@ -379,6 +379,10 @@ def test_segment_ends_across_a_boundary_the_next_state_does_not_hold_are_cut(toy
     region = br.bounded_region(model, 10, br.boundary_states(model, 10), [s.X for s in spans[10]], 3.0)
     assert region.across(X).tolist() == (X[:, 0] > Y_HI).tolist()
     assert not region.across(X, held={"bve-3"}).any()
+    trees = br.seen_trees(model, 10, spans)   # the high wall's contact was felt at y = Y_HI
+    assert region.across(X, trees=trees, radius=0.003).tolist() == (X[:, 0] > Y_HI).tolist()
+    far = X + [0, 0, 0.3, 0]                  # turned 0.3 rad: 27 mm (metric) from where it was felt
+    assert not region.across(far, trees=trees, radius=0.005).any() and region.across(far).any()
     for nxt, kept in ((2, int(np.sum(X[:, 0] <= Y_HI))), (12, 60)):
         span = Span("T", 1, 10, 11, nxt, X, W, np.arange(60) / 120.0)
         seg = pc.trimmed_across(pc.Segment(span, X, surface.metric(X)), region, model)

@@ -70,18 +70,30 @@ class BoundedRegion:
         """Whether each configuration is within ``eps`` of each boundary, shape ``(N, k)``."""
         return np.abs(self.phi(X)) < self.eps
 
-    def across(self, X, held=()) -> np.ndarray:
+    def across(self, X, held=(), trees: dict | None = None, radius: float = 0.0) -> np.ndarray:
         """Whether each configuration ``(N, 4)`` lies across a known boundary (``labels`` ``held``
-        excepted) from the side every valid pattern is on: in that contact or beyond it."""
+        excepted) from the side every valid pattern is on: in that contact or beyond it. With
+        ``trees`` (:func:`seen_trees`), only within ``radius`` (metric) [m] of that boundary's
+        demonstrated configurations: a learned C-surface is a line fitted where its contact was
+        felt, and its far side far from there means nothing."""
         X = np.atleast_2d(X)
         out = np.zeros(len(X), dtype=bool)
         if not self.labels or not len(self.patterns):
             return out
         P = self.phi(X)
+        M = X * np.array([1.0, 1.0, self.model.characteristic_length, 1.0])
         for k, lab in enumerate(self.labels):
             side = self.patterns[:, k]
-            if lab not in held and (side == side[0]).all():
-                out |= side[0] * P[:, k] < 0
+            if lab in held or not (side == side[0]).all():
+                continue
+            behind = side[0] * P[:, k] < 0
+            if trees is not None:
+                tree = trees.get(lab)
+                if tree is None:
+                    continue
+                i = np.flatnonzero(behind)
+                behind[i] = tree.query(M[i], distance_upper_bound=radius)[0] <= radius
+            out |= behind
         return out
 
     def signs(self, X) -> tuple[np.ndarray, np.ndarray]:

@@ -159,7 +159,7 @@ PARAMETER_RANGES = {
     "md_factor": (0.0, False), "eps_factor": (0.0, False), "mcd_l_factor": (0.0, False),
     "mcd_l_neighbours": (0, False), "mcd_d": (0.0, False), "points_per_region": (1, False),
     "line_checks": (0, False), "line_check_step": (0.0, False), "roadmap_neighbours": (0, False),
-    "seen_radius": (0.0, False), "corridor": (0.0, False), "bridge_factor": (0.0, False),
+    "seen_radius": (0.0, False), "corridor": (0.0, False), "bridge_factor": (0.0, False), "trim_radius": (0.0, False),
     "smoothing_window": (1, False), "step": (0.0, True),
     "min_boundary_conditioning": (0.0, False), "clearance": (0.0, False), "clearance_penalty": (1.0, False),
     "window": (1, False), "repeats": (0, False),

@@ -146,10 +146,13 @@ class PositionParameters:
         it: seed 3's command in state 13 went 10 mm from every demonstration and 4.2 mm into
         the right support there. What the demonstrator passed through is free, and so, likely,
         is its near neighbourhood. 0 (this class's default, the thesis's): no such limit.
-    trim_across : bool
+    trim_radius : float [m]
         Beyond the thesis: an interior segment's end points that lie across a known boundary
-        neither the state nor the state at that end holds are cut off (:func:`trimmed_across`);
-        ``False`` (this class's default, the thesis's): every demonstrated point is kept.
+        neither the state nor the state at that end holds, within this (metric) of where that
+        boundary's contact was demonstrated, are cut off (:func:`trimmed_across`). Seen: ends
+        0.7 and 2.2 mm from the lip's data went into the lip (seed 1); 9 to 45 mm from their data,
+        lines' far sides meant nothing and cut the free state's ends short of their contact
+        (seed 3). 0 (this class's default, the thesis's): every demonstrated point is kept.
     """
 
     md_factor: float = 3.0
@@ -171,7 +174,7 @@ class PositionParameters:
     clear_ends: bool = False
     bridge_factor: float = 0.0
     corridor: float = 0.0
-    trim_across: bool = False
+    trim_radius: float = 0.0
 
 
 #: Overrides of :class:`PositionParameters` that keep the commands clear of every contact but
@@ -186,7 +189,7 @@ class PositionParameters:
 #: free-space command ran 5.5 mm deep through the left support's lip (README, Chapter 4).
 KEEP_CLEAR = {"clearance_penalty": 10.0, "clearance_exempts_demonstrations": False, "clear_ends": True,
               "line_check_step": 0.001, "roadmap_neighbours": 12, "bridge_factor": 1.0, "corridor": 0.002,
-              "trim_across": True}
+              "trim_radius": 0.005}
 
 
 @dataclass
@@ -277,10 +280,12 @@ def interior_segments(surface: StateSurface, spans: list[Span], model: CSpaceMod
     return out
 
 
-def trimmed_across(segment: Segment, region: BoundedRegion, model: CSpaceModel) -> Segment:
+def trimmed_across(segment: Segment, region: BoundedRegion, model: CSpaceModel, trees: dict | None = None,
+                   radius: float = 0.0) -> Segment:
     """``segment`` without the points at either end that lie across a known boundary that neither
-    the state nor the state at that end holds (:meth:`.BoundedRegion.across`), with its span's
-    samples cut alike; as it is if fewer than two points would remain.
+    the state nor the state at that end holds (:meth:`.BoundedRegion.across`; with ``trees``, only
+    within ``radius`` of that boundary's data), with its span's samples cut alike; as it is if
+    fewer than two points would remain.
 
     A demonstration's label changes once the contact is outside the oracle's tolerance (0.3 mm
     on the bundled geometry), so the last samples of a face's visit may already be turning off
@@ -293,7 +298,7 @@ def trimmed_across(segment: Segment, region: BoundedRegion, model: CSpaceModel) 
         return segment
     held = [set(model.states.get(other, ())) if other is not None else set() for other in (sp.previous, sp.next)]
     a, b = 0, len(segment.X)
-    head, tail = region.across(segment.X, held[0]), region.across(segment.X, held[1])
+    head, tail = (region.across(segment.X, h, trees, radius) for h in held)
     while a < b and head[a]:
         a += 1
     while b > a and tail[b - 1]:
@@ -389,8 +394,9 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
                             params.min_boundary_conditioning,
                             seen_trees(model, state, spans_by_state) if params.seen_radius > 0 else None,
                             params.seen_radius)
-    if params.trim_across:
-        interior = [trimmed_across(s, region, model) for s in interior]
+    if params.trim_radius > 0:
+        trees = seen_trees(model, state, spans_by_state)
+        interior = [trimmed_across(s, region, model, trees, params.trim_radius) for s in interior]
     bsegs = boundary_segments(model, state, spans_by_state, params.smoothing_window)
     mds = [params.md_factor * path_length(s.M) for s in bsegs]
     regions = [likely_free_region(surface, region, s.X, md, params.points_per_region, rng) for s, md in zip(bsegs, mds)]
