@@ -409,3 +409,17 @@ def test_the_path_between_via_points_never_swings_past_them(toy):
         on = (t >= s[k] - 1e-9) & (t <= s[k + 1] + 1e-9)
         lo, hi = np.minimum(V[k], V[k + 1]) - 1e-9, np.maximum(V[k], V[k + 1]) + 1e-9
         assert np.all((X[on, :3] >= lo[:3] - 2e-4) & (X[on, :3] <= hi[:3] + 2e-4)), k
+
+
+def test_an_end_that_makes_a_contact_is_never_cut(toy):
+    """Toward the high wall (12, a contact made) the end is the approach to it and stays, even
+    where it lies across the low wall's line; toward the free state the same end is cut."""
+    model, demos = toy
+    surface = pc.StateSurface(model, 10)
+    spans = pc.spans_by_state(demos)
+    region = br.bounded_region(model, 10, br.boundary_states(model, 10), [s.X for s in spans[10]], 3.0)
+    X = np.column_stack([np.linspace(0.02, Y_LO - 0.002, 40), np.full(40, Z0), np.zeros(40), np.zeros(40)])
+    assert region.across(X[-1:])[0]
+    for nxt, kept in ((12, 40), (2, int(np.sum(X[:, 0] >= Y_LO)))):
+        span = Span("T", 1, 10, 12, nxt, X, np.zeros((40, 3)), np.arange(40) / 120.0)
+        assert len(pc.trimmed_across(pc.Segment(span, X, surface.metric(X)), region, model).X) == kept

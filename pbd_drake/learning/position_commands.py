@@ -285,7 +285,10 @@ def trimmed_across(segment: Segment, region: BoundedRegion, model: CSpaceModel, 
     """``segment`` without the points at either end that lie across a known boundary that neither
     the state nor the state at that end holds (:meth:`.BoundedRegion.across`; with ``trees``, only
     within ``radius`` of that boundary's data), with its span's samples cut alike; as it is if
-    fewer than two points would remain.
+    fewer than two points would remain. An end where its event makes a contact (the state was
+    entered by making one, or is left by making one) is kept: there the demonstration approached
+    that contact, and the command must (cut, the demonstrator seed 2001's ends on the changed
+    ``rebates.yaml`` geometry stopped 0.7 mm short of the right support, and every run timed out).
 
     A demonstration's label changes once the contact is outside the oracle's tolerance (0.3 mm
     on the bundled geometry), so the last samples of a face's visit may already be turning off
@@ -296,12 +299,14 @@ def trimmed_across(segment: Segment, region: BoundedRegion, model: CSpaceModel, 
     sp = segment.span
     if sp.instant or len(segment.X) < 3:
         return segment
+    own = set(model.states[sp.state])
     held = [set(model.states.get(other, ())) if other is not None else set() for other in (sp.previous, sp.next)]
     a, b = 0, len(segment.X)
     head, tail = (region.across(segment.X, h, trees, radius) for h in held)
-    while a < b and head[a]:
+    # an end where the event makes a contact is the demonstrated approach to it, never cut
+    while a < b and head[a] and not (sp.previous is not None and held[0] < own):
         a += 1
-    while b > a and tail[b - 1]:
+    while b > a and tail[b - 1] and not (sp.next is not None and own < held[1]):
         b -= 1
     if (a, b) == (0, len(segment.X)) or b - a < 2:
         return segment
