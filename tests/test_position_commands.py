@@ -385,6 +385,9 @@ def test_segment_ends_across_a_boundary_the_next_state_does_not_hold_are_cut(toy
     assert not region.across(far, trees=trees, radius=0.005).any() and region.across(far).any()
     for nxt, kept in ((2, int(np.sum(X[:, 0] <= Y_HI))), (12, 60)):
         span = Span("T", 1, 10, 11, nxt, X, W, np.arange(60) / 120.0)
+        if nxt == 2:  # the start is never cut: reversed, the same points are kept whole
+            back = Span("T", 1, 10, 2, 11, X[::-1], W[::-1], span.t)
+            assert len(pc.trimmed_across(pc.Segment(back, X[::-1], surface.metric(X[::-1])), region, model).X) == 60
         seg = pc.trimmed_across(pc.Segment(span, X, surface.metric(X)), region, model)
         assert len(seg.X) == len(seg.M) == len(seg.span.X) == len(seg.span.W) == kept
         np.testing.assert_array_equal(seg.span.W, W[:kept])

@@ -147,12 +147,12 @@ class PositionParameters:
         the right support there. What the demonstrator passed through is free, and so, likely,
         is its near neighbourhood. 0 (this class's default, the thesis's): no such limit.
     trim_radius : float [m]
-        Beyond the thesis: an interior segment's end points that lie across a known boundary
-        neither the state nor the state at that end holds, within this (metric) of where that
-        boundary's contact was demonstrated, are cut off (:func:`trimmed_across`). Seen: ends
-        0.7 and 2.2 mm from the lip's data went into the lip (seed 1); 9 to 45 mm from their data,
-        lines' far sides meant nothing and cut the free state's ends short of their contact
-        (seed 3). 0 (this class's default, the thesis's): every demonstrated point is kept.
+        Beyond the thesis: where an interior segment's event breaks a contact, its last points
+        that lie across a known boundary neither the state nor the next state holds, within this
+        (metric) of where that boundary's contact was demonstrated, are cut off (:func:`trimmed_across`).
+        Seen: an end 0.7 mm from the lip's data went into the lip (seed 1's state 258); lines 9 to
+        45 mm from their data have far sides that mean nothing. 0 (this class's default, the
+        thesis's): every demonstrated point is kept.
     """
 
     md_factor: float = 3.0
@@ -282,13 +282,17 @@ def interior_segments(surface: StateSurface, spans: list[Span], model: CSpaceMod
 
 def trimmed_across(segment: Segment, region: BoundedRegion, model: CSpaceModel, trees: dict | None = None,
                    radius: float = 0.0) -> Segment:
-    """``segment`` without the points at either end that lie across a known boundary that neither
-    the state nor the state at that end holds (:meth:`.BoundedRegion.across`; with ``trees``, only
-    within ``radius`` of that boundary's data), with its span's samples cut alike; as it is if
-    fewer than two points would remain. An end where its event makes a contact (the state was
-    entered by making one, or is left by making one) is kept: there the demonstration approached
-    that contact, and the command must (cut, the demonstrator seed 2001's ends on the changed
-    ``rebates.yaml`` geometry stopped 0.7 mm short of the right support, and every run timed out).
+    """``segment`` without its last points where they lie across a known boundary that neither the
+    state nor the next state holds (:meth:`.BoundedRegion.across`; with ``trees``, only within
+    ``radius`` of that boundary's data), with its span's samples cut alike, when the event at its
+    end breaks a contact (the next state's constraints a strict subset of its own); as it is
+    otherwise, or if fewer than two points would remain.
+
+    Only that end: where the event makes a contact the end is the demonstrated approach to it
+    (cut, the approach to the right support on the changed ``rebates.yaml`` geometry stopped 0.7
+    mm short and every run timed out), and a start's point projected onto the state it was
+    entered from is what joins the segment to the roadmap (cut, seed 4's three ways in from 916
+    to 1203 fell apart from the way in from 258, and state 5 had no command).
 
     A demonstration's label changes once the contact is outside the oracle's tolerance (0.3 mm
     on the bundled geometry), so the last samples of a face's visit may already be turning off
@@ -300,18 +304,17 @@ def trimmed_across(segment: Segment, region: BoundedRegion, model: CSpaceModel, 
     if sp.instant or len(segment.X) < 3:
         return segment
     own = set(model.states[sp.state])
-    held = [set(model.states.get(other, ())) if other is not None else set() for other in (sp.previous, sp.next)]
-    a, b = 0, len(segment.X)
-    head, tail = (region.across(segment.X, h, trees, radius) for h in held)
-    # an end where the event makes a contact is the demonstrated approach to it, never cut
-    while a < b and head[a] and not (sp.previous is not None and held[0] < own):
-        a += 1
-    while b > a and tail[b - 1] and not (sp.next is not None and own < held[1]):
-        b -= 1
-    if (a, b) == (0, len(segment.X)) or b - a < 2:
+    held = set(model.states.get(sp.next, ())) if sp.next is not None else set()
+    if sp.next is None or not held < own:   # only an end where the event breaks a contact is cut
         return segment
-    cut = dataclasses.replace(sp, X=sp.X[a:b], W=sp.W[a:b], t=sp.t[a:b])
-    return Segment(cut, segment.X[a:b], segment.M[a:b])
+    tail = region.across(segment.X, held, trees, radius)
+    b = len(segment.X)
+    while b > 0 and tail[b - 1]:
+        b -= 1
+    if b == len(segment.X) or b < 2:
+        return segment
+    cut = dataclasses.replace(sp, X=sp.X[:b], W=sp.W[:b], t=sp.t[:b])
+    return Segment(cut, segment.X[:b], segment.M[:b])
 
 
 def boundary_segments(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]], window: int):
