@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..task import metric
 from .cspace import CSpaceModel
 from .paths import Span
 from .state_surface import StateSurface
@@ -81,7 +82,7 @@ class BoundedRegion:
         if not self.labels or not len(self.patterns):
             return out
         P = self.phi(X)
-        M = X * np.array([1.0, 1.0, self.model.characteristic_length, 1.0])
+        M = X * metric.weights(self.model.characteristic_length)
         for k, lab in enumerate(self.labels):
             side = self.patterns[:, k]
             if lab in held or not (side == side[0]).all():
@@ -121,7 +122,7 @@ class BoundedRegion:
             match = ((s[:, None, :] == self.patterns[None, :, :]) | free[:, None, :]).all(axis=2).any(axis=1)
         ok = clear & match
         if self.seen and self.seen_radius > 0 and ok.any():
-            M = X[ok] * np.array([1.0, 1.0, self.model.characteristic_length, 1.0])
+            M = X[ok] * metric.weights(self.model.characteristic_length)
             behind = np.zeros(len(M), dtype=bool)
             sides = s[ok]
             for k, lab in enumerate(self.labels):
@@ -174,7 +175,7 @@ def bounded_region(model: CSpaceModel, state: int, boundary_states: list[int], i
 def seen_trees(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]]) -> dict:
     """``label → cKDTree`` of the demonstrated configurations (metric) of every boundary state
     holding that label (:attr:`BoundedRegion.seen`)."""
-    w = np.array([1.0, 1.0, model.characteristic_length, 1.0])
+    w = metric.weights(model.characteristic_length)
     samples: dict[str, list] = {}
     for b in boundary_states(model, state):
         X = [sp.X for sp in spans_by_state.get(b, []) if len(sp.X) and not sp.instant]
