@@ -1,5 +1,7 @@
 # Set-up and the two Quick start commands. Each target creates the virtual environment
 # and installs pbd_drake into it on first use (Python >= 3.10, network access to PyPI).
+# It installs the test, ray and parquet extras, so that the tests of the Ray backend and the
+# Parquet rows file run too (the package itself needs neither).
 VENV ?= .venv
 PYTHON ?= python3
 OUT ?= out
@@ -13,7 +15,7 @@ STAMP := $(VENV)/.pbd_drake-installed
 $(STAMP): pyproject.toml setup.py
 	$(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/python -m pip install --quiet --upgrade pip
-	PYTHONWARNINGS='ignore:Editable installation' $(VENV)/bin/python -m pip install --quiet -e '.[test]'
+	PYTHONWARNINGS='ignore:Editable installation' $(VENV)/bin/python -m pip install --quiet -e '.[test,ray,parquet]'
 	touch $(STAMP)
 
 ## run: the main job on the bundled demonstrations: learn, execute, evaluate, report (out/report/report.md)

@@ -78,8 +78,28 @@ def add_demos_option(parser, what: str = "recordings") -> None:
 
 
 def add_jobs_option(parser) -> None:
-    """``--jobs J``: worker processes for the trials."""
-    parser.add_argument("--jobs", type=count_type, default=None, metavar="J", help="worker processes (default: one per core)")
+    """``--jobs J``, ``--backend process|ray`` and ``--address``: where the trials run."""
+    parser.add_argument("--jobs", type=count_type, default=None, metavar="J",
+                        help="worker processes (default: one per core); with --backend ray, the most trials in "
+                             "flight at once (default: as many as the cluster takes)")
+    parser.add_argument("--backend", choices=("process", "ray"), default="process",
+                        help="where the trials run: 'process', worker processes on this machine (default), or "
+                             "'ray', one Ray task per trial (needs the ray extra: pip install 'pbd_drake[ray]')")
+    parser.add_argument("--address", default=None, metavar="auto|HOST:PORT",
+                        help="with --backend ray: the Ray cluster to join ('auto': the one `ray start` runs here; "
+                             "default: start a local instance)")
+
+
+def backend_of(args):
+    """The :class:`..evaluation.backends.Backend` of ``--backend``, ``--jobs`` and ``--address``."""
+    from ..errors import InputError
+    from ..evaluation.backends import Backend, import_ray
+
+    if args.address is not None and args.backend != "ray":
+        raise InputError("only a Ray backend joins a cluster; add --backend ray", source="--address")
+    if args.backend == "ray":
+        import_ray()            # before any work: one line saying how to install it
+    return Backend(args.backend, jobs=args.jobs, address=args.address)
 
 
 def add_lift_off_option(parser) -> None:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..errors import InputError
 from . import (JSON_SCHEMA_VERSION, add_demos_option, add_geometry_option, add_jobs_option, add_json_option,
-               count_type, print_json)
+               backend_of, count_type, print_json)
 
 #: The perturbation settings a report evaluates when it runs its own trials.
 PERTURBATIONS = ("none", "default")
@@ -42,6 +42,7 @@ def run(args) -> int:
     from ..task import load_task
 
     check_output_dir(args.out, "--out")
+    backend = backend_of(args)
     trial_docs = [read_trials(path) for path in args.trials or []]
     recordings = load_recordings(args.demos)
     for path, t in zip(args.trials or [], trial_docs):   # before the learning's minute and a half
@@ -53,7 +54,7 @@ def run(args) -> int:
         check_trials_parameters(path, t, learning.skill)
     evaluations = trial_docs
     if not trial_docs:
-        evaluations = run_evaluations(learning.skill, task, args.out, trials=args.runs, jobs=args.jobs,
+        evaluations = run_evaluations(learning.skill, task, args.out, trials=args.runs, backend=backend,
                                       geometry=args.geometry)
     path = write(args.out, doc, evaluations, learning, task, command="pbd-drake " + " ".join(sys.argv[1:]))
     if args.json:
@@ -75,11 +76,12 @@ def learn_for_report(recordings, task):
     return doc, learning
 
 
-def run_evaluations(skill, task, out_dir: Path, *, trials: int, jobs: int | None,
+def run_evaluations(skill, task, out_dir: Path, *, trials: int, jobs: int | None = None, backend=None,
                     perturbations=PERTURBATIONS, geometry: Path | None = None) -> list[dict]:
     """Save ``skill`` to ``out_dir/skill.json`` and evaluate every route under each perturbation
-    setting, in the world of the ``geometry`` file (``None``: the bundled one); each result is
-    also written as ``out_dir/trials_<perturbation>.json``."""
+    setting, in the world of the ``geometry`` file (``None``: the bundled one), on ``backend``
+    (``None``: ``jobs`` local processes); each result is also written as
+    ``out_dir/trials_<perturbation>.json``."""
     from ..jsonfile import write_json
     from .evaluate import evaluate, format_table, trials_document
 
@@ -88,7 +90,7 @@ def run_evaluations(skill, task, out_dir: Path, *, trials: int, jobs: int | None
     docs = []
     for perturbation in perturbations:
         doc, rows = evaluate(skill_path, skill, skill.routes, trials=trials, perturbation=perturbation, jobs=jobs,
-                             geometry=geometry)
+                             backend=backend, geometry=geometry)
         write_json(out_dir / f"trials_{perturbation}.json", trials_document(doc, rows), indent=1)
         print(format_table(doc), file=sys.stderr, flush=True)
         docs.append(doc)

@@ -7,7 +7,8 @@ import time
 from pathlib import Path
 
 from ..replay import add_meshcat_host_option, check_host, isolated
-from . import add_demos_option, add_geometry_option, add_jobs_option, add_json_option, count_type, print_json
+from . import (add_demos_option, add_geometry_option, add_jobs_option, add_json_option, backend_of, count_type,
+               print_json)
 
 
 def add_parser(sub) -> None:
@@ -41,6 +42,7 @@ def run(args) -> int:
 
     check_output_dir(args.out, "--out")
     check_host(args.meshcat_host)
+    backend = backend_of(args)
     start = time.perf_counter()
     recordings = load_recordings(args.demos)
     task = load_task(args.geometry)
@@ -54,7 +56,7 @@ def run(args) -> int:
     # in a child process, so that the replay's Meshcat server ends with it, before the trials
     execution, _ = isolated(execute_once, skill, task, first, html=out / "execution.html",
                             meshcat_host=args.meshcat_host)
-    evaluations = run_evaluations(skill, task, out, trials=args.trials, jobs=args.jobs, geometry=args.geometry)
+    evaluations = run_evaluations(skill, task, out, trials=args.trials, backend=backend, geometry=args.geometry)
     report = write(out / "report", doc, evaluations, learning, task, command="pbd-drake " + " ".join(sys.argv[1:]))
     files = {"skill": str(out / "skill.json"), "learning": str(learning_file), "execution_html": execution["html"],
              "trials": [str(out / f"trials_{e['perturbation']}.json") for e in evaluations], "report": str(report)}

@@ -13,16 +13,16 @@ which draws (:class:`PerturbationModel`, all independent, zero-mean unless said)
 - the arm's backlash: a factor on every joint's gear play;
 - the sensors' noise: the rig's pose and wrench noise, seeded.
 
-Trials run in parallel over worker processes (each loads the skill file itself) and come
-back as plain rows (:class:`TrialRow`), one per trial.
+Trials run in parallel on a :class:`.backends.Backend` (local worker processes, each loading
+the skill file itself, or a Ray cluster) and come back as plain rows (:class:`TrialRow`), one
+per trial. :meth:`PerturbationModel.scaled` multiplies the model for a sweep of the world's
+uncertainty; a seed draws the same perturbation at every scale, scaled.
 """
 
 from __future__ import annotations
 
-import os
 import re
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -45,6 +45,9 @@ class PerturbationModel:
         Range of the uniform factor on the grasp bushing's stiffness.
     backlash : (float, float)
         Range of the uniform factor on the arm's gear play.
+    scale : float
+        The factor on the default model this one is (:meth:`scaled`; 1 for the default, 0 for
+        :meth:`none`); recorded with every trial.
     """
 
     support_offset: float = 0.001
@@ -52,11 +55,31 @@ class PerturbationModel:
     grasp_offset: float = 0.0005
     grasp_stiffness: tuple[float, float] = (0.8, 1.2)
     backlash: tuple[float, float] = (0.5, 1.5)
+    scale: float = 1.0
 
     @classmethod
     def none(cls) -> "PerturbationModel":
         """No perturbation: only the sensor noise differs between seeds."""
-        return cls(0.0, 0.0, 0.0, (1.0, 1.0), (1.0, 1.0))
+        return cls.scaled(0.0)
+
+    @classmethod
+    def scaled(cls, k: float) -> "PerturbationModel":
+        """The default model with every spread times ``k`` ≥ 0: offsets and rotations ``k``× as
+        large, the stiffness and backlash factors' ranges ``k``× as far from 1 (a factor stays
+        above 5 % of nominal). ``scaled(0)`` is :meth:`none`, ``scaled(1)`` the default."""
+        if not (k >= 0 and np.isfinite(k)):
+            raise ValueError(f"a perturbation scale must be finite and at least 0, got {k}")
+        d = cls()
+
+        def spread(lo_hi):
+            return tuple(float(max(0.05, 1.0 + k * (v - 1.0))) for v in lo_hi)
+
+        return cls(support_offset=k * d.support_offset, support_rotation=k * d.support_rotation,
+                   grasp_offset=k * d.grasp_offset, grasp_stiffness=spread(d.grasp_stiffness),
+                   backlash=spread(d.backlash), scale=float(k))
+
+    def to_dict(self) -> dict:
+        return {**asdict(self), "grasp_stiffness": list(self.grasp_stiffness), "backlash": list(self.backlash)}
 
     def sample(self, seed: int) -> "Perturbation":
         rng = np.random.default_rng([int(seed), 5042])   # apart from the sensor-noise stream
@@ -140,6 +163,8 @@ class TrialRow:
     #: (ground truth: scoring only; :func:`monitor_agreement`)
     monitor_agreed: int = 0
     monitor_samples: int = 0
+    #: the :class:`PerturbationModel`'s scale the trial drew from (1: the default model, 0: none)
+    perturbation_scale: float = 1.0
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -185,53 +210,66 @@ def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "le
     r = simulate_execution(skill, task, preset=preset, seed=seed, config=config)
     agreed, samples = monitor_agreement(task, r.trace) if r.trace is not None else (0, 0)
     return TrialRow(preset, int(seed), monitor, p.to_dict(), r.success, r.task_time_s, r.state_sequence,
-                    r.stop_reason, r.true_state, r.computation_s, r.wall_time_s, r.replanned_path, agreed, samples)
-
-
-def _run(args):
-    return run_trial(*args)
+                    r.stop_reason, r.true_state, r.computation_s, r.wall_time_s, r.replanned_path, agreed, samples,
+                    float(model.scale))
 
 
 def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monitor: str = "learned",
-               model: PerturbationModel = PerturbationModel(), jobs: int | None = None, first_seed: int = 0,
-               max_duration_s: float = 60.0, progress=None, replan: bool = False,
-               overrun: float | None = None, geometry: str | Path | None = None) -> list[TrialRow]:
-    """``trials`` seeded trials of each preset, over ``jobs`` worker processes (default: one per core),
-    in the world of ``geometry`` (a geometry file; ``None``: the bundled task).
+               model: PerturbationModel = PerturbationModel(), models: list[PerturbationModel] | None = None,
+               jobs: int | None = None, backend=None, first_seed: int = 0, max_duration_s: float = 60.0,
+               progress=None, replan: bool = False, overrun: float | None = None,
+               geometry: str | Path | None = None, skip: set | frozenset = frozenset(),
+               on_run=None) -> list[TrialRow]:
+    """``trials`` seeded trials of each preset under ``model`` (or under each of ``models``, a sweep),
+    in the world of ``geometry`` (a geometry file; ``None``: the bundled task), on ``backend``
+    (a :class:`.backends.Backend`; ``None``: ``jobs`` local worker processes, one per core by default).
 
-    Seeds are ``first_seed … first_seed + trials − 1`` for every preset, so presets meet the same
-    perturbations. Presets whose event paths are equal share their trials: the weights reach the
-    execution only through the event path planner's output (the path), so one seeded run stands
-    for all of them (each gets its own row, under its own name). ``progress(done, total, row)`` is
-    called as each run ends. Rows come back in (preset, seed) order whatever order they finished in.
+    Seeds are ``first_seed … first_seed + trials − 1`` for every preset and model, so presets meet
+    the same perturbations. Presets whose event paths are equal share their trials: the weights
+    reach the execution only through the event path planner's output (the path), so one seeded
+    run stands for all of them (each gets its own row, under its own name).
+
+    ``skip``: ``(scale, preset, seed)`` keys (:func:`.rows_file.record_key`) already done; a run
+    is made only if one of its presets' rows is missing, and only missing rows come back.
+    ``progress(done, total, row)`` is called as each run ends, ``on_run(rows)`` with that run's
+    new rows (e.g. to stream them to a file). Rows come back in (model, preset, seed) order,
+    whatever order they finished in.
     """
-    import multiprocessing
-
     from ..learning.skill import Skill
+    from .backends import Backend, TrialSpec
 
+    backend = backend or Backend("process", jobs=jobs)
+    models = list(models) if models is not None else [model]
     skill = Skill.load(skill_path)
-    runner: dict[tuple, str] = {}            # event path → the preset that runs it
+    on_path: dict[tuple, list[str]] = {}          # event path -> its presets; the first runs it
     for preset in presets:
-        runner.setdefault(tuple(skill.path(preset).states), preset)
+        on_path.setdefault(tuple(skill.path(preset).states), []).append(preset)
     geometry = None if geometry is None else str(geometry)
-    work = [(str(skill_path), preset, first_seed + k, monitor, model, max_duration_s, replan, overrun, geometry)
-            for preset in runner.values() for k in range(trials)]
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(work)))
+
+    def wanted(m, names, seed):
+        return [p for p in names if (float(m.scale), p, seed) not in skip]
+
+    work = [TrialSpec(str(skill_path), names[0], first_seed + k, monitor, m, max_duration_s, replan, overrun, geometry)
+            for m in models for names in on_path.values() for k in range(trials)
+            if wanted(m, names, first_seed + k)]
     done: dict[tuple, TrialRow] = {}
-    if jobs == 1:
-        for i, w in enumerate(work):
-            done[(w[1], w[2])] = row = _run(w)
-            if progress is not None:
-                progress(i + 1, len(work), row)
-    else:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
-            futures = {pool.submit(_run, w): (w[1], w[2]) for w in work}
-            for i, fut in enumerate(as_completed(futures)):
-                done[futures[fut]] = row = fut.result()
-                if progress is not None:
-                    progress(i + 1, len(work), row)
-    return [replace(done[(runner[tuple(skill.path(preset).states)], first_seed + k)], preset=preset)
-            for preset in presets for k in range(trials)]
+    count = 0
+
+    def finished(spec, row):
+        nonlocal count
+        count += 1
+        rows = [replace(row, preset=p) for p in wanted(spec.model, on_path[tuple(skill.path(spec.preset).states)],
+                                                       spec.seed)]
+        for r in rows:
+            done[(float(spec.model.scale), r.preset, r.seed)] = r
+        if on_run is not None:
+            on_run(rows)
+        if progress is not None:
+            progress(count, len(work), row)
+
+    backend.run(work, finished)
+    keys = [(float(m.scale), p, first_seed + k) for m in models for p in presets for k in range(trials)]
+    return [done[key] for key in keys if key in done]
 
 
 # ---------------------------------------------------------------------------------------
