@@ -1,0 +1,156 @@
+"""Online registration of the supports (`systems/support_registration.py`)."""
+
+import numpy as np
+import pytest
+
+from pbd_drake.evaluation.coverage import _edge_local, place_on_surface
+from pbd_drake.evaluation.monte_carlo import Perturbation, perturbed_task
+from pbd_drake.learning.cspace import CSpaceModel, LearnedConstraint
+from pbd_drake.systems.support_registration import (
+    SUPPORTS,
+    RegistrationConfig,
+    RegistrationFilter,
+    SupportRegistration,
+    displaced_params,
+    support_of,
+)
+from pbd_drake.task.contacts import phi, true_parameters
+
+#: Contacts the demonstrations make with each support (head vertices a, b on the left support's
+#: top edge 11, its vertex j on the head's end edge 2; body vertices g, h on the right support's
+#: edges 23 and 22), each as a state of its own.
+LABELS = ("a-11", "b-11", "j-2", "g-23", "h-22")
+RATE = 120.0
+
+
+def true_cspace(task) -> CSpaceModel:
+    """A C-space whose constraints are the nominal geometry's true C-surfaces (as if learned exactly)."""
+    constraints = {lab: LearnedConstraint(lab, true_parameters(task.geometry, task.oracle.by_label[lab]), 0.0, 1000,
+                                          1.0) for lab in LABELS}
+    states = {2: [], **{100 + i: [lab] for i, lab in enumerate(LABELS)}}
+    return CSpaceModel(constraints, states, free_state=2, goal_state=1)
+
+
+def at_centre(task, support: str, moved, centre) -> np.ndarray:
+    """A drawn support displacement (about the polygon's centroid, as the simulation moves it) as
+    ``(Δy, Δz, Δθ)`` about ``centre``: the same rigid motion."""
+    dy, dz, dth = moved
+    cp = task.geometry.polygons[support].vertices.mean(axis=0)
+    c, s = np.cos(dth), np.sin(dth)
+    R = np.array([[c, -s], [s, c]])
+    t = R @ (centre - cp) + cp + np.array([dy, dz]) - centre
+    return np.array([t[0], t[1], dth])
+
+
+def contact_samples(task, moved_task, label, n, rng):
+    """``n`` configurations on ``label``'s C-surface in the moved world, the contact spread over the
+    middle of its edge and θ over ±0.1 rad, with the rig's pose noise."""
+    pair = moved_task.oracle.by_label[label]
+    P, Q = _edge_local(moved_task.geometry, pair)
+    length = np.linalg.norm(Q - P)
+    X = place_on_surface(moved_task.geometry, pair, rng.uniform(0.1, 0.9, n) * length, rng.uniform(-0.1, 0.1, n),
+                         np.full(n, 0.002))
+    assert np.allclose(phi(true_parameters(moved_task.geometry, pair), X), 0.0, atol=1e-12)
+    return X + rng.normal(0.0, RegistrationConfig().pose_sigma, size=X.shape)
+
+
+def feed(flt, memo, state, X, t0=0.0):
+    for k, x in enumerate(X):
+        memo = flt.update(memo, t0 + k / RATE, state, x)
+    return memo
+
+
+def test_each_type_belongs_to_its_support():
+    assert [support_of(t) for t in ("hve", "hev", "bve", "bev", "hve_right", "bev_left")] == [
+        "left_support", "left_support", "right_support", "right_support", "right_support", "left_support"]
+
+
+def test_a_displaced_surface_is_the_moved_worlds_true_one(task):
+    moved = {"left_support": (0.0012, -0.0007, np.radians(0.6)), "right_support": (-0.0009, 0.0011, np.radians(-0.4))}
+    world = perturbed_task(task, Perturbation(left_support=moved["left_support"], right_support=moved["right_support"]))
+    rng = np.random.default_rng(1)
+    X = np.column_stack([rng.uniform(-0.05, 0.05, 50), rng.uniform(0.0, 0.08, 50), rng.uniform(-0.3, 0.3, 50),
+                         rng.uniform(0.0, 0.01, 50)])
+    centre = np.array([0.01, 0.03])                                        # any centre: the same motion
+    for lab in LABELS:
+        pair = task.oracle.by_label[lab]
+        nominal, truth = true_parameters(task.geometry, pair), true_parameters(world.geometry, pair)
+        ours = displaced_params(nominal, at_centre(task, pair.support, moved[pair.support], centre), centre)
+        assert np.allclose(phi(ours, X), phi(truth, X), atol=1e-12), lab
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_filter_recovers_a_support_displacement_from_contact(task, seed):
+    """Synthetic contact samples with the rig's pose noise, 20 s of contact per constraint: the left
+    support within 0.1 mm and 0.05° of the drawn displacement; the right support, seen only through
+    two short edges (10 and 25 mm), within 0.1 mm and 0.1°; every error within three of the
+    filter's own standard deviations."""
+    moved = {"left_support": (0.0011, -0.0008, np.radians(0.5)), "right_support": (-0.0010, 0.0009, np.radians(-0.6))}
+    world = perturbed_task(task, Perturbation(left_support=moved["left_support"], right_support=moved["right_support"]))
+    flt = RegistrationFilter(true_cspace(task))
+    rng = np.random.default_rng(seed)
+    n = int(20 * RATE)
+    memo, t = flt.start(), 0.0
+    for i, lab in enumerate(LABELS):
+        memo = feed(flt, memo, 100 + i, contact_samples(task, world, lab, n, rng), t0=t)
+        t += 30.0
+    assert memo.used > 0.97 * n * len(LABELS) and memo.rejected < 0.01 * n * len(LABELS)   # 0.1 s settles
+    sigma = np.sqrt(np.diag(memo.cov))
+    for k, (support, angle) in enumerate(zip(SUPPORTS, (0.05, 0.1))):
+        truth = at_centre(task, support, moved[support], flt.centres[support])
+        err = memo.mean[3 * k:3 * k + 3] - truth
+        assert np.all(np.abs(err[:2]) < 1e-4), (support, err)
+        assert abs(err[2]) < np.radians(angle), (support, np.degrees(err[2]))
+        assert np.all(np.abs(err) < 3 * sigma[3 * k:3 * k + 3]), (support, err, sigma)
+
+
+def test_the_filter_does_not_move_without_contact_on_a_support(task):
+    moved = Perturbation(left_support=(0.001, 0.001, 0.01), right_support=(0.001, -0.001, -0.01))
+    world = perturbed_task(task, moved)
+    flt = RegistrationFilter(true_cspace(task))
+    rng = np.random.default_rng(3)
+    start = flt.start()
+    memo = feed(flt, start, LABELS.index("g-23") + 100, contact_samples(task, world, "g-23", 300, rng))
+    assert np.array_equal(memo.mean[:3], start.mean[:3]) and np.array_equal(memo.cov[:3, :3], start.cov[:3, :3])
+    assert np.abs(memo.mean[3:]).max() > 2e-4                                # the right support did move
+    free = feed(flt, memo, 2, rng.normal(0.0, 0.01, (200, 4)), t0=20.0)     # the free state: nothing to learn
+    assert np.array_equal(free.mean, memo.mean) and np.array_equal(free.cov, memo.cov)
+
+
+def test_a_misreported_state_is_gated_out(task):
+    """Samples far off the reported state's surface (a contact the monitor reports but is not made)."""
+    flt = RegistrationFilter(true_cspace(task))
+    world = perturbed_task(task, Perturbation(left_support=(0.0, 0.004, 0.0)))   # lifted 4 mm off where it was
+    X = contact_samples(task, world, "a-11", 200, np.random.default_rng(5))
+    X[:, 1] += 0.01                                                           # 1 cm above it: no contact
+    memo = feed(flt, flt.start(), 100, X)
+    assert memo.used == 0 and memo.rejected > 150 and np.array_equal(memo.mean, flt.start().mean)
+
+
+def test_the_system_estimates_in_a_diagram(task):
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    moved = (0.0, 0.0008, 0.0)
+    world = perturbed_task(task, Perturbation(left_support=moved))
+    x = place_on_surface(world.geometry, world.oracle.by_label["a-11"], [0.004], [0.0], [0.002])[0]
+    builder = DiagramBuilder()
+    reg = builder.AddSystem(SupportRegistration(true_cspace(task), rate=RATE))
+    pose = builder.AddSystem(ConstantVectorSource(x))
+    state = builder.AddSystem(ConstantVectorSource([100.0]))
+    builder.Connect(pose.get_output_port(), reg.GetInputPort("pose"))
+    builder.Connect(state.get_output_port(), reg.GetInputPort("contact_state"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    simulator.AdvanceTo(1.0)
+    context = reg.GetMyContextFromRoot(simulator.get_context())
+    shift = reg.GetOutputPort("support_displacement").Eval(context)
+    sigma = reg.GetOutputPort("displacement_sigma").Eval(context)
+    # one contact on the top edge: the lift along its normal is seen, the rest stays at the prior
+    n = np.array([true_parameters(task.geometry, task.oracle.by_label["a-11"]).e,
+                  true_parameters(task.geometry, task.oracle.by_label["a-11"]).f])
+    assert abs(n @ moved[:2]) > 0.00079                                      # moved (nearly) along its normal
+    assert n @ shift[:2] == pytest.approx(n @ moved[:2], abs=5e-5)
+    assert np.all(shift[3:] == 0.0) and sigma[3] == pytest.approx(RegistrationConfig().prior_sigma[0])
+    assert reg.memo(context).used > 100
