@@ -3,15 +3,19 @@
 Learns the skill from the bundled demonstrations (or loads ``--skill``), then runs one
 execution per preset with the learned process monitor (and, with ``--oracle``, also with the
 oracle) and prints, per run, the simulated time, the wall time, their ratio and the
-computation time of each HDS system. Figures are measured in this run.
+computation time of each HDS system and of the support registration. With
+``--compare-registration`` each run is made again without the support registration, and the
+ratio of the two real-time factors is printed. Figures are measured in this run.
 
     python benchmarks/execution_rtf.py [--skill FILE] [--presets time even] [--max-duration 40] [--oracle]
+                                       [--compare-registration]
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 
 
 def main() -> int:
@@ -20,6 +24,8 @@ def main() -> int:
     parser.add_argument("--presets", nargs="+", default=["time", "reliability", "effort", "demonstrations", "even"])
     parser.add_argument("--max-duration", type=float, default=40.0)
     parser.add_argument("--oracle", action="store_true", help="also run with the oracle process monitor")
+    parser.add_argument("--compare-registration", action="store_true",
+                        help="also run each without the support registration, side by side")
     args = parser.parse_args()
 
     from pbd_drake.demonstration.recording import load_recordings
@@ -37,16 +43,30 @@ def main() -> int:
         skill = learn_skill(load_recordings(), characteristic_length=task.geometry.characteristic_length,
                             cross_validate=False).skill
     monitors = ["learned"] + (["oracle"] if args.oracle else [])
-    print(f"{'preset':<15} {'monitor':<8} {'sim s':>6} {'wall s':>7} {'RTF':>5}  stop reason; computation [s] "
-          "PM / EPP / DEC / CC")
+    settings = [True, False] if args.compare_registration else [True]
+    print(f"{'preset':<15} {'monitor':<8} {'reg':<4} {'sim s':>6} {'wall s':>7} {'RTF':>5}  stop reason; "
+          "computation [s] PM / EPP / DEC / CC / registration")
+    ratios = []
     for preset in args.presets:
         for monitor in monitors:
-            r = simulate_execution(skill, task, preset=preset, seed=0,
-                                   config=ExecutionConfig(monitor=monitor, max_duration_s=args.max_duration))
-            c = r.computation_s
-            print(f"{preset:<15} {monitor:<8} {r.task_time_s:6.1f} {r.wall_time_s:7.1f} {r.real_time_factor:5.2f}  "
-                  f"{r.stop_reason}; {c['process_monitor']:.2f} / {c['event_path_planner']:.3f} / "
-                  f"{c['discrete_event_controller']:.2f} / {c['hybrid_controller']:.2f}", flush=True)
+            rtf = {}
+            for registration in settings:
+                config = ExecutionConfig(monitor=monitor, max_duration_s=args.max_duration)
+                if not registration:
+                    config = replace(config, registration=None)
+                r = simulate_execution(skill, task, preset=preset, seed=0, config=config)
+                c = r.computation_s
+                rtf[registration] = r.real_time_factor
+                print(f"{preset:<15} {monitor:<8} {'on' if registration else 'off':<4} {r.task_time_s:6.1f} "
+                      f"{r.wall_time_s:7.1f} {r.real_time_factor:5.2f}  {r.stop_reason}; "
+                      f"{c['process_monitor']:.2f} / {c['event_path_planner']:.3f} / "
+                      f"{c['discrete_event_controller']:.2f} / {c['hybrid_controller']:.2f} / "
+                      f"{c.get('support_registration', 0.0):.2f}", flush=True)
+            if len(rtf) == 2:
+                ratios.append(rtf[True] / rtf[False])
+    if ratios:
+        print(f"real-time factor with the registration over without: {min(ratios):.2f}-{max(ratios):.2f} "
+              f"(median {sorted(ratios)[len(ratios) // 2]:.2f}, {len(ratios)} pairs)")
     return 0
 
 

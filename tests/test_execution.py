@@ -212,8 +212,12 @@ def test_a_whole_execution_runs(task, skill):
     assert result.success and result.true_state == 1 and result.state_sequence[-1] == 1, result.stop_reason
     assert 0 < result.task_time_s <= 40.0 and result.wall_time_s > 0 and result.real_time_factor > 0
     assert set(result.computation_s) == {"process_monitor", "event_path_planner", "discrete_event_controller",
-                                         "hybrid_controller"}
+                                         "hybrid_controller", "support_registration"}
     assert all(v >= 0 for v in result.computation_s.values())
+    # in the world it was demonstrated in, the registration finds the supports where they were
+    shift = np.array(result.support_displacement)
+    assert np.all(np.abs(shift[[0, 1, 3, 4]]) < 3e-4) and shift[2] == shift[5] == 0.0, shift   # no rotation seen
+    assert result.trace.support_displacement.shape == (len(result.trace.t), 6)
 
 
 def test_execute_cli(learned, tmp_path):

@@ -7,6 +7,7 @@ from pydrake.systems.analysis import Simulator
 from pbd_drake.demonstration.recording import load_recordings
 from pbd_drake.learning import process_monitor as pm
 from pbd_drake.learning.command_set import CommandSet, synthesise
+from pbd_drake.learning.identification import label_type
 from pbd_drake.learning.partial_cspace import learn_cspace
 from pbd_drake.learning.paths import demonstration_spans
 from pbd_drake.learning.pipeline import automaton_from
@@ -14,6 +15,7 @@ from pbd_drake.learning.strategy import PRESETS, select_path
 from pbd_drake.systems.discrete_event_controller import DiscreteEventController, TimedCommand
 from pbd_drake.systems.event_path_planner import EventPathPlanner
 from pbd_drake.systems.process_monitor import ProcessMonitor, change_triple
+from pbd_drake.task.contacts import support_of_type
 
 RATE = 120.0
 
@@ -163,6 +165,24 @@ def test_dec_plays_out_the_command_and_switches_on_events(two_commands):
     status = simulator.AdvanceTo(1.0)
     assert status.reason() == status.ReturnReason.kReachedTerminationCondition
     assert dec.outcome(context) == "goal" and dec.progress(context).visited == (916, 36634, 916, 1)
+
+
+def test_dec_moves_its_commands_with_the_registered_supports(two_commands):
+    """With support_displacement connected, the setpoint is the command moved by the mean
+    translation of the supports its state touches (916: one contact on each); path_states says
+    where the run is on its path."""
+    model = two_commands[0]
+    dec, _, context = make_dec(two_commands, speed=0.002, constraint_sets=model.states)
+    plain = dec.GetOutputPort("setpoint").Eval(context).copy()
+    assert list(dec.GetOutputPort("path_states").Eval(context)) == [916, 36634]
+    shift = np.array([0.001, -0.0004, 0.0, -0.0006, 0.0008, 0.0])
+    dec.GetInputPort("support_displacement").FixValue(context, shift)
+    moved = dec.GetOutputPort("setpoint").Eval(context)
+    sides = {support_of_type(label_type(lab)) for lab in model.states[916]}
+    assert sides == {"left_support", "right_support"}
+    expected = np.mean([shift[0:2] if support_of_type(label_type(lab)) == "left_support" else shift[3:5]
+                        for lab in model.states[916]], axis=0)
+    assert np.allclose(moved[:2] - plain[:2], expected) and np.allclose(moved[2:], plain[2:])
 
 
 def test_dec_lifts_off_past_the_end_of_a_command_whose_event_leaves_contacts(two_commands):

@@ -1,5 +1,7 @@
 """Online registration of the supports (`systems/support_registration.py`)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -23,10 +25,11 @@ LABELS = ("a-11", "b-11", "j-2", "g-23", "h-22")
 RATE = 120.0
 
 
-def true_cspace(task) -> CSpaceModel:
-    """A C-space whose constraints are the nominal geometry's true C-surfaces (as if learned exactly)."""
+def true_cspace(task, conditioning: float = 1.0) -> CSpaceModel:
+    """A C-space whose constraints are the nominal geometry's true C-surfaces (as if learned exactly,
+    each with ``conditioning``)."""
     constraints = {lab: LearnedConstraint(lab, true_parameters(task.geometry, task.oracle.by_label[lab]), 0.0, 1000,
-                                          1.0) for lab in LABELS}
+                                          conditioning) for lab in LABELS}
     states = {2: [], **{100 + i: [lab] for i, lab in enumerate(LABELS)}}
     return CSpaceModel(constraints, states, free_state=2, goal_state=1)
 
@@ -117,6 +120,27 @@ def test_the_filter_does_not_move_without_contact_on_a_support(task):
     assert np.array_equal(free.mean, memo.mean) and np.array_equal(free.cov, memo.cov)
 
 
+def test_poorly_located_contacts_move_their_support_without_turning_it(task):
+    """Constraints whose fits leave the contact unlocated along its edge carry the translation only."""
+    moved = (0.0008, -0.0006, np.radians(0.5))
+    world = perturbed_task(task, Perturbation(left_support=moved))
+    flt = RegistrationFilter(true_cspace(task, conditioning=1e-4))
+    rng = np.random.default_rng(4)
+    memo = flt.start()
+    for i, lab in enumerate(LABELS[:3]):
+        memo = feed(flt, memo, 100 + i, contact_samples(task, world, lab, 600, rng), t0=10.0 * i)
+    assert memo.mean[2] == 0.0 and memo.cov[2, 2] == flt.start().cov[2, 2]          # the rotation: at its prior
+    # the translation stands for the support's motion where it was touched: the middle of its edge
+    # 11 and its vertex j (what the nominal world says of them: scoring only)
+    g = task.geometry
+    P, Q = _edge_local(g, task.oracle.by_label["a-11"])
+    owner, j = g.vertex_owner("j")
+    touched = np.mean([(P + Q) / 2, g.polygons[owner].vertices[j]], axis=0)
+    truth = flt.shift_at("left_support", touched, at_centre(task, "left_support", moved, flt.centres["left_support"]))
+    assert np.linalg.norm(truth) > 9e-4                                              # a millimetre off
+    assert np.linalg.norm(memo.mean[:2] - truth) < 1.5e-4, (memo.mean[:2], truth)
+
+
 def test_a_misreported_state_is_gated_out(task):
     """Samples far off the reported state's surface (a contact the monitor reports but is not made)."""
     flt = RegistrationFilter(true_cspace(task))
@@ -154,3 +178,25 @@ def test_the_system_estimates_in_a_diagram(task):
     assert n @ shift[:2] == pytest.approx(n @ moved[:2], abs=5e-5)
     assert np.all(shift[3:] == 0.0) and sigma[3] == pytest.approx(RegistrationConfig().prior_sigma[0])
     assert reg.memo(context).used > 100
+
+
+def test_the_monitors_features_move_with_the_supports(task):
+    """The learned monitor's features with a support translation are those of the C-surfaces (and
+    the data they were seen at) moved with it: evaluating the moved model at x is evaluating the
+    model at x − t."""
+    from pbd_drake.learning.process_monitor import features
+
+    model = true_cspace(task)
+    rng = np.random.default_rng(2)
+    X = np.column_stack([rng.uniform(0.0, 0.04, 20), rng.uniform(0.0, 0.02, 20), rng.uniform(-0.1, 0.1, 20),
+                         np.full(20, 0.002)])
+    W = rng.normal(0.0, 2.0, (20, 3))
+    shift = {"left_support": np.array([0.0008, -0.0003]), "right_support": np.array([-0.0005, 0.0006])}
+    moved = CSpaceModel({lab: replace(c, params=displaced_params(c.params, (*shift[support_of(c.params.type)], 0.0),
+                                                                 np.zeros(2)))
+                         for lab, c in model.constraints.items()}, model.states, free_state=2, goal_state=1)
+    states = sorted(model.states)
+    assert np.allclose(features(model, states, np.full(3, 0.05), X, W, shift=shift),
+                       features(moved, states, np.full(3, 0.05), X, W))
+    assert not np.allclose(features(model, states, np.full(3, 0.05), X, W),
+                           features(moved, states, np.full(3, 0.05), X, W))

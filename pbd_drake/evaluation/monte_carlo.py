@@ -165,6 +165,13 @@ class TrialRow:
     monitor_samples: int = 0
     #: the :class:`PerturbationModel`'s scale the trial drew from (1: the default model, 0: none)
     perturbation_scale: float = 1.0
+    #: the online registration's estimate at the end, ``[Δy, Δz, Δθ]`` left then right [m, m, rad]
+    #: about its centres, and its standard deviations
+    support_displacement: list | None = None
+    displacement_sigma: list | None = None
+    #: per support touched in the run, how far it truly moved where it was touched and how far the
+    #: registration's estimate is from that [m] (ground truth: scoring only; :func:`registration_score`)
+    registration: dict | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -211,7 +218,55 @@ def run_trial(skill_path: str | Path, preset: str, seed: int, monitor: str = "le
     agreed, samples = monitor_agreement(task, r.trace) if r.trace is not None else (0, 0)
     return TrialRow(preset, int(seed), monitor, p.to_dict(), r.success, r.task_time_s, r.state_sequence,
                     r.stop_reason, r.true_state, r.computation_s, r.wall_time_s, r.replanned_path, agreed, samples,
-                    float(model.scale))
+                    float(model.scale), r.support_displacement, r.displacement_sigma,
+                    registration_score(_WORKER["task"], task, skill, p, r.trace, r.support_displacement))
+
+
+def _touched_points(task, trace, support: str, every: int = 12) -> np.ndarray:
+    """Where the spindle truly touched ``support`` during a run: the contact vertex of each
+    active pair with it, at every ``every``-th trace sample, ``(M, 2)`` [m] in ``task``'s world."""
+    g, points = task.geometry, []
+    for x in np.asarray(trace.configuration)[::every]:
+        for label in task.oracle.active_contacts(x):
+            pair = task.oracle.by_label[label]
+            if pair.support != support:
+                continue
+            body, i = g.vertex_owner(pair.vertex)
+            R, p = g.frame_pose(body, x)
+            points.append(R @ g.polygons[body].vertices[i] + p)
+    return np.array(points).reshape(-1, 2)
+
+
+def registration_score(nominal, world, skill, p: Perturbation, trace, estimate) -> dict | None:
+    """How well the online registration found the supports (scoring only: ground truth).
+
+    For each support the spindle touched (by ``world``'s oracle, the trial's true world; ``None``
+    when it touched neither), at the
+    mean ``q`` of the touched points: ``true_shift`` [m], how far the drawn displacement moved
+    ``q`` (about the ``nominal`` polygon's centroid, as :func:`perturbed_task` moves it), and
+    ``error`` [m], the distance from that of the shift the estimate gives at ``q``.
+    """
+    from ..systems.support_registration import SUPPORTS, support_centres
+
+    if trace is None or estimate is None:
+        return None
+    centres, out = support_centres(skill.cspace), {}
+    for k, (name, (dy, dz, dth)) in enumerate(zip(SUPPORTS, (p.left_support, p.right_support))):
+        points = _touched_points(world, trace, name)
+        if not len(points):
+            continue
+        q, cp = points.mean(axis=0), nominal.geometry.polygons[name].vertices.mean(axis=0)
+        truth = _turn(dth) @ (q - cp) + cp + np.array([dy, dz]) - q
+        ey, ez, eth = estimate[3 * k:3 * k + 3]
+        est = _turn(eth) @ (q - centres[name]) + centres[name] + np.array([ey, ez]) - q
+        out[name] = {"at": [float(v) for v in q], "true_shift": float(np.linalg.norm(truth)),
+                     "error": float(np.linalg.norm(est - truth))}
+    return out or None
+
+
+def _turn(a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s], [s, c]])
 
 
 def run_trials(skill_path: str | Path, presets: list[str], trials: int, *, monitor: str = "learned",

@@ -12,8 +12,8 @@ trial, replanning, the lift-off). Resuming under other settings is refused, nami
 
 - JSON Lines: each record is appended and flushed as one line; a last line cut short by a
   crash is dropped on resume.
-- Parquet (``pyarrow``, the ``parquet`` extra): the whole table is rewritten atomically after
-  each run (a temporary renamed into place), so the file is always complete and readable; the
+- Parquet (``pyarrow``, the ``parquet`` extra; an empty object is written as null, which
+  Parquet cannot hold otherwise): the whole table is rewritten atomically after each run (a temporary renamed into place), so the file is always complete and readable; the
   file's metadata holds ``format`` and ``schema_version`` too. Rewriting is linear in the rows
   so far, which at thousands of rows costs milliseconds against the seconds a trial takes.
 """
@@ -134,7 +134,7 @@ class RowsFile:
 
         from ..jsonfile import write_with
 
-        table = pa.Table.from_pylist(self.records)
+        table = pa.Table.from_pylist([{k: (None if v == {} else v) for k, v in r.items()} for r in self.records])
         meta = {b"pbd_drake": json.dumps({"format": ROW_FORMAT, "schema_version": ROW_SCHEMA_VERSION}).encode()}
         table = table.replace_schema_metadata({**(table.schema.metadata or {}), **meta})
         write_with(self.path, lambda fh: pq.write_table(table, fh))

@@ -5,6 +5,12 @@
     EventPathPlanner ─► DiscreteEventController ─► HybridForcePositionController ─► plant
            (σ)               ▲  (setpoint, surface)        ▲ (arm state, pose, wrench)   │
                              └──── ProcessMonitor ◄────────┴──── sensors ◄──────────────┘
+                             ▲             │  ▲
+                             └─ SupportRegistration ◄─ (pose)
+
+``support_registration`` estimates each support's displacement from the monitor's contact
+states at the measured pose (logged as ``support_displacement``); the process monitor and the
+discrete event controller take it (``RegistrationConfig.used_downstream``).
 
 The plant holds the supports, the spindle on the base-board (planar joint, sprung head),
 and the arm (``models/scorbot``) holding the spindle's block through a compliant grasp
@@ -25,7 +31,8 @@ from ..systems.discrete_event_controller import DiscreteEventController
 from ..systems.event_path_planner import EventPathPlanner
 from ..systems.hybrid_controller import HybridForcePositionController, HybridGains
 from ..systems.process_monitor import ProcessMonitor
-from .arm import ArmConfig, ArmModels, AddArm, motor_state_selector
+from ..systems.support_registration import RegistrationConfig, SupportRegistration
+from .arm import AddArm, ArmConfig, ArmModels, motor_state_selector
 
 
 @dataclass(frozen=True)
@@ -78,6 +85,10 @@ class ExecutionConfig:
     approach : bool
         On an event, go straight from the measured pose to the next command's nearest point
         at the command speed, instead of jumping there.
+    registration : RegistrationConfig or None
+        The online registration of the supports
+        (:class:`..systems.support_registration.SupportRegistration`): its prior and gates
+        (``None``: none in the diagram).
     """
 
     preset: str = "even"
@@ -96,8 +107,9 @@ class ExecutionConfig:
     overrun: float = 0.003
     event_hold_s: float = 0.05
     approach: bool = True
+    registration: RegistrationConfig | None = field(default_factory=RegistrationConfig)
 
-    def with_overrun(self, overrun: float | None) -> "ExecutionConfig":
+    def with_overrun(self, overrun: float | None) -> ExecutionConfig:
         """This config with ``overrun`` [m] (``None``: keep this one's, e.g. the 3 mm default)."""
         return self if overrun is None else replace(self, overrun=float(overrun))
 
@@ -137,7 +149,12 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, MatrixGain
 
-    from ..task.drake_models import AddIllustration, AddSpindleTask, UseHydroelasticContact, plant_config
+    from ..task.drake_models import (
+        AddIllustration,
+        AddSpindleTask,
+        UseHydroelasticContact,
+        plant_config,
+    )
 
     rig = config.rig
     if config.contact not in ("point", "hydroelastic"):
@@ -216,13 +233,28 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     builder.Connect(encoders.get_output_port(), cc.GetInputPort("arm_state"))
     builder.Connect(cc.GetOutputPort("joint_torques"), plant.get_actuation_input_port(arm.instance))
 
+    # where the supports really are, from contact (beyond the thesis)
+    registration = None
+    if config.registration is not None:
+        registration = add(SupportRegistration(skill.cspace, config.registration, rate=rig.sample_rate),
+                           "support_registration")
+        builder.Connect(pose.GetOutputPort("measured_pose"), registration.GetInputPort("pose"))
+        builder.Connect(pm.GetOutputPort("contact_state"), registration.GetInputPort("contact_state"))
+        builder.Connect(wrench.GetOutputPort("measured_wrench"), registration.GetInputPort("wrench"))
+        builder.Connect(dec.GetOutputPort("path_states"), registration.GetInputPort("path_states"))
+        if config.registration.used_downstream:
+            for user in (pm, dec):
+                builder.Connect(registration.GetOutputPort("support_displacement"),
+                                user.GetInputPort("support_displacement"))
+
     # the trace of the run: true spindle configuration, setpoint, contact state, measured wrench
     period = 1.0 / rig.sample_rate
-    loggers = {name: LogVectorOutput(port, builder, period) for name, port in (
-        ("configuration", configuration.get_output_port(0)),
-        ("setpoint", dec.GetOutputPort("setpoint")),
-        ("contact_state", pm.GetOutputPort("contact_state")),
-        ("measured_wrench", wrench.GetOutputPort("measured_wrench")))}
+    logged = [("configuration", configuration.get_output_port(0)), ("setpoint", dec.GetOutputPort("setpoint")),
+              ("contact_state", pm.GetOutputPort("contact_state")),
+              ("measured_wrench", wrench.GetOutputPort("measured_wrench"))]
+    if registration is not None:
+        logged.append(("support_displacement", registration.GetOutputPort("support_displacement")))
+    loggers = {name: LogVectorOutput(port, builder, period) for name, port in logged}
     for name, logger in loggers.items():
         logger.set_name(f"log_{name}")
 
@@ -231,4 +263,6 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     diagram.set_name("execution_cell")
     systems = {"process_monitor": pm, "event_path_planner": epp, "discrete_event_controller": dec,
                "hybrid_controller": cc}
+    if registration is not None:
+        systems["support_registration"] = registration
     return ExecutionDiagram(diagram, plant, models, arm, systems, visualizer, loggers)

@@ -39,6 +39,10 @@ class ExecutionResult:
         Wall time spent in each HDS system's callbacks.
     replanned_path : list of int or None
         With ``ExecutionConfig.replan``: the path in force at the end, if the run was replanned.
+    support_displacement : list of float or None
+        The online registration's estimate at the end, ``[Δy, Δz, Δθ]`` of the left support then
+        the right [m, m, rad] (:mod:`..systems.support_registration`), and ``displacement_sigma``
+        its standard deviations.
     trace : ExecutionTrace or None
         The run sampled at the sensor rate (not part of :meth:`to_dict`).
     """
@@ -53,7 +57,9 @@ class ExecutionResult:
     real_time_factor: float
     computation_s: dict[str, float] = field(default_factory=dict)
     replanned_path: list[int] | None = None
-    trace: "ExecutionTrace | None" = field(default=None, repr=False, compare=False)
+    support_displacement: list[float] | None = None
+    displacement_sigma: list[float] | None = None
+    trace: ExecutionTrace | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         return {k: v for k, v in asdict(self).items() if k != "trace"}
@@ -74,6 +80,8 @@ class ExecutionTrace:
         The process monitor's state.
     measured_wrench : (N, 3)
         ``[Fy, Fz, T]`` [N, N, N m] as the sensors give it.
+    support_displacement : (N, 6) or None
+        The online registration's estimate (see :class:`ExecutionResult`).
     """
 
     t: np.ndarray
@@ -81,15 +89,16 @@ class ExecutionTrace:
     setpoint: np.ndarray
     contact_state: np.ndarray
     measured_wrench: np.ndarray
+    support_displacement: np.ndarray | None = None
 
     @classmethod
-    def of(cls, loggers: dict, context) -> "ExecutionTrace":
+    def of(cls, loggers: dict, context) -> ExecutionTrace:
         logs = {name: logger.FindLog(context) for name, logger in loggers.items()}
         n = min(log.num_samples() for log in logs.values())
         data = {name: log.data()[:, :n].T for name, log in logs.items()}
         return cls(t=logs["configuration"].sample_times()[:n], configuration=data["configuration"],
                    setpoint=data["setpoint"], contact_state=np.rint(data["contact_state"][:, 0]).astype(int),
-                   measured_wrench=data["measured_wrench"])
+                   measured_wrench=data["measured_wrench"], support_displacement=data.get("support_displacement"))
 
 
 def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0, config: ExecutionConfig | None = None,
@@ -98,9 +107,8 @@ def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0,
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import Simulator
 
-    from ..task import load_task
-
     from ..learning.position_commands import CommandError
+    from ..task import load_task
 
     task = task or load_task()
     config = replace(config or ExecutionConfig(), preset=preset)
@@ -138,6 +146,12 @@ def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0,
     progress = dec.progress(dec_context)
     t = context.get_time()
     true_state = int(task.oracle.read(cell.models.configuration(cell.plant, plant_context)).state)
+    displacement = displacement_sigma = None
+    if "support_registration" in cell.systems:
+        registration = cell.systems["support_registration"]
+        reg_context = registration.GetMyContextFromRoot(context)
+        displacement = [float(v) for v in registration.GetOutputPort("support_displacement").Eval(reg_context)]
+        displacement_sigma = [float(v) for v in registration.GetOutputPort("displacement_sigma").Eval(reg_context)]
     if failure is not None:
         reason = failure
     else:
@@ -149,4 +163,5 @@ def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0,
         wall_time_s=wall, real_time_factor=float(t / wall) if wall > 0 else 0.0,
         computation_s={name: float(getattr(s, "compute_s", 0.0)) for name, s in cell.systems.items()},
         replanned_path=list(progress.path) if progress.replans else None,
+        support_displacement=displacement, displacement_sigma=displacement_sigma,
         trace=ExecutionTrace.of(cell.loggers, context))

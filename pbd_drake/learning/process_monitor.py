@@ -148,16 +148,17 @@ class ProcessMonitorModel:
         b[self.states.index(state)] = 0.0
         return b
 
-    def step(self, model: CSpaceModel, log_belief: np.ndarray, x, w) -> np.ndarray:
+    def step(self, model: CSpaceModel, log_belief: np.ndarray, x, w, shift: dict | None = None) -> np.ndarray:
         """One filter update with one sample; returns the new normalised log belief ``(S,)``.
 
         Only the states in the beam (:data:`BEAM`) are scored, which keeps the monitor cheap
-        enough to run live; :meth:`track` gives the same result in one batch.
+        enough to run live; :meth:`track` gives the same result in one batch. ``shift``: each
+        support's translation from where it was demonstrated (:func:`features`).
         """
         predicted = _lse(log_belief[:, None] + self.log_transition(model), axis=0)
         keep = np.flatnonzero(predicted >= predicted.max() - BEAM)
         f = features(model, [self.states[i] for i in keep], self.wrench_noise, np.atleast_2d(x), np.atleast_2d(w),
-                     self.trees(model))
+                     self.trees(model), shift)
         b = np.full(len(self.states), -np.inf)
         b[keep] = (f[0] @ self.theta) + predicted[keep]
         return b - _lse(b)
@@ -227,14 +228,17 @@ class ProcessMonitorModel:
         return cls(states, theta, events, switch_rate, noise, window, support)
 
 
-def phi_and_gradients(params, X) -> tuple[np.ndarray, np.ndarray]:
+def phi_and_gradients(params, X, shift=None) -> tuple[np.ndarray, np.ndarray]:
     """``φ_k`` ``(N, K)`` [m] and ``∂φ_k/∂[y, z, θ]`` ``(N, K, 3)`` of many C-surfaces at once.
 
     The formulas of :func:`..task.contacts.phi` and :func:`..task.contacts.phi_gradient`,
-    broadcast over the constraints (a test checks they agree).
+    broadcast over the constraints (a test checks they agree). ``shift`` ``(K, 2)`` [m]: each
+    C-surface with its support moved by that much (the spindle evaluated that much back).
     """
     X = np.atleast_2d(np.asarray(X, dtype=float))
     y, z, th, dl = (X[:, i:i + 1] for i in range(4))
+    if shift is not None:
+        y, z = y - shift[:, 0], z - shift[:, 1]
     ve = np.array([p.type[1:3] == "ve" for p in params])
     head = np.array([p.type.startswith("h") for p in params])
     c, d, e, f, b = (np.array([getattr(p, k) for p in params], dtype=float) for k in "cdefb")
@@ -286,13 +290,28 @@ def _lse(a, axis=None):
     return out.squeeze(axis) if axis is not None else out.item()
 
 
-def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None = None) -> np.ndarray:
-    """See the module docstring; shape ``(N, S, 7)``. ``trees``: label → KD-tree of its support."""
+def support_shifts(model: CSpaceModel, shift: dict | None):
+    """``(K, 2)`` [m]: each constraint's support translation of ``shift`` (support name → (2,)),
+    in :func:`_prepared`'s order; ``None`` for no shift."""
+    if not shift:
+        return None
+    from ..task.contacts import support_of_type
+
+    _, _, _, params = _prepared(model)
+    return np.array([np.asarray(shift.get(support_of_type(p.type), (0.0, 0.0)), dtype=float)[:2] for p in params])
+
+
+def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None = None,
+             shift: dict | None = None) -> np.ndarray:
+    """See the module docstring; shape ``(N, S, 7)``. ``trees``: label → KD-tree of its support.
+    ``shift``: support name → its translation (2,) [m] from where it was demonstrated (the online
+    registration's): each C-surface, and the data it was seen at, moved with its support."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
     W = np.atleast_2d(np.asarray(W, dtype=float))
     rho = model.characteristic_length
     labels, index, sigma, params = _prepared(model)
-    Z, G = phi_and_gradients(params, X)                       # (N, K), (N, K, 3)
+    shifts = support_shifts(model, shift)
+    Z, G = phi_and_gradients(params, X, shifts)               # (N, K), (N, K, 3)
     Z = Z / sigma
     G[:, :, 2] /= rho
     Wd = -W * np.array([1.0, 1.0, 1.0 / rho])   # the supports' reaction: the recordings hold the push
@@ -307,7 +326,8 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
         used = {lab for s in states for lab in model.states[s]}   # the candidates' own constraints,
         close = {labels[k] for k in np.flatnonzero((near > 1e-3).any(axis=0))}  # and those near enough to count
         for lab in (used | close) & set(trees):
-            far[:, index[lab]] = np.minimum((trees[lab].query(Xw)[0] / EXTENT_SCALE) ** 2, CAP)
+            at = Xw if shifts is None else Xw - np.array([*shifts[index[lab]], 0.0, 0.0])
+            far[:, index[lab]] = np.minimum((trees[lab].query(at)[0] / EXTENT_SCALE) ** 2, CAP)
     near = near * np.exp(-far)    # on a C-surface far from where its contact was seen is little evidence of it
     out = np.zeros((len(X), len(states), len(FEATURES)))
     near_all = near.sum(axis=1)

@@ -55,8 +55,15 @@ the current one with a brush) and no new path is had, when a state has no comman
 time-out (per visit of a state). The reason is kept in its state (:meth:`outcome`).
 
 Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids),
-``measured_pose`` (4).
+``measured_pose`` (4), and, optionally, ``support_displacement`` (6: the online
+registration's ``[Δy, Δz, Δθ]`` of the left support then the right,
+:mod:`.support_registration`): when connected, each command's position is moved with the
+supports its state touches (the mean of their translations over the state's constraints;
+the free state's commands with the next state's), so that it keeps its place relative to
+them; beyond the thesis.
 Output ports: ``setpoint`` (6: ``[y, z, θ]`` [m, m, rad] and ``[Fy, Fz, T]`` [N, N, N m]),
+``path_states`` (2: the state the run is in on its path and the next one; 0 for none, e.g.
+once the run has ended),
 ``surface_state`` (1: the state whose C-surface the setpoint lies on, i.e. whose constraint
 normals the force acts along), ``replan_from`` (1: the state the planner should plan from,
 0 for its own start; it depends on this system's state only).
@@ -68,11 +75,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from . import timed
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from ..learning.command_set import CommandSet
 from ..task.metric import weights as metric_weights
+from . import timed
 
 
 @dataclass(frozen=True)
@@ -153,7 +160,7 @@ class TimedCommand:
     overrun: float = 0.0  # [m]
 
     @classmethod
-    def of(cls, command, characteristic_length: float, overrun: float = 0.0) -> "TimedCommand":
+    def of(cls, command, characteristic_length: float, overrun: float = 0.0) -> TimedCommand:
         X = command.position.X
         steps = np.linalg.norm(np.diff(X, axis=0) * metric_weights(characteristic_length), axis=1)
         lift = np.asarray(command.position.lift, dtype=float)
@@ -237,6 +244,7 @@ class DiscreteEventController(LeafSystem):
         self._state_port = self.DeclareVectorInputPort(name="contact_state", size=1)
         self._path_port = self.DeclareAbstractInputPort("desired_path", AbstractValue.Make(()))
         self._pose_port = self.DeclareVectorInputPort(name="measured_pose", size=4)
+        self._shift_port = self.DeclareVectorInputPort(name="support_displacement", size=6)
         self._progress = self.DeclareAbstractState(AbstractValue.Make(Progress()))
         self.DeclareInitializationUnrestrictedUpdateEvent(self._initialise)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._update)
@@ -244,6 +252,9 @@ class DiscreteEventController(LeafSystem):
         self.DeclareVectorOutputPort(name="surface_state", size=1, calc=self._calc_surface)
         self.DeclareVectorOutputPort(name="replan_from", size=1, calc=self._calc_replan_from,
                                      prerequisites_of_calc={self.abstract_state_ticket(self._progress)})
+        self.DeclareVectorOutputPort(name="path_states", size=2, calc=self._calc_path_states,
+                                     prerequisites_of_calc={self.abstract_state_ticket(self._progress),
+                                                            self._path_port.ticket()})
 
     # ----- what the runner reads --------------------------------------------------------
     def progress(self, context) -> Progress:
@@ -398,6 +409,31 @@ class DiscreteEventController(LeafSystem):
             key = self.command_key_of(path, p.index - 1)
         return self._lookup(context.get_abstract_parameter(self._commands).get_value(), key, p.replans > 0)
 
+    def _shift(self, context) -> np.ndarray:
+        """``[Δy, Δz, 0, 0, 0, 0]`` [m]: how far the current command moves with its supports."""
+        out = np.zeros(6)
+        if not self._shift_port.HasValue(context):
+            return out
+        key = self.command_key_of(*self._path_and_index(context))
+        if key is None:
+            return out
+        labels = self._sets.get(key[0]) or (self._sets.get(key[2], ()) if key[2] is not None else ())
+        if not labels:
+            return out
+        from ..learning.identification import label_type
+        from ..task.contacts import support_of_type
+
+        v = self._shift_port.Eval(context)
+        moves = [v[0:2] if support_of_type(label_type(lab)) == "left_support" else v[3:5] for lab in labels]
+        out[:2] = np.mean(moves, axis=0)
+        return out
+
+    def _path_and_index(self, context) -> tuple[tuple, int]:
+        p = self.progress(context)
+        path = self._path(context, p)
+        index = p.index if self.command_key_of(path, p.index) is not None else p.index - 1
+        return path, index
+
     @timed
     def _calc_setpoint(self, context, output: BasicVector):
         timed = self._timed(context)
@@ -405,15 +441,16 @@ class DiscreteEventController(LeafSystem):
             output.SetFromVector(np.full(6, np.nan))
             return
         p = self.progress(context)
+        shift = self._shift(context)
         travelled = self._speed * (context.get_time() - p.since)
         if p.entry is not None and travelled < p.approach:
             # on the straight stretch from where the command was joined to its nearest point
             u = travelled / p.approach
-            joined = timed.at(p.joined)
+            joined = timed.at(p.joined) + shift
             output.SetFromVector(np.concatenate([np.asarray(p.entry) + u * (joined[:3] - np.asarray(p.entry)),
                                                  joined[3:]]))
             return
-        output.SetFromVector(timed.at(self._arc(p, context.get_time())))
+        output.SetFromVector(timed.at(self._arc(p, context.get_time())) + shift)
 
     def lifting(self, context) -> bool:
         """The command is played out and the setpoint goes on off the contacts its event leaves."""
@@ -431,6 +468,15 @@ class DiscreteEventController(LeafSystem):
         w = min(p.index, len(path) - 1)
         # lifting off: the contacts to be left are no longer held by force (the next state's surface)
         output.SetFromVector([float(path[w + 1] if self.lifting(context) else path[w])])
+
+    def _calc_path_states(self, context, output: BasicVector):
+        p = self.progress(context)
+        path = self._path(context, p)
+        if p.outcome is not None or not path:
+            output.SetFromVector([0.0, 0.0])
+            return
+        w = min(p.index, len(path) - 1)
+        output.SetFromVector([float(path[w]), float(path[w + 1]) if w + 1 < len(path) else 0.0])
 
     def _calc_replan_from(self, context, output: BasicVector):
         output.SetFromVector([float(self.progress(context).replan_from)])

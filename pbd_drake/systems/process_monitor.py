@@ -14,8 +14,12 @@ Two classifiers:
   diagnosis (wire the true pose to its ``pose`` port).
 
 Input ports: ``pose`` (4: ``[y, z, θ, δ]`` [m, m, rad, m]), ``wrench`` (3: ``[Fy, Fz, T]``
-[N, N, N m]). Output ports: ``contact_state`` (1: state id), ``triple`` (abstract
-:class:`PMTriple`, the last change; ``None`` before the first).
+[N, N, N m]), and, optionally, ``support_displacement`` (6: the online registration's
+``[Δy, Δz, Δθ]`` of the left support then the right,
+:mod:`.support_registration`): when connected, the learned classifier scores each C-surface,
+and the data it was seen at, moved with its support's translation. Output ports:
+``contact_state`` (1: state id), ``triple`` (abstract :class:`PMTriple`, the last change;
+``None`` before the first); both depend on the system's state alone.
 """
 
 from __future__ import annotations
@@ -25,12 +29,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from . import timed
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from ..learning.cspace import CSpaceModel
 from ..learning.identification import label_type
 from ..learning.process_monitor import ProcessMonitorModel
+from . import timed
 
 
 @dataclass(frozen=True)
@@ -56,13 +60,14 @@ class LearnedClassifier:
     def start(self, state: int):
         return ((), (), self.monitor.initial_belief(state))
 
-    def push(self, memo, x, w):
-        """``(new memo, reported state)`` after one sample."""
+    def push(self, memo, x, w, shift: dict | None = None):
+        """``(new memo, reported state)`` after one sample; ``shift``: support name → its
+        translation (2,) [m] (:meth:`..learning.process_monitor.ProcessMonitorModel.step`)."""
         X, W, belief = memo
         n = self.monitor.window
         X = (X + (np.asarray(x, dtype=float),))[-n:]
         W = (W + (np.asarray(w, dtype=float),))[-n:]
-        belief = self.monitor.step(self.cspace, belief, np.mean(X, axis=0), np.mean(W, axis=0))
+        belief = self.monitor.step(self.cspace, belief, np.mean(X, axis=0), np.mean(W, axis=0), shift)
         return (X, W, belief), int(self.monitor.states[int(np.argmax(belief))])
 
     def constraints(self, state: int) -> dict[str, str]:
@@ -81,7 +86,8 @@ class OracleClassifier:
 
         return Debouncer(self.oracle.contacts_of_state(state), self.debounce)
 
-    def push(self, memo, x, w):
+    def push(self, memo, x, w, shift: dict | None = None):
+        """As :meth:`LearnedClassifier.push`; the truth needs no registration (``shift`` unused)."""
         memo = copy.deepcopy(memo)
         reported, _ = memo.push(self.oracle.active_contacts(np.asarray(x, dtype=float)))
         return memo, int(self.oracle.state_id(reported))
@@ -117,20 +123,23 @@ class ProcessMonitor(LeafSystem):
         self._start = int(start_state)
         self._pose_port = self.DeclareVectorInputPort(name="pose", size=4)
         self._wrench_port = self.DeclareVectorInputPort(name="wrench", size=3)
+        self._shift_port = self.DeclareVectorInputPort(name="support_displacement", size=6)
         self._state_index = self.DeclareAbstractState(AbstractValue.Make(self._start))
         self._memo_index = self.DeclareAbstractState(AbstractValue.Make(classifier.start(self._start)))
         self._triple_index = self.DeclareAbstractState(AbstractValue.Make((None,)))
         self.DeclareInitializationUnrestrictedUpdateEvent(self._initialise)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._sample)
-        self.DeclareVectorOutputPort(name="contact_state", size=1, calc=self._calc_state)
-        self.DeclareAbstractOutputPort("triple", lambda: AbstractValue.Make((None,)), self._calc_triple)
+        own = {self.all_state_ticket()}
+        self.DeclareVectorOutputPort(name="contact_state", size=1, calc=self._calc_state, prerequisites_of_calc=own)
+        self.DeclareAbstractOutputPort("triple", lambda: AbstractValue.Make((None,)), self._calc_triple,
+                                       prerequisites_of_calc=own)
 
     @classmethod
-    def learned(cls, cspace: CSpaceModel, monitor: ProcessMonitorModel, rate: float = 120.0) -> "ProcessMonitor":
+    def learned(cls, cspace: CSpaceModel, monitor: ProcessMonitorModel, rate: float = 120.0) -> ProcessMonitor:
         return cls(LearnedClassifier(cspace, monitor), cspace.free_state, rate)
 
     @classmethod
-    def oracle(cls, oracle, start_state: int, debounce: int = 3, rate: float = 120.0) -> "ProcessMonitor":
+    def oracle(cls, oracle, start_state: int, debounce: int = 3, rate: float = 120.0) -> ProcessMonitor:
         return cls(OracleClassifier(oracle, debounce), start_state, rate)
 
     def _classifier(self, context):
@@ -145,8 +154,12 @@ class ProcessMonitor(LeafSystem):
     def _sample(self, context, state):
         classifier = self._classifier(context)
         before = context.get_abstract_state(self._state_index).get_value()
+        shift = None
+        if self._shift_port.HasValue(context):
+            v = self._shift_port.Eval(context)
+            shift = {"left_support": v[0:2], "right_support": v[3:5]}
         memo, now = classifier.push(context.get_abstract_state(self._memo_index).get_value(),
-                                    self._pose_port.Eval(context), self._wrench_port.Eval(context))
+                                    self._pose_port.Eval(context), self._wrench_port.Eval(context), shift)
         state.get_mutable_abstract_state(self._memo_index).set_value(memo)
         if now != before:
             triple = change_triple(context.get_time(), classifier.constraints(before), classifier.constraints(now), now)

@@ -19,6 +19,15 @@ Which support a constraint belongs to comes from its learned type (``hev``, ``hv
 support; ``bev``, ``bve``: the right; ``*_left``/``*_right`` say so). Nothing here reads the
 true geometry or the drawn perturbation.
 
+A translation moves every learned C-surface exactly, whatever its fit. A rotation does only
+where the fit locates the contact: a contact felt over a millimetre or two leaves the vertex
+unidentified along the edge it touched (thesis §3.5.3; its ``conditioning`` near 0), and
+turning a vertex placed metres off about ``c`` would move its surface by metres. So only
+constraints whose conditioning reaches :data:`ROTATION_CONDITIONING` carry the rotation; the
+others move with the translation alone, which at their contacts stands for the rotation's
+local effect (half a degree turns a point 3 cm from the centre by a quarter of a millimetre).
+A support seen only through such constraints keeps its rotation at the prior.
+
 The filter (:class:`RegistrationFilter`) is stateless like the process monitor's classifiers:
 a memo of mean and covariance goes in and a new one comes out, kept in the system's state.
 Each sample updates with every constraint of the reported state once the state has been
@@ -26,7 +35,11 @@ reported for ``settle_s``; a measurement whose innovation is beyond ``gate`` sta
 deviations is dropped (a misreported state, or a contact not yet made).
 
 Input ports: ``pose`` (4: ``[y, z, θ, δ]`` [m, m, rad, m], measured), ``contact_state`` (1:
-the monitor's state id). Output ports: ``support_displacement`` (6: ``[Δy, Δz, Δθ]`` of the
+the monitor's state id), and, optionally, ``wrench`` (3: measured ``[Fy, Fz, T]`` [N, N, N m])
+and ``path_states`` (2: the state the controller holds the run to be in on its path, and the
+next; 0 for none): only samples where the monitor agrees with the controller count, and in
+the free state a load felt along a contact the next state gains counts as that contact,
+before the monitor, whose C-surfaces the displacement has moved, can recognise it. Output ports: ``support_displacement`` (6: ``[Δy, Δz, Δθ]`` of the
 left support then the right [m, m, rad]), ``displacement_sigma`` (6: their standard
 deviations, the same units).
 """
@@ -41,19 +54,14 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from ..learning.cspace import CSpaceModel
 from ..task.contacts import CSurfaceParams, phi, phi_gradient
+from ..task.contacts import support_of_type as support_of
 from . import timed
 
 #: The supports, in the order of the output ports.
 SUPPORTS = ("left_support", "right_support")
-
-
-def support_of(ctype: str) -> str:
-    """The support of a constraint type (``hve`` → ``left_support``, ``bve_left`` → ``left_support``)."""
-    if ctype.endswith("_left"):
-        return "left_support"
-    if ctype.endswith("_right"):
-        return "right_support"
-    return "left_support" if ctype.startswith("h") else "right_support"
+#: Conditioning (:attr:`..learning.cspace.LearnedConstraint.conditioning`) from which a learned
+#: constraint locates its contact well enough to carry a support's rotation.
+ROTATION_CONDITIONING = 0.05
 
 
 def _rotation(a: float) -> np.ndarray:
@@ -73,13 +81,22 @@ def displaced_params(p: CSurfaceParams, displacement, centre) -> CSurfaceParams:
     return replace(p, c=float(v[0]), d=float(v[1]))
 
 
+def rotates(constraint) -> bool:
+    """Whether a learned constraint carries its support's rotation (:data:`ROTATION_CONDITIONING`)."""
+    return constraint.conditioning >= ROTATION_CONDITIONING
+
+
 def support_centres(cspace: CSpaceModel) -> dict[str, np.ndarray]:
     """Each support's centre of rotation (2,) [m], from the skill: the mean of its learned
-    vertices (``*ev`` constraints), else of the feet of its learned edge lines from the other
-    support's vertices' mean (a point on the support near where it is touched)."""
+    vertices (``*ev`` constraints that carry the rotation), else the feet of those constraints'
+    edge lines from the other support's vertices' mean (a point on the support near where it is
+    touched), else the origin (no constraint of it carries the rotation, which then stays at
+    the prior whatever the centre)."""
     vertices = {s: [] for s in SUPPORTS}
     lines = {s: [] for s in SUPPORTS}
     for c in cspace.constraints.values():
+        if not rotates(c):
+            continue
         p, s = c.params, support_of(c.params.type)
         if p.type[1:3] == "ev":
             vertices[s].append([p.c, p.d])
@@ -116,6 +133,15 @@ class RegistrationConfig:
         How long the monitor must have reported a state before its samples count.
     gate : float
         Largest innovation kept, in standard deviations.
+    felt_load : float [N]
+        Least unexplained load that counts as an expected contact felt (:meth:`RegistrationFilter.felt`).
+    felt_angle : float [rad]
+        Largest angle between that load and the expected constraint's normal (friction tilts it).
+    felt_samples : int
+        Samples in a row the load must be felt for.
+    used_downstream : bool
+        The execution cell feeds the estimate to the process monitor and the discrete event
+        controller (``False``: it only observes, for comparison).
     """
 
     prior_sigma: tuple[float, float, float] = (1.5e-3, 1.5e-3, float(np.radians(0.75)))
@@ -123,11 +149,17 @@ class RegistrationConfig:
     model_sigma: float = 1e-4
     settle_s: float = 0.1
     gate: float = 4.0
+    felt_load: float = 1.0
+    felt_angle: float = float(np.radians(35.0))
+    felt_samples: int = 6
+    used_downstream: bool = True
 
 
 @dataclass(frozen=True)
 class RegistrationMemo:
-    """The filter's state: mean (6,), covariance (6, 6), the reported state and since when, counts."""
+    """The filter's state: mean (6,), covariance (6, 6), the reported state and since when, counts
+    of measurements used and rejected, for how many samples an expected contact has been felt, and
+    which supports (left, right) a measurement has been used of."""
 
     mean: np.ndarray
     cov: np.ndarray
@@ -135,6 +167,8 @@ class RegistrationMemo:
     since: float = 0.0
     used: int = 0
     rejected: int = 0
+    felt: int = 0
+    touched: tuple = (False, False)
 
 
 class RegistrationFilter:
@@ -151,6 +185,7 @@ class RegistrationFilter:
         self.cspace, self.config = cspace, config
         self.centres = support_centres(cspace)
         self._support = {lab: SUPPORTS.index(support_of(c.params.type)) for lab, c in cspace.constraints.items()}
+        self._rotates = {lab: rotates(c) for lab, c in cspace.constraints.items()}
 
     def start(self) -> RegistrationMemo:
         var = np.square(np.asarray(self.config.prior_sigma, dtype=float))
@@ -159,36 +194,59 @@ class RegistrationFilter:
     def params(self, label: str, mean) -> CSurfaceParams:
         """The learned constraint ``label`` with its support displaced by ``mean`` (6,)."""
         i = self._support[label]
-        return displaced_params(self.cspace.constraints[label].params, mean[3 * i:3 * i + 3],
+        dy, dz, dth = mean[3 * i:3 * i + 3]
+        return displaced_params(self.cspace.constraints[label].params, (dy, dz, dth if self._rotates[label] else 0.0),
                                 self.centres[SUPPORTS[i]])
+
+    def shift_at(self, support: str, point, mean) -> np.ndarray:
+        """How far ``mean`` (6,) moves ``point`` (2,) [m] of ``support``: ``R(Δθ)(q − c) + c + t − q``."""
+        i = SUPPORTS.index(support)
+        dy, dz, dth = mean[3 * i:3 * i + 3]
+        q, c = np.asarray(point, dtype=float), self.centres[support]
+        return _rotation(dth) @ (q - c) + c + np.array([dy, dz]) - q
 
     def displaced(self, mean) -> CSpaceModel:
         """The whole learned C-space with both supports displaced by ``mean`` (6,)."""
         constraints = {lab: replace(c, params=self.params(lab, mean)) for lab, c in self.cspace.constraints.items()}
         return replace(self.cspace, constraints=constraints)
 
-    def update(self, memo: RegistrationMemo, time: float, state: int, x) -> RegistrationMemo:
-        """The memo after one sample: measured pose ``x`` (4,) while the monitor reports ``state``."""
+    def update(self, memo: RegistrationMemo, time: float, state: int, x, w=None,
+               expected: int | None = None, on_path: int | None = None) -> RegistrationMemo:
+        """The memo after one sample: measured pose ``x`` (4,) while the monitor reports ``state``.
+
+        With ``on_path``, the state the controller holds the run to be in on its path, only
+        samples where the monitor agrees with it count: a state the monitor reports for a moment
+        (a flicker, a brush the controller lets pass) may hold constraints learned from a few
+        samples, and one such moment moved a support by a millimetre in the unperturbed world.
+
+        With the measured wrench ``w`` (3,) [N, N, N m] and the state the controller expects
+        next, ``expected``: in the free state, a contact felt but not yet recognised counts as
+        the expected one (:meth:`felt`), so that the first support met, early or late, is
+        registered from its first touch. (Only there: in contact, the load the held contacts do
+        not explain includes their friction; reading it as the next state's contact with a
+        support not yet registered took 1 of 6 unperturbed runs of the time path off the goal and
+        perturbed ones from 2 of 8 to 1 of 8.)
+        """
         if state != memo.state:
-            return replace(memo, state=int(state), since=float(time))
-        labels = self.cspace.states.get(int(state), [])
-        if not labels or time - memo.since < self.config.settle_s:
+            return replace(memo, state=int(state), since=float(time), felt=0)
+        if time - memo.since < self.config.settle_s or (on_path is not None and state != on_path):
             return memo
+        labels = list(self.cspace.states.get(int(state), []))
+        felt = memo.felt
+        if w is not None and expected is not None and not labels:
+            new = self.felt(labels, expected, x, w)
+            felt = felt + 1 if new else 0
+            if felt >= self.config.felt_samples:
+                labels += new
+        if not labels:
+            return replace(memo, felt=felt)
         mean, cov = memo.mean.copy(), memo.cov.copy()
-        used, rejected = memo.used, memo.rejected
+        used, rejected, touched = memo.used, memo.rejected, list(memo.touched)
         x = np.atleast_2d(np.asarray(x, dtype=float))
         pose_var = np.square(np.asarray(self.config.pose_sigma, dtype=float))
-        h = 1e-6
         for lab in labels:
             i = self._support[lab]
-            p = self.params(lab, mean)
-            residual = float(phi(p, x)[0])
-            H = np.zeros(6)
-            for j in range(3):
-                step = mean.copy()
-                step[3 * i + j] += h
-                H[3 * i + j] = (float(phi(self.params(lab, step), x)[0]) - residual) / h
-            g = phi_gradient(p, x)[0]
+            residual, H, g = self._linearised(lab, i, mean, x)
             r = float(g @ (pose_var * g)) + (self.cspace.constraints[lab].rmse + self.config.model_sigma) ** 2
             S = float(H @ cov @ H) + r
             if residual * residual > self.config.gate ** 2 * S:
@@ -199,7 +257,57 @@ class RegistrationFilter:
             cov = cov - np.outer(K, H @ cov)
             cov = 0.5 * (cov + cov.T)
             used += 1
-        return replace(memo, mean=mean, cov=cov, used=used, rejected=rejected)
+            touched[i] = True
+        return replace(memo, mean=mean, cov=cov, used=used, rejected=rejected, felt=felt, touched=tuple(touched))
+
+    def felt(self, labels: list[str], expected: int, x, w) -> list[str]:
+        """The expected state's new constraints that a felt, unexplained load points along.
+
+        The supports' reaction on the spindle, ``−(Fy, Fz)``, less what the current state's
+        constraints can carry (its least-squares part along their normals), must exceed
+        ``felt_load`` and lie within ``felt_angle`` of a new constraint's normal (the direction
+        of ``∇φ`` in ``(y, z)``, towards the free side); those constraints are returned.
+        """
+        ahead = [lab for lab in self.cspace.states.get(int(expected), []) if lab not in labels]
+        if not ahead:
+            return []
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        load = -np.asarray(w, dtype=float)[:2]
+        if labels:
+            N = np.array([phi_gradient(self.cspace.constraints[lab].params, x)[0][:2] for lab in labels])
+            load = load - N.T @ np.linalg.lstsq(N.T, load, rcond=None)[0]
+        size = float(np.linalg.norm(load))
+        if size < self.config.felt_load:
+            return []
+        out = []
+        for lab in ahead:
+            n = phi_gradient(self.cspace.constraints[lab].params, x)[0][:2]
+            if n @ load > np.cos(self.config.felt_angle) * size * np.linalg.norm(n):
+                out.append(lab)
+        return out
+
+    def _linearised(self, lab: str, i: int, mean, x):
+        """``(φ, ∂φ/∂mean (6,), ∂φ/∂x (4,))`` of constraint ``lab`` (support ``i``) at pose ``x`` (1, 4).
+
+        Moving a support by ``t`` is moving the spindle by ``−t``, for both kinds of contact, so
+        a translation needs no new parameters: ``φ(x − t)``, and ``∂φ/∂t = −∂φ/∂(y, z)``. A
+        constraint that carries the rotation is displaced in full and differentiated numerically.
+        """
+        params = self.cspace.constraints[lab].params
+        H = np.zeros(6)
+        if not self._rotates[lab]:
+            xs = x - np.array([mean[3 * i], mean[3 * i + 1], 0.0, 0.0])
+            g = phi_gradient(params, xs)[0]
+            H[3 * i:3 * i + 2] = -g[:2]
+            return float(phi(params, xs)[0]), H, g
+        p = self.params(lab, mean)
+        residual = float(phi(p, x)[0])
+        step = 1e-6
+        for j in range(3):
+            moved = mean.copy()
+            moved[3 * i + j] += step
+            H[3 * i + j] = (float(phi(self.params(lab, moved), x)[0]) - residual) / step
+        return residual, H, phi_gradient(p, x)[0]
 
 
 class SupportRegistration(LeafSystem):
@@ -218,6 +326,8 @@ class SupportRegistration(LeafSystem):
         self._filter = RegistrationFilter(cspace, config)
         self._pose_port = self.DeclareVectorInputPort(name="pose", size=4)
         self._state_port = self.DeclareVectorInputPort(name="contact_state", size=1)
+        self._wrench_port = self.DeclareVectorInputPort(name="wrench", size=3)
+        self._path_port = self.DeclareVectorInputPort(name="path_states", size=2)
         self._memo_index = self.DeclareAbstractState(AbstractValue.Make(self._filter.start()))
         self.DeclareInitializationUnrestrictedUpdateEvent(self._initialise)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._sample)
@@ -239,8 +349,12 @@ class SupportRegistration(LeafSystem):
 
     @timed
     def _sample(self, context, state):
-        memo = self._filter.update(self.memo(context), context.get_time(),
-                                   round(self._state_port.Eval(context)[0]), self._pose_port.Eval(context))
+        w = self._wrench_port.Eval(context) if self._wrench_port.HasValue(context) else None
+        on_path = expected = None
+        if self._path_port.HasValue(context):
+            on_path, expected = (round(v) for v in self._path_port.Eval(context))
+        memo = self._filter.update(self.memo(context), context.get_time(), round(self._state_port.Eval(context)[0]),
+                                   self._pose_port.Eval(context), w, expected or None, on_path)
         state.get_mutable_abstract_state(self._memo_index).set_value(memo)
 
     def _calc_mean(self, context, output: BasicVector):

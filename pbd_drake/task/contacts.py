@@ -83,6 +83,16 @@ class ContactPair:
         return base if self.nominal else f"{base}_{self.support.split('_')[0]}"
 
 
+def support_of_type(ctype: str) -> str:
+    """The support of a constraint type: ``hev``, ``hve`` → ``left_support``; ``bev``, ``bve`` →
+    ``right_support``; a ``_left``/``_right`` suffix says so (``bve_left`` → ``left_support``)."""
+    if ctype.endswith("_left"):
+        return "left_support"
+    if ctype.endswith("_right"):
+        return "right_support"
+    return NOMINAL_SUPPORT["head" if ctype.startswith("h") else "body"]
+
+
 @dataclass(frozen=True)
 class CSurfaceParams:
     """Parameters of one primitive C-surface (see the module docstring).
