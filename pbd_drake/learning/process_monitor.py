@@ -270,6 +270,10 @@ def causal_average(A, n: int) -> np.ndarray:
 _PREPARED: dict[int, tuple] = {}
 
 
+#: Per model object: its constraints' supports, in :func:`_prepared`'s order.
+_SIDES: dict = {}
+
+
 def _prepared(model: CSpaceModel):
     """``(labels, label → column, σ_k, params)`` of a model, computed once per model object."""
     entry = _PREPARED.get(id(model))
@@ -298,7 +302,11 @@ def support_shifts(model: CSpaceModel, shift: dict | None):
     from ..task.contacts import support_of_type
 
     _, _, _, params = _prepared(model)
-    return np.array([np.asarray(shift.get(support_of_type(p.type), (0.0, 0.0)), dtype=float)[:2] for p in params])
+    names = _SIDES.get(id(model))
+    if names is None or names[0] is not model:
+        names = _SIDES[id(model)] = (model, [support_of_type(p.type) for p in params])
+    zero = np.zeros(2)
+    return np.array([np.asarray(shift.get(name, zero), dtype=float)[:2] for name in names[1]])
 
 
 def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None = None,

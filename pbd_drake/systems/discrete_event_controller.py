@@ -78,6 +78,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from ..learning.command_set import CommandSet
+from ..learning.identification import label_type
+from ..task.contacts import support_of_type
 from ..task.metric import weights as metric_weights
 from . import timed
 
@@ -234,6 +236,10 @@ class DiscreteEventController(LeafSystem):
         self._fall_back = bool(fall_back)
         self._replan, self._max_replans = bool(replan), int(max_replans)
         self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
+        # per state with contacts: the share of its constraints on the left support (its commands
+        # move with the supports' translations in that proportion)
+        self._left_share = {k: float(np.mean([support_of_type(label_type(lab)) == "left_support" for lab in v]))
+                            for k, v in self._sets.items() if v}
         timed = {key: TimedCommand.of(c, characteristic_length, overrun) for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
@@ -417,15 +423,13 @@ class DiscreteEventController(LeafSystem):
         key = self.command_key_of(*self._path_and_index(context))
         if key is None:
             return out
-        labels = self._sets.get(key[0]) or (self._sets.get(key[2], ()) if key[2] is not None else ())
-        if not labels:
+        left = self._left_share.get(key[0])
+        if left is None and key[2] is not None:
+            left = self._left_share.get(key[2])
+        if left is None:
             return out
-        from ..learning.identification import label_type
-        from ..task.contacts import support_of_type
-
         v = self._shift_port.Eval(context)
-        moves = [v[0:2] if support_of_type(label_type(lab)) == "left_support" else v[3:5] for lab in labels]
-        out[:2] = np.mean(moves, axis=0)
+        out[:2] = left * v[0:2] + (1.0 - left) * v[3:5]
         return out
 
     def _path_and_index(self, context) -> tuple[tuple, int]:
