@@ -73,8 +73,27 @@ def test_the_report_sets_every_table_beside_the_thesis(learned, tmp_path):
     written = write_report(tmp_path, doc, evaluations)
     on_disk = written.read_text()
     assert written.name == REPORT_NAME and text.split("## Chapter 3")[0].split("\n", 3)[3] in on_disk
-    for name in ("fig_3_1_automaton.png", "fig_5_1_paths.png", "process_monitor.png", "table_5_2_success.png"):
+    for name in ("fig_3_1_automaton.png", "fig_5_1_paths.png", "process_monitor.png", "table_5_2_success.png",
+                 "perturbation_sweep.png"):
         assert (tmp_path / name).read_bytes()[:8] == PNG and f"]({name})" in on_disk, name
+
+
+def test_a_sweep_of_perturbation_scales_is_drawn_and_tabled(learned, tmp_path):
+    """Evaluations at several scales (a file from before scales counts none as 0, default as 1):
+    success of each distinct path against the scale, listed once per path."""
+    doc = learned[1]
+    evaluations = [_evaluation(doc, "default", 2), _evaluation(doc, "none", 4), _evaluation(doc, "x2", 1)]
+    evaluations[2]["perturbation_model"] = {**evaluations[2]["perturbation_model"], "scale": 2.0}
+    written = write_report(tmp_path, doc, evaluations)
+    text = written.read_text()
+    assert (tmp_path / "perturbation_sweep.png").read_bytes()[:8] == PNG
+    assert "### Success against the world's uncertainty" in text and "| ×0 | ×1 | ×2 |" in text
+    routes = {tuple(p["path"]) for p in evaluations[0]["presets"].values()}
+    rows = [line for line in text.split("### Success against")[1].split("###")[0].splitlines()
+            if line.startswith("| ") and line.endswith("| 4/4 | 2/4 | 1/4 |")]
+    assert len(rows) == len(routes)                                      # each distinct path once, in scale order
+    only = write_report(tmp_path / "one", doc, [evaluations[0]])         # one scale: no sweep
+    assert "Success against the world" not in only.read_text()
 
 
 def _cli(*args):

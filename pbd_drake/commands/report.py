@@ -8,9 +8,10 @@ from pathlib import Path
 from ..errors import InputError
 from . import (JSON_SCHEMA_VERSION, add_demos_option, add_geometry_option, add_jobs_option, add_json_option,
                backend_of, count_type, print_json)
+from .evaluate import scales_type
 
-#: The perturbation settings a report evaluates when it runs its own trials.
-PERTURBATIONS = ("none", "default")
+#: The perturbation scales a report evaluates when it runs its own trials (none and the default).
+SCALES = (0.0, 1.0)
 
 
 def add_parser(sub) -> None:
@@ -22,7 +23,8 @@ def add_parser(sub) -> None:
                     "PNG figures. Table 5.2 comes from the trial files given with --trials (written by "
                     "`pbd-drake evaluate --out`, for a skill learned from the same recordings with the same "
                     "parameters); without them, the report writes the skill it learned next to itself and runs "
-                    "--runs trials per event path, once without and once with the perturbation model.")
+                    "--runs trials per event path under each --perturbation-scale (by default once without and once "
+                    "with the perturbation model).")
     add_geometry_option(p)
     add_demos_option(p)
     p.add_argument("--out", metavar="DIR", type=Path, default=Path("out/report"),
@@ -31,6 +33,10 @@ def add_parser(sub) -> None:
                    help="a trials file from `pbd-drake evaluate --out` (repeat for several)")
     p.add_argument("--runs", type=count_type, default=4, metavar="N",
                    help="without --trials: trials per event path and perturbation setting (default: 4)")
+    p.add_argument("--perturbation-scale", type=scales_type, default=list(SCALES), metavar="K[,K...]",
+                   help="without --trials: the perturbation scales to run, each the default model's spreads "
+                        "times K (default: 0,1, none and the default; e.g. 0,0.5,1,2 for a sweep, which the "
+                        "report draws as success against scale)")
     add_jobs_option(p)
     add_json_option(p, "where the report and its figures are")
     p.set_defaults(run=run)
@@ -55,7 +61,7 @@ def run(args) -> int:
     evaluations = trial_docs
     if not trial_docs:
         evaluations = run_evaluations(learning.skill, task, args.out, trials=args.runs, backend=backend,
-                                      geometry=args.geometry)
+                                      scales=args.perturbation_scale, geometry=args.geometry)
     path = write(args.out, doc, evaluations, learning, task, command="pbd-drake " + " ".join(sys.argv[1:]))
     if args.json:
         print_json({"report": str(path), "figures": sorted(str(p) for p in path.parent.glob("*.png"))})
@@ -77,21 +83,22 @@ def learn_for_report(recordings, task):
 
 
 def run_evaluations(skill, task, out_dir: Path, *, trials: int, jobs: int | None = None, backend=None,
-                    perturbations=PERTURBATIONS, geometry: Path | None = None) -> list[dict]:
+                    scales=SCALES, geometry: Path | None = None) -> list[dict]:
     """Save ``skill`` to ``out_dir/skill.json`` and evaluate every route under each perturbation
-    setting, in the world of the ``geometry`` file (``None``: the bundled one), on ``backend``
-    (``None``: ``jobs`` local processes); each result is also written as
-    ``out_dir/trials_<perturbation>.json``."""
+    scale (:meth:`..evaluation.monte_carlo.PerturbationModel.scaled`), in the world of the
+    ``geometry`` file (``None``: the bundled one), on ``backend`` (``None``: ``jobs`` local
+    processes); each result is also written as ``out_dir/trials_<perturbation>.json``
+    (``none``, ``default``, ``x2`` …)."""
     from ..jsonfile import write_json
     from .evaluate import evaluate, format_table, trials_document
 
     out_dir.mkdir(parents=True, exist_ok=True)
     skill_path = skill.save(out_dir / "skill.json")
     docs = []
-    for perturbation in perturbations:
-        doc, rows = evaluate(skill_path, skill, skill.routes, trials=trials, perturbation=perturbation, jobs=jobs,
+    for scale in scales:
+        doc, rows = evaluate(skill_path, skill, skill.routes, trials=trials, scales=[scale], jobs=jobs,
                              backend=backend, geometry=geometry)
-        write_json(out_dir / f"trials_{perturbation}.json", trials_document(doc, rows), indent=1)
+        write_json(out_dir / f"trials_{doc['perturbation']}.json", trials_document(doc, rows), indent=1)
         print(format_table(doc), file=sys.stderr, flush=True)
         docs.append(doc)
     return docs

@@ -342,12 +342,34 @@ def _chapter_5(doc: dict, figures: dict) -> list[str]:
     return out
 
 
+def _sweep(evaluations: list[dict], figures: dict) -> list[str]:
+    """Success of each distinct path against the perturbation scale: the figure and its table."""
+    from .report_figures import scale_of
+
+    evaluations = sorted(evaluations, key=scale_of)
+    first: dict[tuple, str] = {}
+    for e in evaluations:
+        for name, s in e["presets"].items():
+            first.setdefault(tuple(s["path"]), name)
+    rows = [[name, _path(list(route))] + [f"{e['presets'][name]['successes']}/{e['presets'][name]['trials']}"
+                                          if name in e["presets"] else "-" for e in evaluations]
+            for route, name in first.items()]
+    return (["### Success against the world's uncertainty", "",
+             "Each column runs every path under the default perturbation model with its spreads times the "
+             "scale (0: none); a seed draws the same perturbation at every scale, scaled. Presets on one path "
+             "share its runs and are listed once.", "",
+             f"![success against perturbation scale]({figures['sweep'].name})", ""]
+            + _table(["path", "states"] + [f"×{scale_of(e):g}" for e in evaluations], rows) + [""])
+
+
 def _table_5_2(evaluations: list[dict], figures: dict, doc: dict) -> list[str]:
     out = ["## Table 5.2 analog: executions of each path", ""]
     if not evaluations:
         return out + ["No trials were run.", ""]
     if "table_5_2" in figures:
         out += [f"![Table 5.2 analog]({figures['table_5_2'].name})", ""]
+    if "sweep" in figures:
+        out += _sweep(evaluations, figures)
     for e in evaluations:
         pm = e["perturbation_model"]
         described = ("the nominal world (only the sensor noise differs by seed)" if e["perturbation"] == "none" else
@@ -443,7 +465,7 @@ def _compare_5_2(e: dict, doc: dict) -> list[str]:
 
 def write_figures(out_dir: Path, doc: dict, evaluations: list[dict], learning=None, task=None) -> dict:
     """Every figure of the report; name → path."""
-    from .report_figures import automaton_figure, monitor_figure, success_figure
+    from .report_figures import automaton_figure, monitor_figure, scale_of, success_figure, sweep_figure
 
     figures: dict[str, Path] = {}
     labels = {int(s): "\n".join(", ".join(x) for x in sets) for s, sets in doc["states"].items()}
@@ -461,6 +483,8 @@ def write_figures(out_dir: Path, doc: dict, evaluations: list[dict], learning=No
     if evaluations:
         figures["table_5_2"] = success_figure(evaluations, out_dir / "table_5_2_success.png",
                                               thesis=thesis.TABLE_5_2)
+    if len({scale_of(e) for e in evaluations}) >= 2:
+        figures["sweep"] = sweep_figure(evaluations, out_dir / "perturbation_sweep.png")
     if learning is not None and task is not None and "commands" in doc:
         from .command_plots import write_command_plots
 

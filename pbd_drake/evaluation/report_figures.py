@@ -142,6 +142,49 @@ def monitor_figure(pm: dict, path: Path, *, thesis_accuracy: float, top: int = 1
         plt.close(fig)
 
 
+def scale_of(evaluation: dict) -> float:
+    """The perturbation scale of an evaluation document (files from before scales: none 0, default 1)."""
+    return float(evaluation["perturbation_model"].get("scale", 0.0 if evaluation["perturbation"] == "none" else 1.0))
+
+
+def sweep_figure(evaluations: list[dict], path: Path) -> Path:
+    """Success rate of each distinct event path against the perturbation scale (the evaluations,
+    one per scale, sorted), with 95 % Wilson intervals; presets on one path are drawn once."""
+    evaluations = sorted(evaluations, key=scale_of)
+    scales = [scale_of(e) for e in evaluations]
+    shown: dict[tuple, str] = {}
+    for e in evaluations:
+        for name, s in e["presets"].items():
+            shown.setdefault(tuple(s["path"]), name)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for k, (route, name) in enumerate(shown.items()):
+        names = [n for e in evaluations for n, s in e["presets"].items() if tuple(s["path"]) == route]
+        label = ", ".join(dict.fromkeys(names))
+        xs, rates, lo, hi = [], [], [], []
+        for x, e in zip(scales, evaluations):
+            s = e["presets"].get(name)
+            if s is None:
+                continue
+            r = s["successes"] / s["trials"]
+            xs.append(x)
+            rates.append(r)
+            lo.append(max(r - s["success_ci95"][0], 0.0))
+            hi.append(max(s["success_ci95"][1] - r, 0.0))
+        ax.errorbar(np.array(xs) + 0.015 * (k - (len(shown) - 1) / 2), rates, yerr=[lo, hi], marker="o", capsize=3,
+                    color=PATH_COLOURS[k % len(PATH_COLOURS)], label=label)
+    ax.set_xticks(scales)
+    ax.set_ylim(-0.02, 1.05)
+    ax.set_xlabel("perturbation scale (× the default model's spreads)")
+    ax.set_ylabel("successful executions")
+    ax.set_title("Success against the world's uncertainty, 95 % Wilson intervals")
+    ax.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    try:
+        return save_figure(fig, path, dpi=110)
+    finally:
+        plt.close(fig)
+
+
 def success_figure(evaluations: list[dict], path: Path, *, thesis: dict) -> Path:
     """Success rate per preset with its 95 % interval, one bar group per evaluation (e.g. with and
     without perturbation), and the thesis's rate as a black mark (``thesis``: preset → (s, n, …))."""
