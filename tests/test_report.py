@@ -136,8 +136,8 @@ def test_the_main_job_runs_end_to_end(tmp_path):
         assert title in text, title
     pngs = sorted(p.name for p in report.parent.glob("*.png"))
     assert pngs == ["fig_3_1_automaton.png", "fig_4_11_force.png", "fig_4_8_demonstrated.png",
-                    "fig_4_9_undemonstrated.png", "fig_5_1_paths.png", "process_monitor.png",
-                    "table_5_2_success.png"]
+                    "fig_4_9_undemonstrated.png", "fig_5_1_paths.png", "perturbation_sweep.png",
+                    "process_monitor.png", "table_5_2_success.png"]
     for png in pngs:
         assert f"]({png})" in text, png
     trials = json.loads((tmp_path / "trials_none.json").read_text())
