@@ -16,7 +16,7 @@ from pbd_drake.systems.support_registration import (
     displaced_params,
     support_of,
 )
-from pbd_drake.task.contacts import phi, true_parameters
+from pbd_drake.task.contacts import phi, phi_gradient, true_parameters
 
 #: Contacts the demonstrations make with each support (head vertices a, b on the left support's
 #: top edge 11, its vertex j on the head's end edge 2; body vertices g, h on the right support's
@@ -200,3 +200,22 @@ def test_the_monitors_features_move_with_the_supports(task):
                        features(moved, states, np.full(3, 0.05), X, W))
     assert not np.allclose(features(model, states, np.full(3, 0.05), X, W),
                            features(moved, states, np.full(3, 0.05), X, W))
+
+
+def test_a_first_touch_felt_on_a_supports_sensor_counts_as_the_expected_contact(task):
+    """In a state with the head on the left support, a load on the right support's own sensor
+    along the next state's new right-support contact is that contact, once, while the right
+    support is not yet registered; a load across its normal, or on a registered support, is not."""
+    model = CSpaceModel(true_cspace(task).constraints, {2: [], 5: ["a-11"], 916: ["a-11", "g-23"]},
+                        free_state=2, goal_state=1)
+    flt = RegistrationFilter(model)
+    x = place_on_surface(task.geometry, task.oracle.by_label["a-11"], [0.01], [0.0], [0.002])
+    n = phi_gradient(model.constraints["g-23"].params, x)[0][:2]
+    along = np.zeros((2, 3))
+    along[1, :2] = -3.0 * n / np.linalg.norm(n)             # the spindle pushes the support: −reaction
+    assert flt.felt_on_supports(["a-11"], 916, x, along, (True, False)) == ["g-23"]
+    assert flt.felt_on_supports(["a-11"], 916, x, along, (True, True)) == []               # registered already
+    across = np.zeros((2, 3))
+    across[1, :2] = 3.0 * np.array([-n[1], n[0]]) / np.linalg.norm(n)
+    assert flt.felt_on_supports(["a-11"], 916, x, across, (True, False)) == []
+    assert flt.felt_on_supports(["a-11"], 916, x, 0.2 * along, (True, False)) == []         # below the load

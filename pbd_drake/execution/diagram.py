@@ -241,6 +241,8 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
         builder.Connect(pose.GetOutputPort("measured_pose"), registration.GetInputPort("pose"))
         builder.Connect(pm.GetOutputPort("contact_state"), registration.GetInputPort("contact_state"))
         builder.Connect(wrench.GetOutputPort("measured_wrench"), registration.GetInputPort("wrench"))
+        for side in ("left", "right"):
+            builder.Connect(sensors.jr3[side].GetOutputPort("wrench"), registration.GetInputPort(f"{side}_wrench"))
         builder.Connect(dec.GetOutputPort("path_states"), registration.GetInputPort("path_states"))
         if config.registration.used_downstream:
             for user in (pm, dec):

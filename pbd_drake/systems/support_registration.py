@@ -37,9 +37,11 @@ deviations is dropped (a misreported state, or a contact not yet made).
 Input ports: ``pose`` (4: ``[y, z, θ, δ]`` [m, m, rad, m], measured), ``contact_state`` (1:
 the monitor's state id), and, optionally, ``wrench`` (3: measured ``[Fy, Fz, T]`` [N, N, N m])
 and ``path_states`` (2: the state the controller holds the run to be in on its path, and the
-next; 0 for none): only samples where the monitor agrees with the controller count, and in
-the free state a load felt along a contact the next state gains counts as that contact,
-before the monitor, whose C-surfaces the displacement has moved, can recognise it. Output ports: ``support_displacement`` (6: ``[Δy, Δz, Δθ]`` of the
+next; 0 for none): only samples where the monitor agrees with the controller count, and a
+load felt along a contact the next state gains counts as that contact, before the monitor,
+whose C-surfaces the displacement has moved, can recognise it; with ``left_wrench`` and
+``right_wrench`` (3 each: what each support's own force sensor reads, the spindle's push on
+it), the first load on a support not yet registered, in any state. Output ports: ``support_displacement`` (6: ``[Δy, Δz, Δθ]`` of the
 left support then the right [m, m, rad]), ``displacement_sigma`` (6: their standard
 deviations, the same units).
 """
@@ -211,7 +213,7 @@ class RegistrationFilter:
         return replace(self.cspace, constraints=constraints)
 
     def update(self, memo: RegistrationMemo, time: float, state: int, x, w=None,
-               expected: int | None = None, on_path: int | None = None) -> RegistrationMemo:
+               expected: int | None = None, on_path: int | None = None, support_loads=None) -> RegistrationMemo:
         """The memo after one sample: measured pose ``x`` (4,) while the monitor reports ``state``.
 
         With ``on_path``, the state the controller holds the run to be in on its path, only
@@ -219,13 +221,14 @@ class RegistrationFilter:
         (a flicker, a brush the controller lets pass) may hold constraints learned from a few
         samples, and one such moment moved a support by a millimetre in the unperturbed world.
 
-        With the measured wrench ``w`` (3,) [N, N, N m] and the state the controller expects
-        next, ``expected``: in the free state, a contact felt but not yet recognised counts as
-        the expected one (:meth:`felt`), so that the first support met, early or late, is
-        registered from its first touch. (Only there: in contact, the load the held contacts do
-        not explain includes their friction; reading it as the next state's contact with a
-        support not yet registered took 1 of 6 unperturbed runs of the time path off the goal and
-        perturbed ones from 2 of 8 to 1 of 8.)
+        With the state the controller expects next, ``expected``, a contact felt but not yet
+        recognised counts as the expected one, so that a support met early or late is registered
+        from its first touch: with ``support_loads`` ``(2, 3)`` (each support's own force sensor,
+        ``[Fy, Fz, T]`` the spindle applies on it [N, N, N m]), a load on a support not yet
+        registered (:meth:`felt_on_supports`); else, with the spindle's wrench ``w`` (3,), in
+        the free state only (:meth:`felt`: in contact, the load the held contacts do not explain
+        includes their friction, and reading it as the next contact took 1 of 6 unperturbed runs
+        of the time path off the goal).
         """
         if state != memo.state:
             return replace(memo, state=int(state), since=float(time), felt=0)
@@ -233,8 +236,9 @@ class RegistrationFilter:
             return memo
         labels = list(self.cspace.states.get(int(state), []))
         felt = memo.felt
-        if w is not None and expected is not None and not labels:
-            new = self.felt(labels, expected, x, w)
+        if expected is not None and (support_loads is not None or (w is not None and not labels)):
+            new = (self.felt_on_supports(labels, expected, x, support_loads, memo.touched)
+                   if support_loads is not None else self.felt(labels, expected, x, w))
             felt = felt + 1 if new else 0
             if felt >= self.config.felt_samples:
                 labels += new
@@ -286,6 +290,24 @@ class RegistrationFilter:
                 out.append(lab)
         return out
 
+    def felt_on_supports(self, labels: list[str], expected: int, x, loads, touched) -> list[str]:
+        """The expected state's new constraints with a support not yet registered that carries a
+        load: its own sensor's force (the spindle's push on it) above ``felt_load``, its reaction
+        on the spindle within ``felt_angle`` of the constraint's normal."""
+        ahead = [lab for lab in self.cspace.states.get(int(expected), [])
+                 if lab not in labels and not touched[self._support[lab]]]
+        if not ahead:
+            return []
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        out = []
+        for lab in ahead:
+            reaction = -np.asarray(loads[self._support[lab]], dtype=float)[:2]
+            size = float(np.linalg.norm(reaction))
+            n = phi_gradient(self.cspace.constraints[lab].params, x)[0][:2]
+            if size >= self.config.felt_load and n @ reaction > np.cos(self.config.felt_angle) * size * np.linalg.norm(n):
+                out.append(lab)
+        return out
+
     def _linearised(self, lab: str, i: int, mean, x):
         """``(φ, ∂φ/∂mean (6,), ∂φ/∂x (4,))`` of constraint ``lab`` (support ``i``) at pose ``x`` (1, 4).
 
@@ -327,6 +349,8 @@ class SupportRegistration(LeafSystem):
         self._pose_port = self.DeclareVectorInputPort(name="pose", size=4)
         self._state_port = self.DeclareVectorInputPort(name="contact_state", size=1)
         self._wrench_port = self.DeclareVectorInputPort(name="wrench", size=3)
+        self._left_port = self.DeclareVectorInputPort(name="left_wrench", size=3)
+        self._right_port = self.DeclareVectorInputPort(name="right_wrench", size=3)
         self._path_port = self.DeclareVectorInputPort(name="path_states", size=2)
         self._memo_index = self.DeclareAbstractState(AbstractValue.Make(self._filter.start()))
         self.DeclareInitializationUnrestrictedUpdateEvent(self._initialise)
@@ -353,8 +377,11 @@ class SupportRegistration(LeafSystem):
         on_path = expected = None
         if self._path_port.HasValue(context):
             on_path, expected = (round(v) for v in self._path_port.Eval(context))
+        loads = None
+        if self._left_port.HasValue(context) and self._right_port.HasValue(context):
+            loads = (self._left_port.Eval(context), self._right_port.Eval(context))
         memo = self._filter.update(self.memo(context), context.get_time(), round(self._state_port.Eval(context)[0]),
-                                   self._pose_port.Eval(context), w, expected or None, on_path)
+                                   self._pose_port.Eval(context), w, expected or None, on_path, loads)
         state.get_mutable_abstract_state(self._memo_index).set_value(memo)
 
     def _calc_mean(self, context, output: BasicVector):
