@@ -172,12 +172,16 @@ def test_dec_moves_its_commands_with_the_registered_supports(two_commands):
     translation of the supports its state touches (916: one contact on each); path_states says
     where the run is on its path."""
     model = two_commands[0]
-    dec, _, context = make_dec(two_commands, speed=0.002, constraint_sets=model.states)
-    plain = dec.GetOutputPort("setpoint").Eval(context).copy()
-    assert list(dec.GetOutputPort("path_states").Eval(context)) == [916, 36634]
     shift = np.array([0.001, -0.0004, 0.0, -0.0006, 0.0008, 0.0])
-    dec.GetInputPort("support_displacement").FixValue(context, shift)
-    moved = dec.GetOutputPort("setpoint").Eval(context)
+    setpoints = []
+    for connected in (False, True):
+        dec, simulator, context = make_dec(two_commands, speed=0.002, constraint_sets=model.states)
+        if connected:
+            dec.GetInputPort("support_displacement").FixValue(context, shift)
+        simulator.AdvanceTo(0.1)                                   # the move is refreshed at the sample rate
+        setpoints.append(dec.GetOutputPort("setpoint").Eval(context).copy())
+        assert list(dec.GetOutputPort("path_states").Eval(context)) == [916, 36634]
+    plain, moved = setpoints
     sides = {support_of_type(label_type(lab)) for lab in model.states[916]}
     assert sides == {"left_support", "right_support"}
     expected = np.mean([shift[0:2] if support_of_type(label_type(lab)) == "left_support" else shift[3:5]

@@ -236,7 +236,8 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     # where the supports really are, from contact (beyond the thesis)
     registration = None
     if config.registration is not None:
-        registration = add(SupportRegistration(skill.cspace, config.registration, rate=rig.sample_rate),
+        registration = add(SupportRegistration(skill.cspace, config.registration,
+                                               rate=rig.sample_rate / config.registration.every),
                            "support_registration")
         builder.Connect(pose.GetOutputPort("measured_pose"), registration.GetInputPort("pose"))
         builder.Connect(pm.GetOutputPort("contact_state"), registration.GetInputPort("contact_state"))

@@ -252,6 +252,10 @@ class DiscreteEventController(LeafSystem):
         self._pose_port = self.DeclareVectorInputPort(name="measured_pose", size=4)
         self._shift_port = self.DeclareVectorInputPort(name="support_displacement", size=6)
         self._progress = self.DeclareAbstractState(AbstractValue.Make(Progress()))
+        # the current command's move with its supports, refreshed at the sample rate (the setpoint
+        # is read far more often than that)
+        self._shift_state = self.DeclareDiscreteState(6)
+        self.DeclarePeriodicDiscreteUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._update_shift)
         self.DeclareInitializationUnrestrictedUpdateEvent(self._initialise)
         self.DeclarePeriodicUnrestrictedUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._update)
         self.DeclareVectorOutputPort(name="setpoint", size=6, calc=self._calc_setpoint)
@@ -415,6 +419,9 @@ class DiscreteEventController(LeafSystem):
             key = self.command_key_of(path, p.index - 1)
         return self._lookup(context.get_abstract_parameter(self._commands).get_value(), key, p.replans > 0)
 
+    def _update_shift(self, context, discrete_state):
+        discrete_state.set_value(self._shift_state, self._shift(context))
+
     def _shift(self, context) -> np.ndarray:
         """``[Δy, Δz, 0, 0, 0, 0]`` [m]: how far the current command moves with its supports."""
         out = np.zeros(6)
@@ -445,7 +452,7 @@ class DiscreteEventController(LeafSystem):
             output.SetFromVector(np.full(6, np.nan))
             return
         p = self.progress(context)
-        shift = self._shift(context)
+        shift = context.get_discrete_state(self._shift_state).get_value()
         travelled = self._speed * (context.get_time() - p.since)
         if p.entry is not None and travelled < p.approach:
             # on the straight stretch from where the command was joined to its nearest point

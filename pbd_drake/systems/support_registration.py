@@ -141,6 +141,9 @@ class RegistrationConfig:
         Largest angle between that load and the expected constraint's normal (friction tilts it).
     felt_samples : int
         Samples in a row the load must be felt for.
+    every : int
+        The execution cell updates the filter at every ``every``-th sensor sample (2: at 60 Hz,
+        which halves its cost; the measurements are noise-limited, so this costs √2 in σ).
     used_downstream : bool
         The execution cell feeds the estimate to the process monitor and the discrete event
         controller (``False``: it only observes, for comparison).
@@ -154,6 +157,7 @@ class RegistrationConfig:
     felt_load: float = 1.0
     felt_angle: float = float(np.radians(35.0))
     felt_samples: int = 6
+    every: int = 2
     used_downstream: bool = True
 
 
