@@ -165,19 +165,28 @@ def sweep_figure(evaluations: list[dict], path: Path) -> Path:
             s = e["presets"].get(name)
             if s is None:
                 continue
-            r = s["successes"] / s["trials"]
             xs.append(x)
-            rates.append(r)
-            lo.append(max(r - s["success_ci95"][0], 0.0))
-            hi.append(max(s["success_ci95"][1] - r, 0.0))
+            for column, v in zip((rates, lo, hi), _rate(s)):
+                column.append(v)
         ax.errorbar(np.array(xs) + 0.015 * (k - (len(shown) - 1) / 2), rates, yerr=[lo, hi], marker="o", capsize=3,
                     color=PATH_COLOURS[k % len(PATH_COLOURS)], label=label)
     ax.set_xticks(scales)
     ax.set_ylim(-0.02, 1.05)
     ax.set_xlabel("perturbation scale (× the default model's spreads)")
+    return _finish(fig, ax, path, "Success against the world's uncertainty, 95 % Wilson intervals", "lower left")
+
+
+def _rate(summary: dict) -> tuple[float, float, float]:
+    """A preset summary's success rate and the lengths of its 95 % interval below and above it."""
+    r = summary["successes"] / summary["trials"]
+    return r, max(r - summary["success_ci95"][0], 0.0), max(summary["success_ci95"][1] - r, 0.0)
+
+
+def _finish(fig, ax, path: Path, title: str, legend: str) -> Path:
+    """Label a success-rate figure, save it and close it."""
     ax.set_ylabel("successful executions")
-    ax.set_title("Success against the world's uncertainty, 95 % Wilson intervals")
-    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title(title)
+    ax.legend(fontsize=8, loc=legend)
     fig.tight_layout()
     try:
         return save_figure(fig, path, dpi=110)
@@ -197,11 +206,9 @@ def success_figure(evaluations: list[dict], path: Path, *, thesis: dict) -> Path
             s = e["presets"].get(p)
             if s is None:
                 continue
-            r = s["successes"] / s["trials"]
             xs.append(i + (k - (len(evaluations) - 1) / 2) * width)
-            rates.append(r)
-            lo.append(max(r - s["success_ci95"][0], 0.0))
-            hi.append(max(s["success_ci95"][1] - r, 0.0))
+            for column, v in zip((rates, lo, hi), _rate(s)):
+                column.append(v)
         ax.bar(xs, rates, width * 0.9, yerr=[lo, hi], capsize=3, alpha=0.8,
                color=PATH_COLOURS[k % len(PATH_COLOURS)],
                label=f"{e['perturbation']} perturbation{', replanning' if e.get('replan') else ''} "
@@ -211,11 +218,4 @@ def success_figure(evaluations: list[dict], path: Path, *, thesis: dict) -> Path
             label="thesis, robot (10 attempts)")
     ax.set_xticks(range(len(presets)), presets)
     ax.set_ylim(0, 1.05)
-    ax.set_ylabel("successful executions")
-    ax.set_title("Table 5.2 analog: success rate per event path, 95 % Wilson intervals")
-    ax.legend(fontsize=8, loc="lower right")
-    fig.tight_layout()
-    try:
-        return save_figure(fig, path, dpi=110)
-    finally:
-        plt.close(fig)
+    return _finish(fig, ax, path, "Table 5.2 analog: success rate per event path, 95 % Wilson intervals", "lower right")
