@@ -1,5 +1,7 @@
 """The HDS's discrete elements as LeafSystems, each alone: fixed inputs, evaluated outputs, fired events."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
@@ -220,6 +222,54 @@ def test_dec_lifts_off_past_the_end_of_a_command_whose_event_leaves_contacts(two
         np.testing.assert_allclose(P[3:], command.force.F[-1], atol=1e-12)
 
 
+def test_dec_guards_a_command_whose_event_only_makes_contacts(two_commands):
+    """916 → 36634 makes a contact and breaks none: past the command's end the setpoint goes on
+    along the command's last direction, at the guard's share of the speed, for at most the
+    guard, position-controlled in 916 (surface_state stays); without the learned constraint
+    sets (nothing says the event makes contacts only), or with no guard, it is held."""
+    model, learned, a, b = two_commands
+    assert set(model.states[916]) < set(model.states[36634])
+    speed, guard, slow = 0.01, 0.002, 0.5
+    rho = model.characteristic_length
+    timed = TimedCommand.of(a, rho, guard=guard, slow=slow)
+    assert timed.guarded and np.linalg.norm(timed.advance * [1, 1, rho]) == pytest.approx(1.0)
+    chord = a.position.X[-1, :3] - a.position.X[-2, :3]
+    assert np.dot(timed.advance, chord) > 0.99 * np.linalg.norm(timed.advance) * np.linalg.norm(chord)
+    end = timed.length / speed
+    for sets, g, guarded in ((model.states, guard, True), (None, guard, False), (model.states, 0.0, False)):
+        dec, simulator, context = make_dec(two_commands, speed=speed, constraint_sets=sets, guard=g,
+                                           guard_slow=slow, guard_zone=0.0)
+        simulator.AdvanceTo(end + 0.1)
+        P = dec.GetOutputPort("setpoint").Eval(context)
+        assert dec.GetOutputPort("surface_state").Eval(context)[0] == 916
+        if guarded:
+            past = slow * speed * (context.get_time() - end)
+            np.testing.assert_allclose(P[:3], a.position.X[-1, :3] + past * timed.advance, atol=speed / RATE)
+            simulator.AdvanceTo(end + 5.0)                   # at most the guard
+            P = dec.GetOutputPort("setpoint").Eval(context)
+            np.testing.assert_allclose(P[:3], a.position.X[-1, :3] + guard * timed.advance, atol=1e-12)
+        else:
+            np.testing.assert_allclose(P[:3], a.position.X[-1, :3], atol=1e-12)
+        np.testing.assert_allclose(P[3:], a.force.F[-1], atol=1e-12)
+
+
+def test_a_guarded_command_slows_over_its_last_stretch():
+    """``TimedCommand.arc``: full speed until ``slow_zone`` before the end, then ``slow`` times as
+    fast, past the end too; a command joined inside the zone is slow from where it was joined."""
+    X = np.zeros((11, 4))
+    X[:, 0] = np.linspace(0.0, 0.01, 11)                     # 10 mm along y
+    command = SimpleNamespace(position=SimpleNamespace(X=X, lift=np.zeros(3)),
+                              force=SimpleNamespace(F=np.zeros((11, 3))))
+    timed = TimedCommand.of(command, 0.02, guard=0.003, slow=0.25, slow_zone=0.002)
+    assert timed.arc(0.0, 0.005) == pytest.approx(0.005)
+    assert timed.arc(0.0, 0.010) == pytest.approx(0.008 + 0.25 * 0.002)
+    assert timed.arc(0.009, 0.004) == pytest.approx(0.009 + 0.25 * 0.004)
+    np.testing.assert_allclose(timed.advance, [1.0, 0.0, 0.0])
+    np.testing.assert_allclose(timed.at(0.02)[:3], [0.013, 0.0, 0.0])   # the guard's 3 mm at most
+    plain = TimedCommand.of(command, 0.02)
+    assert not plain.guarded and plain.arc(0.0, 0.010) == pytest.approx(0.010)
+
+
 def test_dec_takes_an_event_only_once_it_has_lasted_the_event_hold(two_commands):
     """With ``event_hold_s``, a next state that the monitor reports for less than the hold is a
     flicker (the command plays on); one that lasts the hold is the event."""
@@ -405,3 +455,28 @@ def test_the_planner_plans_from_the_state_it_is_given(learned):
     assert list(fixed.GetOutputPort("desired_path").Eval(context)) == [13, 258, 5, 916, 36634, 1]
     fixed.GetInputPort("from_state").FixValue(context, [1203.0])                       # off its route
     assert fixed.GetOutputPort("desired_path").Eval(context) == ()
+
+
+def test_a_replanned_path_goes_only_through_events_the_skill_has_commands_for(learned):
+    """With ``commanded``, the path from an unexpected state uses only those (state, next state)
+    events: here the time preset's own route back to the free state is not among them, so the
+    planner goes on through the lip contact's other demonstrated way in; the first path, from
+    the start, is the planner's as ever. A fixed planner goes on the same way from off its route."""
+    _, cspace, spans, _ = learned
+    A = automaton_from(cspace, spans)
+    free = select_path(A, PRESETS["time"], start=55).states
+    assert free[1] == 2                                         # unrestricted: back through free space
+    commanded = {(u, v) for u, v in A.arcs if u != 55 or v != 2}
+    system = EventPathPlanner(A, PRESETS["time"], commanded=commanded)
+    context = system.CreateDefaultContext()
+    out = system.GetOutputPort("desired_path")
+    assert list(out.Eval(context)) == select_path(A, PRESETS["time"]).states
+    system.GetInputPort("from_state").FixValue(context, [55.0])
+    path = list(out.Eval(context))
+    assert path[0] == 55 and path[1] != 2 and path[-1] == A.goal
+    assert all(e in commanded for e in zip(path[:-1], path[1:]))
+    assert path == select_path(A, PRESETS["time"], start=55, arcs=commanded).states
+    fixed = EventPathPlanner.fixed(A, [2, 13, 258, 5, 916, 36634, 1], commanded=commanded)
+    context = fixed.CreateDefaultContext()
+    fixed.GetInputPort("from_state").FixValue(context, [55.0])
+    assert list(fixed.GetOutputPort("desired_path").Eval(context))[:2] == path[:2]

@@ -204,18 +204,45 @@ def test_the_monitors_features_move_with_the_supports(task):
 
 def test_a_first_touch_felt_on_a_supports_sensor_counts_as_the_expected_contact(task):
     """In a state with the head on the left support, a load on the right support's own sensor
-    along the next state's new right-support contact is that contact, once, while the right
-    support is not yet registered; a load across its normal, or on a registered support, is not."""
+    along the next state's new right-support contact is that contact while the right support's
+    place along that contact's normal is uncertain; a load across its normal, or on a support
+    registered along it, is not."""
     model = CSpaceModel(true_cspace(task).constraints, {2: [], 5: ["a-11"], 916: ["a-11", "g-23"]},
                         free_state=2, goal_state=1)
     flt = RegistrationFilter(model)
+    prior = flt.start()
     x = place_on_surface(task.geometry, task.oracle.by_label["a-11"], [0.01], [0.0], [0.002])
     n = phi_gradient(model.constraints["g-23"].params, x)[0][:2]
     along = np.zeros((2, 3))
     along[1, :2] = -3.0 * n / np.linalg.norm(n)             # the spindle pushes the support: −reaction
-    assert flt.felt_on_supports(["a-11"], 916, x, along, (True, False)) == ["g-23"]
-    assert flt.felt_on_supports(["a-11"], 916, x, along, (True, True)) == []               # registered already
+    assert flt.felt_on_supports(["a-11"], 916, x, along, prior.mean, prior.cov) == ["g-23"]
+    registered = prior.cov.copy()
+    registered[3:6, 3:6] = np.eye(3) * 1e-8                  # the right support known to 0.1 mm, 0.006°
+    assert flt.felt_on_supports(["a-11"], 916, x, along, prior.mean, registered) == []
     across = np.zeros((2, 3))
     across[1, :2] = 3.0 * np.array([-n[1], n[0]]) / np.linalg.norm(n)
-    assert flt.felt_on_supports(["a-11"], 916, x, across, (True, False)) == []
-    assert flt.felt_on_supports(["a-11"], 916, x, 0.2 * along, (True, False)) == []         # below the load
+    assert flt.felt_on_supports(["a-11"], 916, x, across, prior.mean, prior.cov) == []
+    assert flt.felt_on_supports(["a-11"], 916, x, 0.2 * along, prior.mean, prior.cov) == []   # below the load
+
+
+def test_a_contact_on_a_support_registered_along_other_directions_is_felt_along_its_own(task):
+    """With the head on the left rebate's back wall (its depth registered, its height not), a
+    push on the left support's sensor along the lip's contact (the goal's j-2), beyond what the
+    back-wall contact carries, is that contact; a push along the back wall's normal is not."""
+    model = CSpaceModel(true_cspace(task).constraints, {5: ["a-11"], 1539: ["a-11", "j-2"]},
+                        free_state=2, goal_state=1)
+    flt = RegistrationFilter(model)
+    prior = flt.start()
+    x = place_on_surface(task.geometry, task.oracle.by_label["a-11"], [0.5], [0.0], [0.0])
+    wall = phi_gradient(model.constraints["a-11"].params, x)[0][:2]
+    cov = prior.cov.copy()
+    u = wall / np.linalg.norm(wall)                          # known along the wall's normal only
+    cov[0:2, 0:2] = 1e-8 * np.outer(u, u) + prior.cov[0, 0] * (np.eye(2) - np.outer(u, u))
+    cov[2, 2] = 1e-10                                        # and its rotation
+    lip = phi_gradient(model.constraints["j-2"].params, x)[0][:2]
+    both = np.zeros((2, 3))
+    both[0, :2] = -2.0 * lip / np.linalg.norm(lip) - 4.0 * u   # the back wall's push and the lip's
+    assert flt.felt_on_supports(["a-11"], 1539, x, both, prior.mean, cov) == ["j-2"]
+    wall_only = np.zeros((2, 3))
+    wall_only[0, :2] = -4.0 * u
+    assert flt.felt_on_supports(["a-11"], 1539, x, wall_only, prior.mean, cov) == []

@@ -85,6 +85,16 @@ class ExecutionConfig:
     approach : bool
         On an event, go straight from the measured pose to the next command's nearest point
         at the command speed, instead of jumping there.
+    guard : float [m]
+        How far past its end a command whose event only makes contacts goes on, slowly, along
+        its last direction until the contact is felt (the discrete event controller's
+        ``guard``; 0: held at the end, as the thesis's robot did).
+    guard_slow : float
+        The speed factor past such a command's end (and over its last ``guard_zone``).
+    guard_zone : float [m]
+        How far before the end such a command slows down already (0 by default: slowing over
+        the last 2 mm gave 3 false goals in 6 unperturbed runs of the time path, the learned
+        monitor taking the goal's lip contact from the pose for longer near it).
     registration : RegistrationConfig or None
         The online registration of the supports
         (:class:`..systems.support_registration.SupportRegistration`): its prior and gates
@@ -107,6 +117,9 @@ class ExecutionConfig:
     overrun: float = 0.003
     event_hold_s: float = 0.05
     approach: bool = True
+    guard: float = 0.004
+    guard_slow: float = 0.25
+    guard_zone: float = 0.0
     registration: RegistrationConfig | None = field(default_factory=RegistrationConfig)
 
     def with_overrun(self, overrun: float | None) -> ExecutionConfig:
@@ -209,13 +222,17 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
         raise ValueError(f"monitor must be 'learned' or 'oracle', not {config.monitor!r}")
     builder.Connect(wrench.GetOutputPort("measured_wrench"), pm.GetInputPort("wrench"))
     weights = skill.weights_of(config.preset)
-    epp = add(EventPathPlanner(skill.automaton, weights) if weights is not None else
-              EventPathPlanner.fixed(skill.automaton, skill.path(config.preset).states), "event_path_planner")
+    commanded = EventPathPlanner.commanded_of(skill.commands)
+    epp = add(EventPathPlanner(skill.automaton, weights, commanded=commanded) if weights is not None else
+              EventPathPlanner.fixed(skill.automaton, skill.path(config.preset).states, commanded),
+              "event_path_planner")
     dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, speed=config.speed,
                                       timeout_s=config.timeout_s, unexpected_hold_s=config.unexpected_hold_s,
                                       rate=rig.sample_rate, constraint_sets=skill.cspace.states,
                                       replan=config.replan, overrun=config.overrun,
-                                      event_hold_s=config.event_hold_s, approach=config.approach),
+                                      event_hold_s=config.event_hold_s, approach=config.approach,
+                                      guard=config.guard, guard_slow=config.guard_slow,
+                                      guard_zone=config.guard_zone),
              "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),

@@ -11,6 +11,14 @@ from .arm import solve_grasp
 from .diagram import ExecutionConfig, MakeExecutionDiagram
 
 
+def in_goal_formation(oracle, true_state: int, goal: int) -> bool:
+    """Every contact of the goal state ``goal`` is truly closed in ``true_state`` (both ids of the
+    contact-state ``oracle``): the spindle is in the goal formation. In a world a fixture's
+    half-degree off the demonstrations', the formation may hold one more contact as well (e.g. a
+    body vertex on the rebate wall beside the one it rests on); that is still the goal."""
+    return true_state == goal or oracle.contacts_of_state(goal) <= oracle.contacts_of_state(true_state)
+
+
 @dataclass
 class ExecutionResult:
     """How one execution went.
@@ -19,7 +27,7 @@ class ExecutionResult:
     ----------
     success : bool
         The discrete event controller reached the goal (its process monitor reported it) and
-        the spindle is truly there (the contact-state oracle agrees, ``true_state``).
+        the spindle is truly there (:func:`in_goal_formation` of ``true_state``).
     task_time_s : float [s]
         Simulated time to the goal (or to the stop).
     state_sequence : list of int
@@ -158,7 +166,8 @@ def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0,
         reason = progress.outcome or ("max duration" if status.reason() == status.ReturnReason.kReachedBoundaryTime
                                       else status.FormatMessage())
     return ExecutionResult(
-        success=progress.outcome == "goal" and true_state == path[-1], task_time_s=float(t),
+        success=progress.outcome == "goal" and in_goal_formation(task.oracle, true_state, path[-1]),
+        task_time_s=float(t),
         state_sequence=list(progress.visited), stop_reason=reason, path=list(path), true_state=true_state,
         wall_time_s=wall, real_time_factor=float(t / wall) if wall > 0 else 0.0,
         computation_s={name: float(getattr(s, "compute_s", 0.0)) for name, s in cell.systems.items()},

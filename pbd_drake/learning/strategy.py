@@ -417,22 +417,28 @@ MAX_PATHS_TRIED = 10_000
 
 
 def select_path(automaton: Automaton, weights: Weights, start: int | None = None,
-                goal: int | None = None) -> EventPath:
+                goal: int | None = None, arcs=None) -> EventPath:
     """The least-cost event path from ``start`` to ``goal`` (default: the automaton's) that makes
-    none of the automaton's blocked passes (:attr:`Automaton.blocked`)."""
+    none of the automaton's blocked passes (:attr:`Automaton.blocked`); with ``arcs`` (a
+    collection of ``(source, target)``), only through those events of ``A_D`` (e.g. the ones a
+    skill holds a command for)."""
     start = automaton.start if start is None else start
     goal = automaton.goal if goal is None else goal
     if not any(weights.as_dict()[a] > 0 for a in automaton.areas):
         raise StrategyError(f"the weights {weights.as_dict()} put nothing on the areas with data "
                             f"({', '.join(automaton.areas)})")
     g = automaton.graph(weights)
+    if arcs is not None:
+        g = g.edge_subgraph([e for e in g.edges if e in set(arcs)]).copy()
+        g.add_nodes_from([start, goal])
     for s in (start, goal):
         if s not in g:
             raise StrategyError(f"state {s} is not in the demonstrated automaton")
     try:
         states = nx.dijkstra_path(g, start, goal, weight="cost")
     except nx.NetworkXNoPath:
-        raise StrategyError(f"no demonstrated event path from state {start} to state {goal}") from None
+        raise StrategyError(f"no demonstrated event path from state {start} to state {goal}"
+                            + (" through the events given" if arcs is not None else "")) from None
     from_start = start == automaton.start
     if automaton.blocks(states, from_start):  # the next cheapest simple paths, until one makes no blocked pass
         for n, states in enumerate(nx.shortest_simple_paths(g, start, goal, weight="cost")):

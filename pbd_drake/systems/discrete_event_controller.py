@@ -31,6 +31,12 @@ becomes the rest of the path: the run goes on from there with that state's comma
 the new next state (the one entered from the state just left, or else any command of that
 state toward it, joined at its point nearest the measured pose). At most ``max_replans``.
 
+With ``guard`` (0 by default), a command whose event only makes contacts (e.g. the free
+approach to the first contact) is guarded: it slows down over its last ``guard_zone`` and
+goes on past its end along its last direction, slowly, for at most ``guard``, until the
+contact is felt (:class:`TimedCommand`; beyond the thesis). Met early, the contact is the
+event as ever: the next command is joined where the process is, instead of this one pushing on.
+
 With ``overrun`` (0 by default), a command whose event leaves contacts (its ``lift``) does
 not hold its end: past it the setpoint goes on up to ``overrun`` off those contacts, and
 ``surface_state`` is already the next state, so that the force no longer holds them
@@ -145,6 +151,11 @@ class Progress:
     approach: float = 0.0
 
 
+#: The stretch [m] (C-space metric) at a command's end whose chord gives the way a guarded
+#: command goes on past it (:attr:`TimedCommand.advance`).
+ADVANCE_CHORD = 0.002
+
+
 @dataclass(frozen=True)
 class TimedCommand:
     """A command's points with their arc length [m] (C-space metric) for playing it out.
@@ -153,6 +164,15 @@ class TimedCommand:
     non-zero), the setpoint goes on past the end for at most ``overrun`` metres along ``lift``,
     off the contacts to be left, ``F`` held: the end is where a demonstrator let go of them,
     and holding the pose there keeps the contact made (``overrun`` 0: held at the end).
+
+    When its event only makes contacts (``guard`` > 0), the command is guarded: the last
+    ``slow_zone`` metres before its end and the stretch past it are played ``slow`` times as
+    fast, and past the end the setpoint goes on for at most ``guard`` metres along ``advance``,
+    the direction of the command's last :data:`ADVANCE_CHORD` (the way the demonstrator was
+    moving when the contact was made), until the contact is felt. The end is where the
+    contact was made in the demonstrations' world; in a world a millimetre off, it is short of
+    the contact, or past it (then the event comes early, and the next command is joined where
+    the process is).
     """
 
     P: np.ndarray        # (N, 3) [y, z, θ]
@@ -160,19 +180,51 @@ class TimedCommand:
     s: np.ndarray        # (N,) cumulative length
     lift: np.ndarray = field(default_factory=lambda: np.zeros(3))   # (3,) dp/ds past the end
     overrun: float = 0.0  # [m]
+    advance: np.ndarray = field(default_factory=lambda: np.zeros(3))   # (3,) dp/ds past a guarded end
+    guard: float = 0.0    # [m]
+    slow: float = 1.0     # speed factor near and past a guarded end
+    slow_zone: float = 0.0  # [m] before the end
 
     @classmethod
-    def of(cls, command, characteristic_length: float, overrun: float = 0.0) -> TimedCommand:
+    def of(cls, command, characteristic_length: float, overrun: float = 0.0, *, guard: float = 0.0,
+           slow: float = 1.0, slow_zone: float = 0.0) -> TimedCommand:
+        """``command`` timed; ``overrun`` applies when it has a ``lift``, ``guard`` (with ``slow``
+        and ``slow_zone``) when it has none: the caller passes ``guard`` > 0 for a command whose
+        event only makes contacts."""
         X = command.position.X
         steps = np.linalg.norm(np.diff(X, axis=0) * metric_weights(characteristic_length), axis=1)
+        s = np.concatenate([[0.0], np.cumsum(steps)])
         lift = np.asarray(command.position.lift, dtype=float)
-        return cls(X[:, :3].copy(), command.force.F.copy(), np.concatenate([[0.0], np.cumsum(steps)]),
-                   lift.copy(), float(overrun) if np.any(lift) else 0.0)
+        lifts = bool(np.any(lift))
+        advance = _chord(X[:, :3], s, characteristic_length) if guard > 0 and not lifts else np.zeros(3)
+        guarded = bool(np.any(advance))
+        return cls(X[:, :3].copy(), command.force.F.copy(), s, lift.copy(), float(overrun) if lifts else 0.0,
+                   advance, float(guard) if guarded else 0.0, float(slow) if guarded else 1.0,
+                   float(slow_zone) if guarded else 0.0)
 
     @property
     def lifts(self) -> bool:
         """It goes on off the contacts its event leaves."""
         return self.overrun > 0
+
+    @property
+    def guarded(self) -> bool:
+        """It goes on, slowly, past its end until the contact its event makes is felt."""
+        return self.guard > 0
+
+    @property
+    def length(self) -> float:
+        """Its arc length [m]."""
+        return float(self.s[-1]) if len(self.s) else 0.0
+
+    def arc(self, joined: float, travelled: float) -> float:
+        """Arc length [m] reached ``travelled`` metres at the command speed after joining at
+        ``joined``: slowed by ``slow`` from ``slow_zone`` before a guarded end on."""
+        s = joined + travelled
+        if not self.guarded:
+            return s
+        start = max(joined, self.length - self.slow_zone)
+        return s if s <= start else start + self.slow * (s - start)
 
     def distances(self, p, characteristic_length: float) -> np.ndarray:
         """``(N,)`` metric distances [m] of the command's points from ``p = [y, z, θ]``."""
@@ -180,15 +232,29 @@ class TimedCommand:
         return np.linalg.norm((self.P - np.asarray(p)[:3]) * w, axis=1)
 
     def at(self, s: float) -> np.ndarray:
-        """``[p, f]`` (6,) at arc length ``s`` (held at the start; past the end, held or lifted)."""
-        end = self.s[-1] if len(self.s) else 0.0
+        """``[p, f]`` (6,) at arc length ``s`` (held at the start; past the end, held, lifted or
+        guarded on)."""
+        end = self.length
         if s > end and self.lifts:
             return np.concatenate([self.P[-1] + min(s - end, self.overrun) * self.lift, self.F[-1]])
+        if s > end and self.guarded:
+            return np.concatenate([self.P[-1] + min(s - end, self.guard) * self.advance, self.F[-1]])
         if len(self.s) == 1 or end <= 0:
             return np.concatenate([self.P[-1], self.F[-1]])
         s = float(np.clip(s, 0.0, end))
         return np.concatenate([[np.interp(s, self.s, self.P[:, i]) for i in range(3)],
                                [np.interp(s, self.s, self.F[:, i]) for i in range(3)]])
+
+
+def _chord(P: np.ndarray, s: np.ndarray, characteristic_length: float) -> np.ndarray:
+    """``dp/ds`` (3,) of unit metric length along the chord of ``P``'s last :data:`ADVANCE_CHORD`
+    (zeros for a command too short to have one)."""
+    if len(s) < 2 or s[-1] <= 0:
+        return np.zeros(3)
+    k = int(np.searchsorted(s, s[-1] - ADVANCE_CHORD, side="right")) - 1
+    d = P[-1] - P[max(k, 0)]
+    n = np.linalg.norm(d * metric_weights(characteristic_length)[:3])
+    return d / n if n > 1e-9 else np.zeros(3)
 
 
 class DiscreteEventController(LeafSystem):
@@ -225,13 +291,21 @@ class DiscreteEventController(LeafSystem):
     approach : bool
         Go straight from the measured pose to the joined point instead of jumping (module
         docstring).
+    guard : float [m]
+        How far past its end a command whose event only makes contacts goes on along its last
+        direction until the contact is felt (:class:`TimedCommand`; 0: held at the end, as the
+        thesis's robot did).
+    guard_slow : float
+        The speed factor of such a command over its last ``guard_zone`` [m] and past its end.
+    guard_zone : float [m]
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
                  timeout_s: float = 20.0, unexpected_hold_s: float = 0.1, rate: float = 120.0,
                  constraint_sets: dict | None = None, fall_back: bool = True, replan: bool = False,
                  max_replans: int = 3, overrun: float = 0.0, event_hold_s: float = 0.0,
-                 approach: bool = False):
+                 approach: bool = False, guard: float = 0.0, guard_slow: float = 0.25,
+                 guard_zone: float = 0.002):
         super().__init__()
         self._fall_back = bool(fall_back)
         self._replan, self._max_replans = bool(replan), int(max_replans)
@@ -240,7 +314,10 @@ class DiscreteEventController(LeafSystem):
         # move with the supports' translations in that proportion)
         self._left_share = {k: float(np.mean([support_of_type(label_type(lab)) == "left_support" for lab in v]))
                             for k, v in self._sets.items() if v}
-        timed = {key: TimedCommand.of(c, characteristic_length, overrun) for key, c in commands.commands.items()}
+        timed = {key: TimedCommand.of(c, characteristic_length, overrun,
+                                      guard=guard if self._makes_contacts_only(key) else 0.0,
+                                      slow=guard_slow, slow_zone=guard_zone)
+                 for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
         self._overrun = float(overrun)
@@ -281,6 +358,14 @@ class DiscreteEventController(LeafSystem):
         """The path in force: the planner's, or the one a replan put together."""
         p = self.progress(context) if p is None else p
         return p.path if p.path is not None else self._path_port.Eval(context)
+
+    def _makes_contacts_only(self, key: tuple) -> bool:
+        """The event of command ``key`` makes contacts and breaks none, by the learned constraint
+        sets (never for a state without one)."""
+        state, outgoing = key[0], key[2]
+        if state not in self._sets or outgoing not in self._sets:
+            return False
+        return self._sets[state] < self._sets[outgoing]
 
     def _lookup(self, table: dict, key: tuple | None, replanned: bool):
         """The command for ``key``; after a replan, else any command of that state toward the
@@ -394,9 +479,10 @@ class DiscreteEventController(LeafSystem):
             return replace(p, joined=float(timed.s[k]), entry=None, approach=0.0)
         return replace(p, joined=float(timed.s[k]), entry=tuple(float(v) for v in pose), approach=float(d[k]))
 
-    def _arc(self, p: Progress, t: float) -> float:
-        """Arc length [m] along the command the setpoint has reached (after the approach)."""
-        return p.joined + max(0.0, self._speed * (t - p.since) - p.approach)
+    def _arc(self, p: Progress, t: float, timed: TimedCommand) -> float:
+        """Arc length [m] along ``timed`` (the command played out) the setpoint has reached
+        (after the approach; slowed near and past a guarded end)."""
+        return timed.arc(p.joined, max(0.0, self._speed * (t - p.since) - p.approach))
 
     def _contains(self, now: int, state: int | None, path) -> bool:
         """``now``'s learned constraints strictly contain ``state``'s (never for the goal)."""
@@ -461,7 +547,7 @@ class DiscreteEventController(LeafSystem):
             output.SetFromVector(np.concatenate([np.asarray(p.entry) + u * (joined[:3] - np.asarray(p.entry)),
                                                  joined[3:]]))
             return
-        output.SetFromVector(timed.at(self._arc(p, context.get_time())) + shift)
+        output.SetFromVector(timed.at(self._arc(p, context.get_time(), timed)) + shift)
 
     def lifting(self, context) -> bool:
         """The command is played out and the setpoint goes on off the contacts its event leaves."""
@@ -470,7 +556,7 @@ class DiscreteEventController(LeafSystem):
         timed = self._timed(context)
         p = self.progress(context)
         return bool(timed is not None and timed.lifts and p.index + 1 < len(self._path(context, p))
-                    and self._arc(p, context.get_time()) > timed.s[-1])
+                    and self._arc(p, context.get_time(), timed) > timed.s[-1])
 
     @timed
     def _calc_surface(self, context, output: BasicVector):

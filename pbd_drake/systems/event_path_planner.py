@@ -10,7 +10,11 @@ events, as the thesis imposed its "delayed" control path (Table 5.2).
 
 Input port: ``from_state`` (1, optional): plan from this state instead of the free state
 (0 or unconnected: from the free state), as the discrete event controller asks when the
-process lands in an unexpected state; a fixed planner gives the rest of its route from there.
+process lands in an unexpected state; a fixed planner gives the rest of its route from there
+(from a state off its route: nothing, or with ``commanded`` a path as below).
+With ``commanded`` (the ``(state, next state)`` pairs the skill holds a command for), a path
+from such a state goes only through those events: the controller plays a command of each
+state toward the next, whatever the state it came from (beyond the thesis).
 Output port: ``desired_path`` (abstract ``tuple`` of state ids, to the goal; empty when A_D
 has no path from ``from_state``).
 """
@@ -27,8 +31,10 @@ from ..learning.strategy import Automaton, StrategyError, Weights, select_path
 class EventPathPlanner(LeafSystem):
     """See the module docstring."""
 
-    def __init__(self, automaton: Automaton, weights: Weights, route: tuple | None = None):
+    def __init__(self, automaton: Automaton, weights: Weights, route: tuple | None = None,
+                 commanded=None):
         super().__init__()
+        self._commanded = None if commanded is None else frozenset((int(a), int(b)) for a, b in commanded)
         self._automaton = self.DeclareAbstractParameter(AbstractValue.Make(automaton))
         self._weights = self.DeclareAbstractParameter(AbstractValue.Make(weights))
         self._route = None if route is None else tuple(int(s) for s in route)
@@ -46,9 +52,17 @@ class EventPathPlanner(LeafSystem):
                                                               self._from_port.ticket()})  # cached until they change
 
     @classmethod
-    def fixed(cls, automaton: Automaton, states) -> "EventPathPlanner":
-        """A planner that always outputs ``states`` (a demonstrated path from start to goal)."""
-        return cls(automaton, Weights(1.0, 1.0, 1.0, 1.0), route=tuple(states))
+    def fixed(cls, automaton: Automaton, states, commanded=None) -> "EventPathPlanner":
+        """A planner that always outputs ``states`` (a demonstrated path from start to goal); from
+        a state off it, with ``commanded``, the least-cost path at even weights through those
+        events."""
+        return cls(automaton, Weights(1.0, 1.0, 1.0, 1.0), route=tuple(states), commanded=commanded)
+
+    @staticmethod
+    def commanded_of(commands) -> frozenset:
+        """The ``(state, next state)`` pairs a :class:`..learning.command_set.CommandSet` holds a
+        command for (the ``commanded`` argument)."""
+        return frozenset((int(k[0]), int(k[2])) for k in commands.commands)
 
     def set_weights(self, context, weights: Weights) -> None:
         """Use other weights in ``context``."""
@@ -57,8 +71,8 @@ class EventPathPlanner(LeafSystem):
     @timed
     def _calc(self, context, output):
         start = int(round(self._from_port.Eval(context)[0])) if self._from_port.HasValue(context) else 0
-        if self._route is not None:
-            route = self._route
+        route = self._route
+        if route is not None and (not start or start in route or self._commanded is None):
             output.set_value(route[route.index(start):] if start in route else route if not start else ())
             return
         automaton = context.get_abstract_parameter(self._automaton).get_value()
@@ -68,7 +82,8 @@ class EventPathPlanner(LeafSystem):
         cached = self._planned.get(key)
         if cached is None or cached[0] is not automaton:
             try:
-                path = tuple(select_path(automaton, weights, start=start or None).states)
+                arcs = self._commanded if start else None
+                path = tuple(select_path(automaton, weights, start=start or None, arcs=arcs).states)
             except StrategyError:        # no demonstrated path from that state
                 path = ()
             cached = self._planned[key] = (automaton, path)

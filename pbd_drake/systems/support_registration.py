@@ -141,6 +141,11 @@ class RegistrationConfig:
         Largest angle between that load and the expected constraint's normal (friction tilts it).
     felt_samples : int
         Samples in a row the load must be felt for.
+    support_load : float [N]
+        With each support's own force sensor: a constraint with a support counts only while
+        that sensor reads at least this force (a contact pushes on the support; a monitor that
+        reports one a millimetre short of it, in a world moved by as much, must not register
+        the support there). 0: no such gate.
     every : int
         The execution cell updates the filter at every ``every``-th sensor sample (2: at 60 Hz,
         which halves its cost; the measurements are noise-limited, so this costs √2 in σ).
@@ -157,6 +162,7 @@ class RegistrationConfig:
     felt_load: float = 1.0
     felt_angle: float = float(np.radians(35.0))
     felt_samples: int = 6
+    support_load: float = 0.3
     every: int = 2
     used_downstream: bool = True
 
@@ -175,6 +181,12 @@ class RegistrationMemo:
     rejected: int = 0
     felt: int = 0
     touched: tuple = (False, False)
+
+
+#: Standard deviation [m] along an expected contact's normal above which its support's force sensor
+#: may tell that the contact is made before the monitor recognises it
+#: (:meth:`RegistrationFilter.felt_on_supports`): a third of the prior.
+FELT_SIGMA = 5e-4
 
 
 class RegistrationFilter:
@@ -241,7 +253,7 @@ class RegistrationFilter:
         labels = list(self.cspace.states.get(int(state), []))
         felt = memo.felt
         if expected is not None and (support_loads is not None or (w is not None and not labels)):
-            new = (self.felt_on_supports(labels, expected, x, support_loads, memo.touched)
+            new = (self.felt_on_supports(labels, expected, x, support_loads, memo.mean, memo.cov)
                    if support_loads is not None else self.felt(labels, expected, x, w))
             felt = felt + 1 if new else 0
             if felt >= self.config.felt_samples:
@@ -254,6 +266,8 @@ class RegistrationFilter:
         pose_var = np.square(np.asarray(self.config.pose_sigma, dtype=float))
         for lab in labels:
             i = self._support[lab]
+            if support_loads is not None and np.linalg.norm(np.asarray(support_loads[i])[:2]) < self.config.support_load:
+                continue                           # that support feels no push: not in contact with it
             residual, H, g = self._linearised(lab, i, mean, x)
             r = float(g @ (pose_var * g)) + (self.cspace.constraints[lab].rmse + self.config.model_sigma) ** 2
             S = float(H @ cov @ H) + r
@@ -294,18 +308,33 @@ class RegistrationFilter:
                 out.append(lab)
         return out
 
-    def felt_on_supports(self, labels: list[str], expected: int, x, loads, touched) -> list[str]:
-        """The expected state's new constraints with a support not yet registered that carries a
-        load: its own sensor's force (the spindle's push on it) above ``felt_load``, its reaction
-        on the spindle within ``felt_angle`` of the constraint's normal."""
-        ahead = [lab for lab in self.cspace.states.get(int(expected), [])
-                 if lab not in labels and not touched[self._support[lab]]]
+    def felt_on_supports(self, labels: list[str], expected: int, x, loads, mean, cov) -> list[str]:
+        """The expected state's new constraints that their support's own force sensor feels
+        before they are registered.
+
+        A new constraint counts when the displacement ``(mean, cov)`` leaves its surface
+        uncertain (its standard deviation along the normal above :data:`FELT_SIGMA`: the support
+        was not touched, or only along other directions, e.g. a rebate's back wall registers
+        its depth and not its height), and its support's reaction on the spindle (the negated
+        sensor force), less what the current state's constraints with that support carry (the
+        least-squares part along their normals), is at least ``felt_load`` and within
+        ``felt_angle`` of the constraint's normal.
+        """
+        ahead = [lab for lab in self.cspace.states.get(int(expected), []) if lab not in labels]
         if not ahead:
             return []
         x = np.atleast_2d(np.asarray(x, dtype=float))
         out = []
         for lab in ahead:
-            reaction = -np.asarray(loads[self._support[lab]], dtype=float)[:2]
+            i = self._support[lab]
+            _, H, _ = self._linearised(lab, i, mean, x)
+            if float(H @ cov @ H) < FELT_SIGMA ** 2:
+                continue                          # already registered along this contact's normal
+            reaction = -np.asarray(loads[i], dtype=float)[:2]
+            held = [k for k in labels if self._support[k] == i]
+            if held:
+                N = np.array([phi_gradient(self.cspace.constraints[k].params, x)[0][:2] for k in held])
+                reaction = reaction - N.T @ np.linalg.lstsq(N.T, reaction, rcond=None)[0]
             size = float(np.linalg.norm(reaction))
             n = phi_gradient(self.cspace.constraints[lab].params, x)[0][:2]
             if size >= self.config.felt_load and n @ reaction > np.cos(self.config.felt_angle) * size * np.linalg.norm(n):
