@@ -480,3 +480,41 @@ def test_a_replanned_path_goes_only_through_events_the_skill_has_commands_for(le
     context = fixed.CreateDefaultContext()
     fixed.GetInputPort("from_state").FixValue(context, [55.0])
     assert list(fixed.GetOutputPort("desired_path").Eval(context))[:2] == path[:2]
+
+
+def test_dec_leaves_the_free_state_only_on_a_felt_load_and_returns_only_without_one(two_commands):
+    """With ``contact_load`` and the measured wrench: a contact state the monitor reports out of the
+    free state is taken only while the force shows a load (else the process is still free: no
+    event, no unexpected state), and the free state reported in contact only while none shows."""
+    model, learned, a, b = two_commands
+    commands = CommandSet({(2, None, 916): a, (916, 2, 36634): b, (36634, 916, 1): b}, {},
+                          learned.position_parameters, learned.force_parameters, learned.seed)
+    sets = {2: [], **model.states}
+    dec = DiscreteEventController(commands, model.characteristic_length, rate=RATE, constraint_sets=sets,
+                                  contact_load=0.5, unexpected_hold_s=0.1)
+    simulator = Simulator(dec)
+    context = simulator.get_mutable_context()
+    dec.GetInputPort("desired_path").FixValue(context, (2, 916, 36634, 1))
+    dec.GetInputPort("contact_state").FixValue(context, [2.0])
+    dec.GetInputPort("measured_pose").FixValue(context, a.position.X[0])
+    dec.GetInputPort("measured_wrench").FixValue(context, [0.05, -0.05, 0.0])
+    simulator.Initialize()
+    simulator.AdvanceTo(0.1)
+    off = next(k for k, v in sorted(model.states.items()) if v and k not in (916, 36634, 1))
+    for reported in (916.0, float(off)):                     # the next state, then one off the path
+        dec.GetInputPort("contact_state").FixValue(context, [reported])
+        simulator.AdvanceTo(context.get_time() + 0.3)        # no load: neither the event nor unexpected
+        assert dec.progress(context).index == 0 and dec.outcome(context) is None
+    dec.GetInputPort("contact_state").FixValue(context, [916.0])
+    dec.GetInputPort("measured_wrench").FixValue(context, [0.0, 1.2, 0.0])   # the contact felt
+    simulator.AdvanceTo(context.get_time() + 0.05)
+    assert dec.progress(context).index == 1
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+    simulator.AdvanceTo(context.get_time() + 0.05)
+    assert dec.progress(context).index == 2
+    dec.GetInputPort("contact_state").FixValue(context, [2.0])               # free, with a load: belied
+    simulator.AdvanceTo(context.get_time() + 0.3)
+    assert dec.progress(context).index == 2 and dec.progress(context).fallbacks == 0
+    dec.GetInputPort("measured_wrench").FixValue(context, [0.05, 0.0, 0.0])  # and without: back to free
+    simulator.AdvanceTo(context.get_time() + 0.3)
+    assert dec.progress(context).index == 0 and dec.progress(context).fallbacks == 1

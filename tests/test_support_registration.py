@@ -246,3 +246,30 @@ def test_a_contact_on_a_support_registered_along_other_directions_is_felt_along_
     wall_only = np.zeros((2, 3))
     wall_only[0, :2] = -4.0 * u
     assert flt.felt_on_supports(["a-11"], 1539, x, wall_only, prior.mean, cov) == []
+
+
+def test_a_brush_counts_as_the_paths_state_and_a_silent_support_not_at_all(task):
+    """While the controller holds the run to be in a state, a monitor state with that state's
+    contacts and one more (a brush) registers with the path state's contacts alone; another state
+    does not register. With the supports' own sensors, a contact whose support reads no push does
+    not register either (the monitor may report a contact a millimetre short of it)."""
+    world = perturbed_task(task, Perturbation(left_support=(0.0, 0.0008, 0.0)))
+    model = true_cspace(task)
+    model = CSpaceModel(model.constraints, {**model.states, 300: ["a-11", "j-2"]}, free_state=2, goal_state=1)
+    flt = RegistrationFilter(model)
+    X = contact_samples(task, world, "a-11", 240, np.random.default_rng(6))
+    a11 = 100 + LABELS.index("a-11")
+
+    def run(state, on_path, loads=None):
+        memo = flt.start()
+        for k, x in enumerate(X):
+            memo = flt.update(memo, k / RATE, state, x, on_path=on_path, support_loads=loads)
+        return memo
+
+    alone, brush = run(a11, a11), run(300, a11)
+    assert alone.used > 200 and brush.used == alone.used
+    np.testing.assert_allclose(brush.mean, alone.mean)                  # j-2's constraint never used
+    assert run(100 + LABELS.index("b-11"), a11).used == 0              # another state: nothing
+    pushed, silent = np.array([[0.0, -3.0, 0.0], [0.0, 0.0, 0.0]]), np.zeros((2, 3))
+    assert run(a11, a11, pushed).used == alone.used
+    assert run(a11, a11, silent).used == 0

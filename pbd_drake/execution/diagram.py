@@ -89,6 +89,9 @@ class ExecutionConfig:
         How far past its end a command whose event only makes contacts goes on, slowly, along
         its last direction until the contact is felt (the discrete event controller's
         ``guard``; 0: held at the end, as the thesis's robot did).
+    contact_load : float [N]
+        The least measured force that shows the first contact made (the discrete event
+        controller's ``contact_load``; 0: the monitor's word alone, as in the thesis).
     guard_slow : float
         The speed factor past such a command's end (and over its last ``guard_zone``).
     guard_zone : float [m]
@@ -118,6 +121,7 @@ class ExecutionConfig:
     event_hold_s: float = 0.05
     approach: bool = True
     guard: float = 0.004
+    contact_load: float = 0.5
     guard_slow: float = 0.25
     guard_zone: float = 0.0
     registration: RegistrationConfig | None = field(default_factory=RegistrationConfig)
@@ -232,7 +236,9 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
                                       replan=config.replan, overrun=config.overrun,
                                       event_hold_s=config.event_hold_s, approach=config.approach,
                                       guard=config.guard, guard_slow=config.guard_slow,
-                                      guard_zone=config.guard_zone),
+                                      guard_zone=config.guard_zone, contact_load=config.contact_load,
+                                      contact_normals=DiscreteEventController.contact_normals_of(skill.cspace,
+                                                                                                 skill.commands)),
              "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),
@@ -241,6 +247,7 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     builder.Connect(epp.GetOutputPort("desired_path"), dec.GetInputPort("desired_path"))
     builder.Connect(dec.GetOutputPort("replan_from"), epp.GetInputPort("from_state"))
     builder.Connect(pose.GetOutputPort("measured_pose"), dec.GetInputPort("measured_pose"))
+    builder.Connect(wrench.GetOutputPort("measured_wrench"), dec.GetInputPort("measured_wrench"))
     builder.Connect(dec.GetOutputPort("setpoint"), cc.GetInputPort("setpoint"))
     builder.Connect(dec.GetOutputPort("surface_state"), cc.GetInputPort("surface_state"))
     builder.Connect(pose.GetOutputPort("measured_pose"), cc.GetInputPort("measured_pose"))

@@ -61,7 +61,9 @@ the current one with a brush) and no new path is had, when a state has no comman
 time-out (per visit of a state). The reason is kept in its state (:meth:`outcome`).
 
 Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids),
-``measured_pose`` (4), and, optionally, ``support_displacement`` (6: the online
+``measured_pose`` (4), and, optionally, ``measured_wrench`` (3: ``[Fy, Fz, T]`` [N, N, N m];
+with ``contact_load``, the process leaves the free state only when a load is felt, and
+returns there only when none is), and ``support_displacement`` (6: the online
 registration's ``[Δy, Δz, Δθ]`` of the left support then the right,
 :mod:`.support_registration`): when connected, each command's position is moved with the
 supports its state touches (the mean of their translations over the state's constraints;
@@ -85,7 +87,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from ..learning.command_set import CommandSet
 from ..learning.identification import label_type
-from ..task.contacts import support_of_type
+from ..task.contacts import phi_gradient, support_of_type
 from ..task.metric import weights as metric_weights
 from . import timed
 
@@ -187,16 +189,21 @@ class TimedCommand:
 
     @classmethod
     def of(cls, command, characteristic_length: float, overrun: float = 0.0, *, guard: float = 0.0,
-           slow: float = 1.0, slow_zone: float = 0.0) -> TimedCommand:
+           slow: float = 1.0, slow_zone: float = 0.0, normals=None) -> TimedCommand:
         """``command`` timed; ``overrun`` applies when it has a ``lift``, ``guard`` (with ``slow``
         and ``slow_zone``) when it has none: the caller passes ``guard`` > 0 for a command whose
-        event only makes contacts."""
+        event only makes contacts. With ``normals`` ``(k, 3)`` (``∇φ`` in ``(y, z, θ)`` of the
+        contacts the event makes, at the command's end), ``advance`` is the last direction's
+        part along them: toward those contacts' surfaces as the demonstrator went, without
+        going on sideways (e.g. down onto a lip beside the wall the head is to meet)."""
         X = command.position.X
         steps = np.linalg.norm(np.diff(X, axis=0) * metric_weights(characteristic_length), axis=1)
         s = np.concatenate([[0.0], np.cumsum(steps)])
         lift = np.asarray(command.position.lift, dtype=float)
         lifts = bool(np.any(lift))
         advance = _chord(X[:, :3], s, characteristic_length) if guard > 0 and not lifts else np.zeros(3)
+        if normals is not None and np.any(advance):
+            advance = _along(advance, np.atleast_2d(normals), characteristic_length)
         guarded = bool(np.any(advance))
         return cls(X[:, :3].copy(), command.force.F.copy(), s, lift.copy(), float(overrun) if lifts else 0.0,
                    advance, float(guard) if guarded else 0.0, float(slow) if guarded else 1.0,
@@ -244,6 +251,25 @@ class TimedCommand:
         s = float(np.clip(s, 0.0, end))
         return np.concatenate([[np.interp(s, self.s, self.P[:, i]) for i in range(3)],
                                [np.interp(s, self.s, self.F[:, i]) for i in range(3)]])
+
+
+#: Least share of the last direction's metric length along the new contacts' normals for
+#: :func:`_along` to keep that part alone (else the whole direction is kept).
+ALONG_SHARE = 0.2
+
+
+def _along(d: np.ndarray, normals: np.ndarray, characteristic_length: float) -> np.ndarray:
+    """``d`` (3,) of unit metric length with only its part along the span of ``normals`` (k, 3)
+    (``∇φ`` rows, in the C-space metric), rescaled to unit metric length; ``d`` itself when that
+    part is under :data:`ALONG_SHARE` of it."""
+    w = metric_weights(characteristic_length)[:3]
+    N = normals / w                                    # ∇φ in metric coordinates (y, z, ρθ)
+    if not np.any(N):
+        return d
+    Q = np.linalg.qr(N.T)[0][:, :np.linalg.matrix_rank(N)]
+    m = Q @ (Q.T @ (d * w))
+    n = np.linalg.norm(m)
+    return m / w / n if n >= ALONG_SHARE else d
 
 
 def _chord(P: np.ndarray, s: np.ndarray, characteristic_length: float) -> np.ndarray:
@@ -298,6 +324,15 @@ class DiscreteEventController(LeafSystem):
     guard_slow : float
         The speed factor of such a command over its last ``guard_zone`` [m] and past its end.
     guard_zone : float [m]
+    contact_normals : dict of key → ndarray (k, 3), optional
+        Per command whose event only makes contacts, ``∇φ`` of those contacts at its end
+        (:meth:`contact_normals_of`): a guarded command goes on along their normals.
+    contact_load : float [N]
+        With ``measured_wrench`` connected, the least force that shows a contact made: the
+        process leaves the free state only with it, and goes back there only without it (0: as
+        the monitor reports). The learned monitor recognises a contact from the pose; in a
+        world moved by a millimetre it reports one that far short of it, where nothing pushes
+        back yet, and the free state where the spindle is jammed against a support.
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
@@ -305,7 +340,7 @@ class DiscreteEventController(LeafSystem):
                  constraint_sets: dict | None = None, fall_back: bool = True, replan: bool = False,
                  max_replans: int = 3, overrun: float = 0.0, event_hold_s: float = 0.0,
                  approach: bool = False, guard: float = 0.0, guard_slow: float = 0.25,
-                 guard_zone: float = 0.002):
+                 guard_zone: float = 0.002, contact_load: float = 0.0, contact_normals: dict | None = None):
         super().__init__()
         self._fall_back = bool(fall_back)
         self._replan, self._max_replans = bool(replan), int(max_replans)
@@ -314,20 +349,23 @@ class DiscreteEventController(LeafSystem):
         # move with the supports' translations in that proportion)
         self._left_share = {k: float(np.mean([support_of_type(label_type(lab)) == "left_support" for lab in v]))
                             for k, v in self._sets.items() if v}
+        normals = contact_normals or {}
         timed = {key: TimedCommand.of(c, characteristic_length, overrun,
                                       guard=guard if self._makes_contacts_only(key) else 0.0,
-                                      slow=guard_slow, slow_zone=guard_zone)
+                                      slow=guard_slow, slow_zone=guard_zone, normals=normals.get(key))
                  for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
         self._overrun = float(overrun)
         self._event_hold = float(event_hold_s)
         self._approach = bool(approach)
+        self._contact_load = float(contact_load)
         self._rho = float(characteristic_length)
         self._state_port = self.DeclareVectorInputPort(name="contact_state", size=1)
         self._path_port = self.DeclareAbstractInputPort("desired_path", AbstractValue.Make(()))
         self._pose_port = self.DeclareVectorInputPort(name="measured_pose", size=4)
         self._shift_port = self.DeclareVectorInputPort(name="support_displacement", size=6)
+        self._wrench_port = self.DeclareVectorInputPort(name="measured_wrench", size=3)
         self._progress = self.DeclareAbstractState(AbstractValue.Make(Progress()))
         # the current command's move with its supports, refreshed at the sample rate (the setpoint
         # is read far more often than that)
@@ -358,6 +396,23 @@ class DiscreteEventController(LeafSystem):
         """The path in force: the planner's, or the one a replan put together."""
         p = self.progress(context) if p is None else p
         return p.path if p.path is not None else self._path_port.Eval(context)
+
+    @staticmethod
+    def contact_normals_of(cspace, commands: CommandSet) -> dict:
+        """For each command of ``commands`` whose event makes contacts and breaks none (by
+        ``cspace``'s learned constraint sets), ``∇φ`` ``(k, 3)`` in ``(y, z, θ)`` of the learned
+        constraints it makes, at the command's last point."""
+        out = {}
+        for key, c in commands.commands.items():
+            state, outgoing = key[0], key[2]
+            if state not in cspace.states or outgoing not in cspace.states:
+                continue
+            new = sorted(set(cspace.states[outgoing]) - set(cspace.states[state]))
+            if not new or not set(cspace.states[state]) < set(cspace.states[outgoing]):
+                continue
+            x = np.atleast_2d(c.position.X[-1])
+            out[key] = np.array([phi_gradient(cspace.constraints[lab].params, x)[0][:3] for lab in new])
+        return out
 
     def _makes_contacts_only(self, key: tuple) -> bool:
         """The event of command ``key`` makes contacts and breaks none, by the learned constraint
@@ -400,6 +455,8 @@ class DiscreteEventController(LeafSystem):
         current, following = path[p.index], path[p.index + 1] if p.index + 1 < len(path) else None
         previous = path[p.index - 1] if p.index > 0 else None
         outcome = None
+        if not self._felt(context, current, now):
+            now = current                        # a contact made, or all lost, that the wrench belies
         ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, following, path))
         if ahead and self._event_hold > 0:
             # an event is taken once the monitor has reported it for event_hold_s
@@ -483,6 +540,20 @@ class DiscreteEventController(LeafSystem):
         """Arc length [m] along ``timed`` (the command played out) the setpoint has reached
         (after the approach; slowed near and past a guarded end)."""
         return timed.arc(p.joined, max(0.0, self._speed * (t - p.since) - p.approach))
+
+    def _felt(self, context, current: int, now: int) -> bool:
+        """With ``contact_load`` and ``measured_wrench``: whether the measured force bears out a
+        change between the free state (no learned contacts) and a state with contacts. Out of
+        the free state, a load of at least ``contact_load`` must show; into it, none may. A
+        change it does not bear out is not taken (the process is held to be where it was:
+        neither an event nor an unexpected state); every other change is the monitor's word."""
+        if self._contact_load <= 0 or not self._wrench_port.HasValue(context):
+            return True
+        free_now, free_before = not self._sets.get(now), not self._sets.get(current)
+        if free_now == free_before or now not in self._sets or current not in self._sets:
+            return True
+        loaded = float(np.linalg.norm(self._wrench_port.Eval(context)[:2])) >= self._contact_load
+        return loaded if free_before else not loaded
 
     def _contains(self, now: int, state: int | None, path) -> bool:
         """``now``'s learned constraints strictly contain ``state``'s (never for the goal)."""

@@ -236,6 +236,8 @@ class RegistrationFilter:
         samples where the monitor agrees with it count: a state the monitor reports for a moment
         (a flicker, a brush the controller lets pass) may hold constraints learned from a few
         samples, and one such moment moved a support by a millimetre in the unperturbed world.
+        A state that holds ``on_path``'s constraints and more (a brush) counts as ``on_path``,
+        with its constraints only.
 
         With the state the controller expects next, ``expected``, a contact felt but not yet
         recognised counts as the expected one, so that a support met early or late is registered
@@ -246,6 +248,8 @@ class RegistrationFilter:
         includes their friction, and reading it as the next contact took 1 of 6 unperturbed runs
         of the time path off the goal).
         """
+        if on_path is not None and state != on_path and self._brushes(int(state), int(on_path)):
+            state = on_path                        # the path's state with one more contact brushing
         if state != memo.state:
             return replace(memo, state=int(state), since=float(time), felt=0)
         if time - memo.since < self.config.settle_s or (on_path is not None and state != on_path):
@@ -281,6 +285,13 @@ class RegistrationFilter:
             used += 1
             touched[i] = True
         return replace(memo, mean=mean, cov=cov, used=used, rejected=rejected, felt=felt, touched=tuple(touched))
+
+    def _brushes(self, state: int, on_path: int) -> bool:
+        """``state``'s learned constraints strictly contain ``on_path``'s (which has some): the
+        controller counts the process as in ``on_path`` with a contact brushing, and so does the
+        filter, with ``on_path``'s constraints alone."""
+        held, more = self.cspace.states.get(on_path), self.cspace.states.get(state)
+        return bool(held) and more is not None and set(held) < set(more)
 
     def felt(self, labels: list[str], expected: int, x, w) -> list[str]:
         """The expected state's new constraints that a felt, unexplained load points along.
