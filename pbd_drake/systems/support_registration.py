@@ -237,7 +237,10 @@ class RegistrationFilter:
         (a flicker, a brush the controller lets pass) may hold constraints learned from a few
         samples, and one such moment moved a support by a millimetre in the unperturbed world.
         A state that holds ``on_path``'s constraints and more (a brush) counts as ``on_path``,
-        with its constraints only.
+        with its constraints only. With ``support_loads``, a state that holds fewer (the free
+        state while the controller has felt the contact) counts as ``on_path`` with the
+        monitor's constraints, and ``on_path``'s others are expected: each counts once its
+        support's sensor feels it (:meth:`felt_on_supports`).
 
         With the state the controller expects next, ``expected``, a contact felt but not yet
         recognised counts as the expected one, so that a support met early or late is registered
@@ -248,13 +251,18 @@ class RegistrationFilter:
         includes their friction, and reading it as the next contact took 1 of 6 unperturbed runs
         of the time path off the goal).
         """
-        if on_path is not None and state != on_path and self._brushes(int(state), int(on_path)):
-            state = on_path                        # the path's state with one more contact brushing
+        labels = list(self.cspace.states.get(int(state), []))
+        if on_path is not None and state != on_path:
+            if self._brushes(int(state), int(on_path)):
+                state, labels = on_path, list(self.cspace.states[on_path])   # one more contact brushing
+            elif support_loads is not None and self._brushes(int(on_path), int(state)):
+                # the controller holds contacts the monitor does not see (their supports' sensors
+                # may show them): the path's state, its missing contacts expected
+                state, expected = on_path, on_path
         if state != memo.state:
             return replace(memo, state=int(state), since=float(time), felt=0)
         if time - memo.since < self.config.settle_s or (on_path is not None and state != on_path):
             return memo
-        labels = list(self.cspace.states.get(int(state), []))
         felt = memo.felt
         if expected is not None and (support_loads is not None or (w is not None and not labels)):
             new = (self.felt_on_supports(labels, expected, x, support_loads, memo.mean, memo.cov)
@@ -287,11 +295,11 @@ class RegistrationFilter:
         return replace(memo, mean=mean, cov=cov, used=used, rejected=rejected, felt=felt, touched=tuple(touched))
 
     def _brushes(self, state: int, on_path: int) -> bool:
-        """``state``'s learned constraints strictly contain ``on_path``'s (which has some): the
-        controller counts the process as in ``on_path`` with a contact brushing, and so does the
-        filter, with ``on_path``'s constraints alone."""
+        """``state``'s learned constraints strictly contain ``on_path``'s: the controller counts
+        the process as in ``on_path`` with a contact brushing, and so does the filter, with
+        ``on_path``'s constraints alone."""
         held, more = self.cspace.states.get(on_path), self.cspace.states.get(state)
-        return bool(held) and more is not None and set(held) < set(more)
+        return held is not None and more is not None and set(held) < set(more)
 
     def felt(self, labels: list[str], expected: int, x, w) -> list[str]:
         """The expected state's new constraints that a felt, unexplained load points along.
