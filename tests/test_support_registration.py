@@ -252,7 +252,8 @@ def test_a_brush_counts_as_the_paths_state_and_a_silent_support_not_at_all(task)
     """While the controller holds the run to be in a state, a monitor state with that state's
     contacts and one more (a brush) registers with the path state's contacts alone; another state
     does not register. With the supports' own sensors, a contact whose support reads no push does
-    not register either (the monitor may report a contact a millimetre short of it)."""
+    not register either (the monitor may report a contact a millimetre short of it), nor one whose
+    support's load is across its normal (the monitor may take a neighbouring contact for it)."""
     world = perturbed_task(task, Perturbation(left_support=(0.0, 0.0008, 0.0)))
     model = true_cspace(task)
     model = CSpaceModel(model.constraints, {**model.states, 300: ["a-11", "j-2"]}, free_state=2, goal_state=1)
@@ -270,6 +271,10 @@ def test_a_brush_counts_as_the_paths_state_and_a_silent_support_not_at_all(task)
     assert alone.used > 200 and brush.used == alone.used
     np.testing.assert_allclose(brush.mean, alone.mean)                  # j-2's constraint never used
     assert run(100 + LABELS.index("b-11"), a11).used == 0              # another state: nothing
-    pushed, silent = np.array([[0.0, -3.0, 0.0], [0.0, 0.0, 0.0]]), np.zeros((2, 3))
+    n = phi_gradient(model.constraints["a-11"].params, X[:1])[0][:2]
+    n = n / np.linalg.norm(n)
+    pushed, across, silent = np.zeros((2, 3)), np.zeros((2, 3)), np.zeros((2, 3))
+    pushed[0, :2] = -3.0 * n                                           # the spindle's push on the support
+    across[0, :2] = 3.0 * np.array([-n[1], n[0]])                       # a load no push along a-11 makes
     assert run(a11, a11, pushed).used == alone.used
-    assert run(a11, a11, silent).used == 0
+    assert run(a11, a11, silent).used == 0 and run(a11, a11, across).used == 0

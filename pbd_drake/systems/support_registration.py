@@ -142,10 +142,11 @@ class RegistrationConfig:
     felt_samples : int
         Samples in a row the load must be felt for.
     support_load : float [N]
-        With each support's own force sensor: a constraint with a support counts only while
-        that sensor reads at least this force (a contact pushes on the support; a monitor that
-        reports one a millimetre short of it, in a world moved by as much, must not register
-        the support there). 0: no such gate.
+        With each support's own force sensor: a constraint with a support counts only while it
+        carries at least this load by that sensor (:meth:`RegistrationFilter.carried`: a contact
+        pushes on its support along its normal; a monitor that reports one a millimetre short
+        of it, in a world moved by as much, or the neighbouring contact instead, must not
+        register the support there). 0: no such gate.
     every : int
         The execution cell updates the filter at every ``every``-th sensor sample (2: at 60 Hz,
         which halves its cost; the measurements are noise-limited, so this costs √2 in σ).
@@ -276,10 +277,11 @@ class RegistrationFilter:
         used, rejected, touched = memo.used, memo.rejected, list(memo.touched)
         x = np.atleast_2d(np.asarray(x, dtype=float))
         pose_var = np.square(np.asarray(self.config.pose_sigma, dtype=float))
+        carried = self.carried(labels, x, support_loads) if support_loads is not None else None
         for lab in labels:
             i = self._support[lab]
-            if support_loads is not None and np.linalg.norm(np.asarray(support_loads[i])[:2]) < self.config.support_load:
-                continue                           # that support feels no push: not in contact with it
+            if carried is not None and carried[lab] < self.config.support_load:
+                continue                           # its support's sensor shows no push along it
             residual, H, g = self._linearised(lab, i, mean, x)
             r = float(g @ (pose_var * g)) + (self.cspace.constraints[lab].rmse + self.config.model_sigma) ** 2
             S = float(H @ cov @ H) + r
@@ -293,6 +295,24 @@ class RegistrationFilter:
             used += 1
             touched[i] = True
         return replace(memo, mean=mean, cov=cov, used=used, rejected=rejected, felt=felt, touched=tuple(touched))
+
+    def carried(self, labels: list[str], x, loads) -> dict[str, float]:
+        """Per constraint of ``labels``, the load [N] it carries by its support's own sensor:
+        that support's reaction on the spindle (the negated sensor force, ``loads`` ``(2, 3)``)
+        split by least squares along the unit normals of ``labels``' constraints with it. A
+        contact pushes along its normal: one whose share is nil (e.g. a body vertex taken for
+        its neighbour on a wall at right angles) is not the contact being made."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        out = {}
+        for i in range(len(SUPPORTS)):
+            mine = [lab for lab in labels if self._support[lab] == i]
+            if not mine:
+                continue
+            N = np.array([phi_gradient(self.cspace.constraints[lab].params, x)[0][:2] for lab in mine])
+            N = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-12)
+            lam = np.linalg.lstsq(N.T, -np.asarray(loads[i], dtype=float)[:2], rcond=None)[0]
+            out.update({lab: float(v) for lab, v in zip(mine, lam)})
+        return out
 
     def _brushes(self, state: int, on_path: int) -> bool:
         """``state``'s learned constraints strictly contain ``on_path``'s: the controller counts
