@@ -228,7 +228,8 @@ def test_a_first_touch_felt_on_a_supports_sensor_counts_as_the_expected_contact(
 def test_a_contact_on_a_support_registered_along_other_directions_is_felt_along_its_own(task):
     """With the head on the left rebate's back wall (its depth registered, its height not), a
     push on the left support's sensor along the lip's contact (the goal's j-2), beyond what the
-    back-wall contact carries, is that contact; a push along the back wall's normal is not."""
+    back-wall contact carries, is that contact; a push along the back wall's normal is not, nor a
+    sideways load smaller than the wall's push (the friction of the head sliding on it)."""
     model = CSpaceModel(true_cspace(task).constraints, {5: ["a-11"], 1539: ["a-11", "j-2"]},
                         free_state=2, goal_state=1)
     flt = RegistrationFilter(model)
@@ -241,8 +242,11 @@ def test_a_contact_on_a_support_registered_along_other_directions_is_felt_along_
     cov[2, 2] = 1e-10                                        # and its rotation
     lip = phi_gradient(model.constraints["j-2"].params, x)[0][:2]
     both = np.zeros((2, 3))
-    both[0, :2] = -2.0 * lip / np.linalg.norm(lip) - 4.0 * u   # the back wall's push and the lip's
+    both[0, :2] = -5.0 * lip / np.linalg.norm(lip) - 4.0 * u   # the back wall's push and the lip's
     assert flt.felt_on_supports(["a-11"], 1539, x, both, prior.mean, cov) == ["j-2"]
+    dragged = np.zeros((2, 3))                                  # the wall's push and its friction
+    dragged[0, :2] = -2.0 * lip / np.linalg.norm(lip) - 4.0 * u
+    assert flt.felt_on_supports(["a-11"], 1539, x, dragged, prior.mean, cov) == []
     wall_only = np.zeros((2, 3))
     wall_only[0, :2] = -4.0 * u
     assert flt.felt_on_supports(["a-11"], 1539, x, wall_only, prior.mean, cov) == []

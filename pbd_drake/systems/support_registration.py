@@ -41,9 +41,10 @@ next; 0 for none): only samples where the monitor agrees with the controller cou
 load felt along a contact the next state gains counts as that contact, before the monitor,
 whose C-surfaces the displacement has moved, can recognise it; with ``left_wrench`` and
 ``right_wrench`` (3 each: what each support's own force sensor reads, the spindle's push on
-it), the first load on a support not yet registered, in any state. Output ports: ``support_displacement`` (6: ``[Δy, Δz, Δθ]`` of the
-left support then the right [m, m, rad]), ``displacement_sigma`` (6: their standard
-deviations, the same units).
+it), a push on a support along a contact it is not yet registered along, in any state; and a
+contact counts only while its support's sensor shows its push (:meth:`RegistrationFilter.carried`).
+Output ports: ``support_displacement`` (6: ``[Δy, Δz, Δθ]`` of the left support then the right
+[m, m, rad]), ``displacement_sigma`` (6: their standard deviations, the same units).
 """
 
 from __future__ import annotations
@@ -357,7 +358,10 @@ class RegistrationFilter:
         its depth and not its height), and its support's reaction on the spindle (the negated
         sensor force), less what the current state's constraints with that support carry (the
         least-squares part along their normals), is at least ``felt_load`` and within
-        ``felt_angle`` of the constraint's normal.
+        ``felt_angle`` of the constraint's normal; with such constraints held, it must also be at
+        least their load, which bounds the friction they carry across their normals (a
+        coefficient under 1: a vertex sliding along a wall drags it sideways with a fraction of
+        its push).
         """
         ahead = [lab for lab in self.cspace.states.get(int(expected), []) if lab not in labels]
         if not ahead:
@@ -371,12 +375,16 @@ class RegistrationFilter:
                 continue                          # already registered along this contact's normal
             reaction = -np.asarray(loads[i], dtype=float)[:2]
             held = [k for k in labels if self._support[k] == i]
+            least = self.config.felt_load
             if held:
                 N = np.array([phi_gradient(self.cspace.constraints[k].params, x)[0][:2] for k in held])
-                reaction = reaction - N.T @ np.linalg.lstsq(N.T, reaction, rcond=None)[0]
+                explained = N.T @ np.linalg.lstsq(N.T, reaction, rcond=None)[0]
+                reaction = reaction - explained
+                # the held contacts' friction is across their normals too, and at most their load
+                least = max(least, float(np.linalg.norm(explained)))
             size = float(np.linalg.norm(reaction))
             n = phi_gradient(self.cspace.constraints[lab].params, x)[0][:2]
-            if size >= self.config.felt_load and n @ reaction > np.cos(self.config.felt_angle) * size * np.linalg.norm(n):
+            if size >= least and n @ reaction > np.cos(self.config.felt_angle) * size * np.linalg.norm(n):
                 out.append(lab)
         return out
 
