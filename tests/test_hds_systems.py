@@ -1,5 +1,6 @@
 """The HDS's discrete elements as LeafSystems, each alone: fixed inputs, evaluated outputs, fired events."""
 
+from itertools import pairwise
 from types import SimpleNamespace
 
 import numpy as np
@@ -227,7 +228,7 @@ def test_dec_guards_a_command_whose_event_only_makes_contacts(two_commands):
     along the command's last direction, at the guard's share of the speed, for at most the
     guard, position-controlled in 916 (surface_state stays); without the learned constraint
     sets (nothing says the event makes contacts only), or with no guard, it is held."""
-    model, learned, a, b = two_commands
+    model, _, a, _ = two_commands
     assert set(model.states[916]) < set(model.states[36634])
     speed, guard, slow = 0.01, 0.002, 0.5
     rho = model.characteristic_length
@@ -474,7 +475,7 @@ def test_a_replanned_path_goes_only_through_events_the_skill_has_commands_for(le
     system.GetInputPort("from_state").FixValue(context, [55.0])
     path = list(out.Eval(context))
     assert path[0] == 55 and path[1] != 2 and path[-1] == A.goal
-    assert all(e in commanded for e in zip(path[:-1], path[1:]))
+    assert all(e in commanded for e in pairwise(path))
     assert path == select_path(A, PRESETS["time"], start=55, arcs=commanded).states
     fixed = EventPathPlanner.fixed(A, [2, 13, 258, 5, 916, 36634, 1], commanded=commanded)
     context = fixed.CreateDefaultContext()
