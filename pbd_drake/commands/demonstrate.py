@@ -18,11 +18,25 @@ def add_parser(sub) -> None:
                     "rig of thesis Fig. 2.5 (pose sensor at 120 Hz, force/torque sensors under the supports, "
                     "the contact-state oracle as the process monitor) and write one .npz recording per "
                     "demonstration. Without --strategy it runs the bundled set of six (D1-D6); with the "
-                    "default seed it reproduces the bundled recordings exactly.")
+                    "default seed it reproduces the bundled recordings exactly. With --live a person "
+                    "demonstrates instead, in real time, from a browser: the rig is drawn in Meshcat (the URL is "
+                    "printed), the keyboard (or a gamepad) drives the hand, and Finish writes one recording in the "
+                    "same format (metadata.source = \"live\"). Keys: arrows move the spindle (up the screen is +y, "
+                    "left is +z), Q/E turn it anticlockwise/clockwise, W/S push along its axis harder/softer "
+                    "(the head compresses against a support), F toggles fine steps, G lets go or grips again.")
     add_geometry_option(p)
-    p.add_argument("--out", metavar="DIR", type=Path, default=Path("out/demonstrations"),
+    p.add_argument("--out", metavar="DIR", type=Path, default=None,
                    help="folder for the recordings (default: out/demonstrations); written only when every run "
-                        "has finished")
+                        "has finished. With --live: the recording's FILE (default: "
+                        "out/demonstrations/live-<date>-<time>.npz), written only at Finish")
+    p.add_argument("--live", action="store_true",
+                   help="a person demonstrates in the browser in real time (see above); Ctrl-C or closing the "
+                        "page writes nothing")
+    p.add_argument("--incomplete", action="store_true",
+                   help="with --live: keep a run that is not in the goal at Finish (marked incomplete); without "
+                        "it such a run is not written")
+    p.add_argument("--name", metavar="NAME", default=None,
+                   help="with --live: the recording's name (default: the file's stem)")
     p.add_argument("--seed", metavar="N", type=seed_type, default=None,
                    help="seed of the set (default: 2001, the bundled one); the i-th run gets its own seed from it")
     p.add_argument("--strategy", metavar="NAME", nargs="+", default=None,
@@ -88,6 +102,12 @@ def _table(rows: list[dict]) -> str:
 
 
 def run(args) -> int:
+    if args.live:
+        return run_live(args)
+    for option, given in (("--incomplete", args.incomplete), ("--name", args.name is not None)):
+        if given:
+            raise InputError("goes with --live only", source=option)
+    args.out = args.out if args.out is not None else Path("out/demonstrations")
     from ..demonstration import session
     from ..demonstration.session import DEFAULT_SEED, demonstration_seed, summary
     from ..inputs import check_output_dir, check_output_file
@@ -137,3 +157,62 @@ def _frame_the_task(meshcat) -> None:
     meshcat.Delete()
     meshcat.SetProperty("/Axes", "visible", False)
     meshcat.SetCameraPose(camera_in_world=[-0.22, 0.0, 0.30], target_in_world=[0.03, 0.0, 0.0])
+
+
+def run_live(args, person=None, pace: bool = True, max_wall_s: float | None = None) -> int:
+    """``demonstrate --live``: a person drives the rig from the browser; Finish writes the recording.
+
+    ``person(session)``, if given, returns the session's ``on_step`` (a scripted person, see
+    :mod:`..demonstration.keyscript`); ``pace=False`` runs as fast as the machine can and
+    ``max_wall_s`` bounds the session (tests).
+    """
+    import time
+
+    from ..demonstration.live import LiveSession
+    from ..demonstration.session import DEFAULT_SEED, summary
+    from ..inputs import check_output_file
+    from ..jsonfile import written_together
+    from ..task import load_task
+
+    for option, given in (("--strategy", args.strategy is not None), ("--html", args.html is not None)):
+        if given:
+            raise InputError("does not go with --live", source=option)
+    out = args.out if args.out is not None else Path("out/demonstrations") / time.strftime("live-%Y%m%d-%H%M%S.npz")
+    if out.suffix != ".npz":
+        raise InputError(f"{out} is not a .npz file name (a live demonstration is one recording)", source="--out")
+    check_output_file(out, "--out")
+    check_host(args.meshcat_host)
+    task = load_task(args.geometry)
+    seed = DEFAULT_SEED if args.seed is None else args.seed
+    with Replay(args.meshcat_host) as page:
+        session = LiveSession(task, page.meshcat, seed=seed, name=args.name or out.stem,
+                              incomplete_ok=args.incomplete)
+        print(f"live demonstration: open {page.meshcat.web_url()} in a browser on this machine; "
+              "Start recording (in the free state), demonstrate, Finish. Ctrl-C leaves without saving.",
+              file=sys.stderr, flush=True)
+        outcome = session.run(pace=pace, on_step=None if person is None else person(session), max_wall_s=max_wall_s)
+    print(outcome.rtf_line(), file=sys.stderr)
+    kept = outcome.recording
+    if kept is not None:
+        written_together({out: kept.npz_bytes()})
+    why = {"finished": "", "left": "Finish without a recording to keep",
+           "interrupted": "interrupted (Ctrl-C)", "closed": "the browser page was closed",
+           "timeout": "the session's time ran out"}[outcome.ended]
+    document = {"out": str(out) if kept is not None else None, "ended": outcome.ended,
+                "reached_goal": outcome.reached_goal, "real_time_factor": outcome.real_time_factor,
+                "pacing": outcome.pacing, "simulated_s": outcome.simulated_s, "restarts": outcome.restarts,
+                "geometry_sha256": task.geometry.sha256}
+    if kept is not None:
+        document["demonstration"] = summary(task, kept)
+        message = (f"kept {out}: {kept.t[-1]:.1f} s, {len(kept.triple_samples)} events, "
+                   f"{'goal' if outcome.reached_goal else 'INCOMPLETE'}")
+    else:
+        recorded = session.recording()
+        message = (f"nothing written ({why}); "
+                   + (f"the {recorded.t[-1]:.1f} s recorded were discarded" if recorded is not None
+                      else "nothing had been recorded"))
+    print(message, file=sys.stderr)
+    if args.json:
+        print_json(document)
+    return 0 if kept is not None else (130 if outcome.ended == "interrupted" else 1)
+

@@ -119,7 +119,8 @@ def learn_document(recordings, task, *, stage: str = "skill", weights=None, pair
     check_recordings(recordings, task)
     has_truth = all(r.truth_contacts is not None for r in recordings)
     _progress(f"learning from {len(recordings)} recordings ...")
-    doc: dict = {"demonstrations": [r.metadata.name for r in recordings]}
+    doc: dict = {"demonstrations": [r.metadata.name for r in recordings],
+                 "recordings": [recording_row(r) for r in recordings]}
     if stage == "cspace":
         from ..learning.partial_cspace import learn_cspace
 
@@ -133,10 +134,31 @@ def learn_document(recordings, task, *, stage: str = "skill", weights=None, pair
         doc["timings_s"] = learning.timings_s
     if has_truth:
         doc.update(cspace_report(cspace, recordings, task))
-    text = [format_report(doc) if "identification" in doc else "(no ground truth in these recordings)"]
+    text = [format_recordings(doc["recordings"]),
+            format_report(doc) if "identification" in doc else "(no ground truth in these recordings)"]
     if stage != "cspace":
         text += _chapters_4_5(learning, recordings, task, doc, has_truth)
     return doc, text, learning
+
+
+def recording_source(recording) -> str:
+    """``live`` (a person in the browser), ``simulated`` (the rig's simulated person), or what
+    the file says of itself (e.g. ``imported from FILE``)."""
+    source = recording.metadata.source
+    return "simulated" if source.endswith("(simulated)") else source or "unknown"
+
+
+def recording_row(recording) -> dict:
+    """The report's row for one recording: name, source, file and whether it reached the goal."""
+    return {"name": recording.metadata.name, "source": recording_source(recording),
+            "file": None if recording.path is None else str(recording.path),
+            "incomplete": bool(recording.metadata.incomplete)}
+
+
+def format_recordings(rows: list[dict]) -> str:
+    """One line: each recording and its source."""
+    return "recordings: " + ", ".join(f"{r['name']} ({r['source']}{', incomplete' if r['incomplete'] else ''})"
+                                      for r in rows)
 
 
 def _learn(recordings, task, weights, *, pairs, seed, thesis_only, cross_validate, least_length=False):

@@ -59,12 +59,15 @@ class Hand(LeafSystem):
         self._phase = rng.uniform(0.0, 2 * np.pi, size=(3, 5))
         amp = np.array([config.tremor_force, config.tremor_force, config.tremor_torque])
         self._amp = amp[:, None] * rng.uniform(0.5, 1.0, size=(3, 5)) / np.sqrt(5 / 2)
+        self._tremor_free = not np.any(amp)
         self._state_port = self.DeclareVectorInputPort(name="spindle_state", size=8)
         self._command_port = self.DeclareVectorInputPort(name="hand_command", size=HAND_COMMAND_SIZE)
         self.DeclareVectorOutputPort(name="generalized_force", size=4, calc=self._calc)
 
     def tremor(self, t: float) -> np.ndarray:
         """Tremor wrench ``[Fy, Fz, T]`` at time ``t`` (before the grip gain)."""
+        if self._tremor_free:
+            return np.zeros(3)
         return np.sum(self._amp * np.sin(2 * np.pi * self._freq * t + self._phase), axis=1)
 
     def _calc(self, context, output):
@@ -73,7 +76,9 @@ class Hand(LeafSystem):
         q, v = x[:3], x[4:7]
         gain = float(np.clip(cmd[6], 0.0, 1.0))
         F = gain * (self._K * (cmd[:3] - q) + self._D * (cmd[3:6] - v) + self.tremor(context.get_time()))
-        output.SetFromVector(np.r_[F, 0.0])
+        value = output.get_mutable_value()  # (4,): written in place, this runs every plant step
+        value[:3] = F
+        value[3] = 0.0
 
 
 class BaseBoardFriction(LeafSystem):

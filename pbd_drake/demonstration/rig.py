@@ -138,10 +138,36 @@ def AddRigSensors(builder, plant, models, rig: RigConfig) -> RigSensors:
     return RigSensors(pose, jr3, wrench)
 
 
-def MakeDemonstrationDiagram(task: Task, config: DemonstrationConfig, meshcat=None) -> DemonstrationDiagram:
-    """Build the rig for one demonstration (see the module docstring)."""
-    rig = config.rig
-    builder = DiagramBuilder()
+@dataclass
+class Rig:
+    """What :func:`AddRig` added: the plant and its task, the hand, the sensors, the PM, the loggers.
+
+    The hand's ``hand_command`` input is left for whoever drives it (the simulated person of
+    :func:`MakeDemonstrationDiagram`, or a person at the keyboard in :mod:`.live`).
+    """
+
+    plant: object
+    scene_graph: object
+    models: object
+    hand: Hand
+    sensors: RigSensors
+    pm: LiveContactMonitor | None
+    loggers: dict[str, object]
+    mass: float
+    inertia: float
+
+
+def AddRig(builder, task: Task, rig: RigConfig, hand_seed: int, pm: bool = True) -> Rig:
+    """The rig of thesis Fig. 2.5 in ``builder``, all but what drives the hand (see :class:`Rig`).
+
+    The plant (finalized), the hand impedance and the base-board friction on the spindle, the
+    sensors of :func:`AddRigSensors`, the oracle as the PM, and loggers at the sample rate of
+    ``state``, ``measured_pose``, ``measured_wrench``, ``left_wrench``, ``right_wrench``,
+    ``hand_force`` and ``pm_state``. ``hand_seed`` seeds the hand's tremor. ``pm=False`` leaves
+    the PM (and its logger) out: the recordings are labelled from the logged true configuration
+    afterwards in any case, and a live session, which must keep up with the clock, asks the
+    oracle only as often as it redraws the page.
+    """
     plant, scene_graph = AddMultibodyPlant(plant_config(rig.time_step), builder)
     plant.set_name("plant")
     models = AddSpindleTask(plant, task)
@@ -150,46 +176,57 @@ def MakeDemonstrationDiagram(task: Task, config: DemonstrationConfig, meshcat=No
     g = task.geometry
     mass = g.drake.body_mass + g.drake.head_mass
     inertia = mass * g.uncompressed_length() ** 2 / 12.0
-    features = TaskFeatures.from_geometry(g)
-    x0 = start_configuration(features, np.random.default_rng([config.seed, 0]), tilt=-0.25)
-    person = Person(features, config.demonstrator, seed=int(np.random.default_rng([config.seed, 1]).integers(2**31)),
-                    x0=x0, stiffness=np.asarray(rig.hand.stiffness))
 
     def add(system, name):
         system.set_name(name)
         return builder.AddSystem(system)
 
-    demonstrator = add(Demonstrator(person), "demonstrator")
-    hand = add(Hand(rig.hand, mass, inertia, seed=int(np.random.default_rng([config.seed, 2]).integers(2**31))),
-               "hand")
+    hand = add(Hand(rig.hand, mass, inertia, seed=hand_seed), "hand")
     friction = add(BaseBoardFriction(rig.board_friction, mass * GRAVITY, rig.block_radius), "base_board_friction")
     forces = add(Adder(2, 4), "applied_forces")
-    period = 1.0 / rig.sample_rate
     sensors = AddRigSensors(builder, plant, models, rig)
-    pose, jr3, wrench = sensors.pose, sensors.jr3, sensors.wrench
-    pm = add(LiveContactMonitor(task.oracle, rig.sample_rate, rig.pm_debounce), "pm")
+    monitor = add(LiveContactMonitor(task.oracle, rig.sample_rate, rig.pm_debounce), "pm") if pm else None
 
     state = plant.get_state_output_port(models.spindle)
-    for sink in (demonstrator, hand, friction, pm):
-        builder.Connect(state, sink.GetInputPort("spindle_state"))
-    builder.Connect(demonstrator.GetOutputPort("hand_command"), hand.GetInputPort("hand_command"))
+    for sink in (hand, friction, monitor):
+        if sink is not None:
+            builder.Connect(state, sink.GetInputPort("spindle_state"))
     builder.Connect(hand.GetOutputPort("generalized_force"), forces.get_input_port(0))
     builder.Connect(friction.GetOutputPort("generalized_force"), forces.get_input_port(1))
     builder.Connect(forces.get_output_port(0), plant.get_applied_generalized_force_input_port())
-    builder.Connect(wrench.GetOutputPort("measured_wrench"), demonstrator.GetInputPort("felt_wrench"))
-    builder.Connect(pm.GetOutputPort("contact_state"), demonstrator.GetInputPort("pm_state"))
 
+    period = 1.0 / rig.sample_rate
     loggers = {}
-    for name, port in (("state", state), ("measured_pose", pose.GetOutputPort("measured_pose")),
-                       ("measured_wrench", wrench.GetOutputPort("measured_wrench")),
-                       ("left_wrench", jr3["left"].GetOutputPort("wrench")),
-                       ("right_wrench", jr3["right"].GetOutputPort("wrench")),
+    for name, port in (("state", state), ("measured_pose", sensors.pose.GetOutputPort("measured_pose")),
+                       ("measured_wrench", sensors.wrench.GetOutputPort("measured_wrench")),
+                       ("left_wrench", sensors.jr3["left"].GetOutputPort("wrench")),
+                       ("right_wrench", sensors.jr3["right"].GetOutputPort("wrench")),
                        ("hand_force", hand.GetOutputPort("generalized_force")),
-                       ("pm_state", pm.GetOutputPort("contact_state"))):
+                       ("pm_state", None if monitor is None else monitor.GetOutputPort("contact_state"))):
+        if port is None:
+            continue
         loggers[name] = LogVectorOutput(port, builder, period)
         loggers[name].set_name(f"log_{name}")
+    return Rig(plant, scene_graph, models, hand, sensors, monitor, loggers, mass, inertia)
 
-    visualizer = AddIllustration(builder, scene_graph, meshcat)
+
+def MakeDemonstrationDiagram(task: Task, config: DemonstrationConfig, meshcat=None) -> DemonstrationDiagram:
+    """Build the rig for one demonstration by the simulated person (see the module docstring)."""
+    rig = config.rig
+    builder = DiagramBuilder()
+    parts = AddRig(builder, task, rig, hand_seed=int(np.random.default_rng([config.seed, 2]).integers(2**31)))
+    features = TaskFeatures.from_geometry(task.geometry)
+    x0 = start_configuration(features, np.random.default_rng([config.seed, 0]), tilt=-0.25)
+    person = Person(features, config.demonstrator, seed=int(np.random.default_rng([config.seed, 1]).integers(2**31)),
+                    x0=x0, stiffness=np.asarray(rig.hand.stiffness))
+    demonstrator = builder.AddSystem(Demonstrator(person))
+    demonstrator.set_name("demonstrator")
+    builder.Connect(parts.plant.get_state_output_port(parts.models.spindle), demonstrator.GetInputPort("spindle_state"))
+    builder.Connect(demonstrator.GetOutputPort("hand_command"), parts.hand.GetInputPort("hand_command"))
+    builder.Connect(parts.sensors.wrench.GetOutputPort("measured_wrench"), demonstrator.GetInputPort("felt_wrench"))
+    builder.Connect(parts.pm.GetOutputPort("contact_state"), demonstrator.GetInputPort("pm_state"))
+
+    visualizer = AddIllustration(builder, parts.scene_graph, meshcat)
     diagram = builder.Build()
     diagram.set_name("demonstration_rig")
-    return DemonstrationDiagram(diagram, plant, models, demonstrator, loggers, x0, visualizer)
+    return DemonstrationDiagram(diagram, parts.plant, parts.models, demonstrator, parts.loggers, x0, visualizer)

@@ -494,13 +494,19 @@ def write_figures(out_dir: Path, doc: dict, evaluations: list[dict], learning=No
     return figures
 
 
+def _sources(doc: dict) -> str:
+    """Each recording's name and, where the document says, its source (live, simulated, imported)."""
+    rows = doc.get("recordings") or [{"name": n} for n in doc["demonstrations"]]
+    return ", ".join(_md(r["name"]) + (f" ({_md(r['source'])})" if r.get("source") else "") for r in rows)
+
+
 def render_report(doc: dict, evaluations: list[dict], figures: dict, *, command: str = "") -> str:
     """The Markdown text (figures referenced by file name, next to the report)."""
     t = doc.get("timings_s", {})
     head = ["# pbd_drake: results beside the thesis", "",
             f"pbd_drake {__version__}, {_dt.date.today().isoformat()}"
             + (f", made by `{command}`" if command else "") + ". "
-            f"Learned from {len(doc['demonstrations'])} demonstrations ({', '.join(map(_md, doc['demonstrations']))}); "
+            f"Learned from {len(doc['demonstrations'])} demonstrations ({_sources(doc)}); "
             f"the thesis had {thesis.DEMONSTRATIONS}. Learning took "
             + ", ".join(f"{k} {v:.1f} s" for k, v in t.items()) + ".", "",
             "Ground truth (the geometry file, the recordings' true contacts) is used here only to score. "

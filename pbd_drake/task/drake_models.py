@@ -289,13 +289,19 @@ def UseHydroelasticContact(plant, scene_graph, models: SpindleTaskModels, modulu
             scene_graph.AssignRole(source, gid, props, RoleAssign.kReplace)
 
 
-def AddIllustration(builder, scene_graph, meshcat):
-    """A ``MeshcatVisualizer`` of the illustration geometry on ``meshcat``; ``None`` when ``meshcat`` is."""
+def AddIllustration(builder, scene_graph, meshcat, publish_period: float | None = None):
+    """A ``MeshcatVisualizer`` of the illustration geometry on ``meshcat``; ``None`` when ``meshcat`` is.
+
+    ``publish_period`` [s]: how often it draws (default: Drake's, 1/64 s).
+    """
     if meshcat is None:
         return None
     from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams, Role
 
-    return MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, MeshcatVisualizerParams(role=Role.kIllustration))
+    params = MeshcatVisualizerParams(role=Role.kIllustration)
+    if publish_period is not None:
+        params.publish_period = publish_period
+    return MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
 
 
 def plant_config(time_step: float, contact_model: str = "point", approximation: str = "sap"):
