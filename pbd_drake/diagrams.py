@@ -49,6 +49,20 @@ def rig_graphviz(task) -> str:
     return normalise_graphviz(diagram.GetGraphvizString(max_depth=1))
 
 
+def live_rig_graphviz(task) -> str:
+    """Graphviz of the live demonstration's rig: the rig with the teleoperator in the person's place.
+
+    Drawing it needs a Meshcat (the teleoperator adds its buttons there): one on localhost,
+    dropped when drawn.
+    """
+    from .demonstration.live import LiveSession
+    from .replay import Replay
+
+    with Replay() as page:
+        diagram = LiveSession(task, page.meshcat, seed=0, name="diagram").diagram
+        return normalise_graphviz(diagram.GetGraphvizString(max_depth=1))
+
+
 def structure_skill(task):
     """A skill learned from the bundled demonstrations without commands or cross-validation.
 
@@ -83,7 +97,8 @@ def execution_graphviz(task) -> str:
 
 def all_graphviz(task) -> dict[str, str]:
     """Every diagram's graphviz, by file stem."""
-    return {"demonstration_rig": rig_graphviz(task), "execution_cell": execution_graphviz(task)}
+    return {"demonstration_rig": rig_graphviz(task), "live_demonstration_rig": live_rig_graphviz(task),
+            "execution_cell": execution_graphviz(task)}
 
 
 def write_diagrams(task, out: str | Path, svg: bool = True) -> list[Path]:

@@ -101,7 +101,13 @@ def test_diagrams_are_up_to_date(task):
 
 
 def test_graphviz_names_every_system(task):
-    text = all_graphviz(task)["demonstration_rig"]
+    diagrams = all_graphviz(task)
+    text = diagrams["demonstration_rig"]
     for name in ("demonstrator", "hand", "pose_sensor", "left_jr3", "right_jr3", "spindle_wrench", "pm",
                  "base_board_friction", "plant"):
         assert f"name={name}<" in text or f"name={name}\n" in text, name
+    live = diagrams["live_demonstration_rig"]
+    for name in ("teleoperator", "hand", "pose_sensor", "left_jr3", "right_jr3", "spindle_wrench",
+                 "base_board_friction", "plant"):
+        assert f"name={name}<" in live or f"name={name}\n" in live, name
+    assert "name=demonstrator" not in live and "name=pm<" not in live

@@ -25,6 +25,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydrake.common import RandomGenerator
+from pydrake.geometry import Rgba
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
@@ -189,8 +191,6 @@ class LiveDisplay:
                     back = tip + min(0.004, 0.4 * n) * np.array([c * u[0] - s * u[1], s * u[0] + c * u[1]])
                     start.append(np.r_[tip, self._height])
                     end.append(np.r_[back, self._height])
-            from pydrake.geometry import Rgba
-
             self._meshcat.SetLineSegments(f"/live/force/{side}", np.array(start).T, np.array(end).T, 4.0,
                                           Rgba(0.85, 0.15, 0.1, 1.0))
 
@@ -235,8 +235,6 @@ class LiveSession:
         self.diagram.set_name("live_demonstration_rig")
         self.display = LiveDisplay(meshcat, task, self.config.arrow_m_per_n)
         self.simulator = Simulator(self.diagram)
-        from pydrake.common import RandomGenerator
-
         context = self.simulator.get_mutable_context()
         self.diagram.SetRandomContext(context, RandomGenerator(seed))
         self._place(self.x0)
