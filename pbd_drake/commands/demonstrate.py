@@ -38,7 +38,8 @@ def add_parser(sub) -> None:
     p.add_argument("--name", metavar="NAME", default=None,
                    help="with --live: the recording's name (default: the file's stem)")
     p.add_argument("--seed", metavar="N", type=seed_type, default=None,
-                   help="seed of the set (default: 2001, the bundled one); the i-th run gets its own seed from it")
+                   help="seed of the set (default: 2001, the bundled one); the i-th run gets its own seed from it. "
+                        "With --live: seeds the start pose, the sensors' noise and the hand")
     p.add_argument("--strategy", metavar="NAME", nargs="+", default=None,
                    help="demonstrations to run: HEAD+BODY pairs (e.g. guided+push-forward), bundled names "
                         "(D1..D6), or one strategy name for every bundled demonstration that uses it. "
