@@ -52,9 +52,17 @@ def rig_graphviz(task) -> str:
 def live_rig_graphviz(task) -> str:
     """Graphviz of the live demonstration's rig: the rig with the teleoperator in the person's place.
 
-    Drawing it needs a Meshcat (the teleoperator adds its buttons there): one on localhost,
-    dropped when drawn.
+    Drawing it needs a Meshcat (the teleoperator adds its buttons there), on localhost; the
+    diagram is built in a child process, which takes the server with it (pydrake keeps a
+    diagram with Python systems, and so its Meshcat, to the end of the process: see
+    :mod:`.replay`).
     """
+    from .replay import isolated
+
+    return isolated(_live_rig_graphviz, task)
+
+
+def _live_rig_graphviz(task) -> str:
     from .demonstration.live import LiveSession
     from .replay import Replay
 

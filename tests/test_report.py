@@ -44,6 +44,7 @@ def test_the_report_sets_every_table_beside_the_thesis(learned, tmp_path):
     for title in ("Fig. 3.1 analog", "Table 3.2 analog", "Table 3.3 analog", "Table 4.1 analog", "Fig. 5.1 analog",
                   "Table 5.2 analog", "process monitor"):
         assert title in text, title
+    assert "Learned from 6 demonstrations (D1 (simulated), D2 (simulated)" in text   # each one's source
     i = doc["identification"]
     assert f"{i['consistent_refined']}/{i['true_constraints']}" in text and "12/14" in text
     assert f"{doc['distinct_paths']} distinct paths here, 4 in the thesis" in text
