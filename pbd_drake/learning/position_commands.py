@@ -272,6 +272,35 @@ class Roadmap:
     boundary_distance: dict[int, np.ndarray] = field(default_factory=dict)
     #: known boundary (label) → whether each node is within its ``eps`` of it, ``(nodes,)``
     boundary_near: dict[str, np.ndarray] = field(default_factory=dict)
+    #: ``graph``'s edges as arrays ``(u, v, weight)``, made on first use by :meth:`shortest_from`
+    _edges: tuple | None = field(default=None, repr=False, compare=False)
+
+    def shortest_from(self, sources, penalised=None) -> tuple[np.ndarray, np.ndarray]:
+        """Least-cost distances and predecessors from each of ``sources`` over ``graph``.
+
+        scipy's compiled Dijkstra (``scipy.sparse.csgraph``) on the graph's edges; the same
+        least costs as networkx's, some hundred times faster on a roadmap of a million edges.
+        ``penalised``, ``(close, factor)``, multiplies the weight of every edge with a node
+        where ``close`` ``(nodes,)`` is true by ``factor``. Returns ``(len(sources), nodes)``
+        distances (``inf`` where unreachable) and predecessors (−9999 for none).
+        """
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import dijkstra
+
+        if self._edges is None:
+            edges = list(self.graph.edges(data="weight"))
+            u = np.fromiter((e[0] for e in edges), dtype=np.int64, count=len(edges))
+            v = np.fromiter((e[1] for e in edges), dtype=np.int64, count=len(edges))
+            w = np.fromiter((e[2] for e in edges), dtype=float, count=len(edges))
+            self._edges = (u, v, w)
+        u, v, w = self._edges
+        if penalised is not None:
+            close, factor = penalised
+            w = np.where(close[u] | close[v], w * factor, w)
+        n = self.graph.number_of_nodes()
+        # explicit zero weights stay edges (coincident nodes) in csgraph's sparse input
+        matrix = csr_matrix((w, (u, v)), shape=(n, n))
+        return dijkstra(matrix, directed=False, indices=list(sources), return_predecessors=True)
 
     def close_nodes(self, incoming: int | None, outgoing: int, clearance: float) -> np.ndarray:
         """Whether each node is close to a contact the command must not make, shape ``(nodes,)``:
@@ -499,6 +528,14 @@ def _clear_ends(roadmap: Roadmap, incoming: int | None, outgoing: int, starts: l
     return starts, ends, demonstrating
 
 
+def _path(predecessor: np.ndarray, src: int, dst: int) -> list[int]:
+    """The nodes from ``src`` to ``dst`` along a Dijkstra predecessor row."""
+    nodes = [dst]
+    while nodes[-1] != src:
+        nodes.append(int(predecessor[nodes[-1]]))
+    return nodes[::-1]
+
+
 def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
                           params: PositionParameters) -> PositionCommand:
     """The least-cost ``P(t)`` on ``roadmap``'s surface from ``incoming`` to ``outgoing``."""
@@ -514,30 +551,29 @@ def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
                            f"(no demonstrated {missing} event)")
     demonstrating = [i for i in starts if i in ends]
     G = roadmap.graph
-    weight = "weight"
+    penalised = None
     if params.clearance_penalty != 1.0 and params.clearance > 0:
         close = roadmap.close_nodes(incoming, outgoing, params.clearance)
         if params.clearance_exempts_demonstrations:
             close[np.isin(roadmap.segment_of, demonstrating)] = False  # a demonstration of this very pair: trusted
         if close.any():
-            penalty = params.clearance_penalty
-
-            def weight(u, v, d):
-                return d["weight"] * (penalty if close[u] or close[v] else 1.0)
+            penalised = (close, params.clearance_penalty)
     preferred = demonstrating
     if params.clear_ends:
         starts, ends, preferred = _clear_ends(roadmap, incoming, outgoing, starts, ends, demonstrating)
     best = None
     pairs = [(i, i) for i in preferred] or [(a, b) for a in starts for b in ends]
+    ends_of = {(a, b): (roadmap.offsets[a], roadmap.offsets[b] + len(roadmap.interior[b].X) - 1) for a, b in pairs}
+    sources = sorted({src for src, _ in ends_of.values()})
+    distance, predecessor = roadmap.shortest_from(sources, penalised)
+    row = {src: k for k, src in enumerate(sources)}
     for a, b in pairs:
-        src = roadmap.offsets[a]
-        dst = roadmap.offsets[b] + len(roadmap.interior[b].X) - 1
-        try:
-            cost, nodes = nx.single_source_dijkstra(G, src, dst, weight=weight)
-        except nx.NetworkXNoPath:
+        src, dst = ends_of[(a, b)]
+        cost = float(distance[row[src], dst])
+        if not np.isfinite(cost):
             continue
         if best is None or cost < best[0]:
-            best = (cost, nodes, a, b)
+            best = (cost, _path(predecessor[row[src]], src, dst), a, b)
     if best is None:
         raise CommandError(f"state {state}: the roadmap does not connect entering from {incoming} with leaving "
                            f"for {outgoing}")
