@@ -426,3 +426,35 @@ def test_an_end_that_makes_a_contact_is_never_cut(toy):
     for nxt, kept in ((12, 40), (2, int(np.sum(X[:, 0] >= Y_LO)))):
         span = Span("T", 1, 10, 12, nxt, X, np.zeros((40, 3)), np.arange(40) / 120.0)
         assert len(pc.trimmed_across(pc.Segment(span, X, surface.metric(X)), region, model).X) == kept
+
+
+def test_roadmap_shortest_paths_match_networkx_with_and_without_a_clearance_penalty():
+    """The compiled Dijkstra over a roadmap's edges gives networkx's least costs and a path of that cost."""
+    import networkx as nx
+
+    rng = np.random.default_rng(7)
+    n = 300
+    G = nx.Graph()
+    G.add_nodes_from(range(n))
+    for u, v in rng.integers(0, n, size=(1500, 2)):
+        if u != v:
+            G.add_edge(int(u), int(v), weight=float(rng.uniform(0.0, 1.0)))
+    G.add_edge(0, 1, weight=0.0)                              # coincident nodes: a zero-weight edge
+    roadmap = pc.Roadmap(None, None, [], [], G, np.zeros((n, 4)), np.full(n, -1), [], 0.0, 0.0)
+    close = rng.random(n) < 0.2
+    for penalised in (None, (close, 3.0)):
+        def weight(u, v, d, penalised=penalised):
+            factor = penalised[1] if penalised is not None and (penalised[0][u] or penalised[0][v]) else 1.0
+            return d["weight"] * factor
+        distance, predecessor = roadmap.shortest_from([0, 5], penalised)
+        for row, src in enumerate((0, 5)):
+            expected = nx.single_source_dijkstra_path_length(G, src, weight=weight)
+            for dst in range(n):
+                if dst not in expected:
+                    assert np.isinf(distance[row, dst])
+                    continue
+                assert distance[row, dst] == pytest.approx(expected[dst], abs=1e-12)
+                path = pc._path(predecessor[row], src, dst)
+                assert path[0] == src and path[-1] == dst
+                assert sum(weight(a, b, G[a][b]) for a, b in zip(path, path[1:])) == pytest.approx(expected[dst])
+    assert distance[0, 1] == 0.0                               # the zero-weight edge is an edge
