@@ -1,5 +1,7 @@
 """Position commands (thesis §4.3) on toy C-surfaces whose geometry is known."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -456,5 +458,5 @@ def test_roadmap_shortest_paths_match_networkx_with_and_without_a_clearance_pena
                 assert distance[row, dst] == pytest.approx(expected[dst], abs=1e-12)
                 path = pc._path(predecessor[row], src, dst)
                 assert path[0] == src and path[-1] == dst
-                assert sum(weight(a, b, G[a][b]) for a, b in zip(path, path[1:])) == pytest.approx(expected[dst])
+                assert sum(weight(a, b, G[a][b]) for a, b in itertools.pairwise(path)) == pytest.approx(expected[dst])
     assert distance[0, 1] == 0.0                               # the zero-weight edge is an edge
