@@ -35,8 +35,8 @@ from ..task.load import Task
 from ..task.oracle import FREE_STATE, GOAL_STATE
 from .features import TaskFeatures
 from .hand import HandConfig
-from .recording import Recording, RecordingMetadata
-from .rig import AddRig, RigConfig
+from .recording import Recording
+from .rig import AddRig, RigConfig, rig_recording
 from .strategies import start_configuration
 from .teleop import TeleopConfig, Teleoperator
 
@@ -308,15 +308,8 @@ class LiveSession:
         t = streams["state"][0][:m] - streams["state"][0][0]
         true_x = streams["state"][1][:m, :4].copy()
         pose, wrench = streams["measured_pose"][1][:m].copy(), streams["measured_wrench"][1][:m].copy()
-        rig = self.config.rig
-        sets, triples = self.task.oracle.label_path(true_x, debounce=rig.pm_debounce)
-        reached = self.task.oracle.state_id(sets[-1]) == GOAL_STATE
-        meta = RecordingMetadata(
-            name=self.name, strategy=[], loops=[], seed=self.seed, sample_rate_hz=rig.sample_rate,
-            pose_noise=list(rig.pose_sigma), wrench_noise=list(rig.wrench_sigma), pm_debounce=rig.pm_debounce,
-            geometry_sha256=self.task.geometry.sha256, geometry_name=self.task.geometry.name,
-            incomplete=not reached, free_state=FREE_STATE, goal_state=GOAL_STATE, source=LIVE_SOURCE)
-        return Recording.from_triples(meta, t, pose, wrench, triples, true_pose=true_x)
+        return rig_recording(self.task, self.config.rig, t, pose, wrench, true_x, name=self.name, seed=self.seed,
+                             source=LIVE_SOURCE)
 
     # ----- the loop -------------------------------------------------------------------
     def run(self, pace: bool = True, on_step: Callable[[LiveSession], None] | None = None,

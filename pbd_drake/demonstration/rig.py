@@ -24,10 +24,12 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, LogVectorOutput, RandomSource
 
 from ..task.load import Task
+from ..task.oracle import FREE_STATE, GOAL_STATE
 from ..task.drake_models import AddIllustration, AddSpindleTask, plant_config
 from .features import TaskFeatures
 from .hand import BaseBoardFriction, Hand, HandConfig
 from .person import Demonstrator, DemonstratorConfig, Person
+from .recording import Recording, RecordingMetadata
 from .sensors import LiveContactMonitor, PoseSensor, SpindleWrench, SupportForceSensor
 from .strategies import start_configuration
 
@@ -230,3 +232,21 @@ def MakeDemonstrationDiagram(task: Task, config: DemonstrationConfig, meshcat=No
     diagram = builder.Build()
     diagram.set_name("demonstration_rig")
     return DemonstrationDiagram(diagram, parts.plant, parts.models, demonstrator, parts.loggers, x0, visualizer)
+
+
+def rig_recording(task: Task, rig: RigConfig, t, pose, wrench, true_x, *, name: str, seed: int, source: str,
+                  strategy=(), loops=()) -> Recording:
+    """A run on the rig as a :class:`.recording.Recording`.
+
+    ``t`` ``(N,)`` [s], ``pose`` ``(N, 4)``, ``wrench`` ``(N, 3)`` and the true configuration
+    ``true_x`` ``(N, 4)``; the PM triples are the oracle's on ``true_x``, debounced as the rig's
+    PM is, and the run is incomplete unless it ends in the goal.
+    """
+    sets, triples = task.oracle.label_path(true_x, debounce=rig.pm_debounce)
+    meta = RecordingMetadata(
+        name=name, strategy=list(strategy), loops=list(loops), seed=seed,
+        sample_rate_hz=rig.sample_rate, pose_noise=list(rig.pose_sigma), wrench_noise=list(rig.wrench_sigma),
+        pm_debounce=rig.pm_debounce, geometry_sha256=task.geometry.sha256, geometry_name=task.geometry.name,
+        incomplete=task.oracle.state_id(sets[-1]) != GOAL_STATE, free_state=FREE_STATE, goal_state=GOAL_STATE,
+        source=source)
+    return Recording.from_triples(meta, t, pose, wrench, triples, true_pose=true_x)

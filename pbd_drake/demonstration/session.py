@@ -22,10 +22,9 @@ from pydrake.systems.analysis import Simulator
 
 from ..task.load import Task
 from ..task.metric import path_length
-from ..task.oracle import FREE_STATE, GOAL_STATE
 from .person import DemonstratorConfig
-from .recording import Recording, RecordingMetadata
-from .rig import DemonstrationConfig, MakeDemonstrationDiagram, RigConfig
+from .recording import Recording
+from .rig import DemonstrationConfig, MakeDemonstrationDiagram, RigConfig, rig_recording
 
 log = logging.getLogger(__name__)
 
@@ -109,21 +108,15 @@ def run_demonstration(task: Task, spec: DemonstrationSpec, seed: int, rig: RigCo
     n = len(t)
     pose = logs["measured_pose"].data().T[:n].copy()
     wrench = logs["measured_wrench"].data().T[:n].copy()
-    sets, triples = task.oracle.label_path(true_x, debounce=rig.pm_debounce)
     person = d.demonstrator.person(d.demonstrator.GetMyContextFromRoot(context))
-    reached = task.oracle.state_id(sets[-1]) == GOAL_STATE
-    meta = RecordingMetadata(
-        name=spec.name, strategy=list(spec.strategy), loops=list(spec.loops), seed=seed,
-        sample_rate_hz=rig.sample_rate, pose_noise=list(rig.pose_sigma), wrench_noise=list(rig.wrench_sigma),
-        pm_debounce=rig.pm_debounce, geometry_sha256=task.geometry.sha256, geometry_name=task.geometry.name,
-        incomplete=not reached, free_state=FREE_STATE, goal_state=GOAL_STATE,
-        source="pbd_drake demonstration rig (simulated)",
-    )
-    recording = Recording.from_triples(meta, t, pose, wrench, triples, true_pose=true_x)
+    recording = rig_recording(task, rig, t, pose, wrench, true_x, name=spec.name, seed=seed,
+                              source="pbd_drake demonstration rig (simulated)", strategy=spec.strategy,
+                              loops=spec.loops)
+    reached = not recording.metadata.incomplete
     info = RunInfo(wall_time_s=wall, stop_reason=status.reason().name if hasattr(status.reason(), "name")
                    else str(status.reason()), phases=[asdict(h) for h in person.history])
     log.info("%s %s: %.1f s simulated in %.1f s, %d events, %s", spec.name, "+".join(spec.strategy), t[-1],
-             wall, len(triples), "goal" if reached else "INCOMPLETE")
+             wall, len(recording.triple_samples), "goal" if reached else "INCOMPLETE")
     return recording, info
 
 
