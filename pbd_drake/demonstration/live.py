@@ -372,19 +372,16 @@ class LiveSession:
         """Finish pressed: ``(session over, recording kept, how it ended)``."""
         rec = self.recording()
         if rec is None:
-            if self._finish_warned:
-                return True, None, "left"
-            self.display.notice = "nothing recorded yet (Start recording first); press Finish again to leave"
-            self._finish_warned = True
-            return False, None, ""
-        if rec.metadata.incomplete and not self.incomplete_ok:
-            if self._finish_warned:
-                return True, None, "left"
-            self.display.notice = ("not in the goal: carry on, or press Finish again to leave without saving "
-                                   "(--incomplete keeps such runs)")
-            self._finish_warned = True
-            return False, None, ""
-        return True, rec, "finished"
+            why = "nothing recorded yet (Start recording first); press Finish again to leave"
+        elif rec.metadata.incomplete and not self.incomplete_ok:
+            why = ("not in the goal: carry on, or press Finish again to leave without saving "
+                   "(--incomplete keeps such runs)")
+        else:
+            return True, rec, "finished"
+        if self._finish_warned:                 # the second press: leave, keeping nothing
+            return True, None, "left"
+        self.display.notice, self._finish_warned = why, True
+        return False, None, ""
 
     def _show(self) -> None:
         x = self.true_configuration()
