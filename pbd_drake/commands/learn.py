@@ -132,6 +132,8 @@ def learn_document(recordings, task, *, stage: str = "skill", weights=None, pair
                           cross_validate=stage == "skill" and cross_validate, least_length=least_length)
         cspace = learning.cspace
         doc["timings_s"] = learning.timings_s
+    if cspace.force is not None:
+        doc["force_regression"] = cspace.force.as_dict()
     if has_truth:
         doc.update(cspace_report(cspace, recordings, task))
     text = [format_recordings(doc["recordings"]),

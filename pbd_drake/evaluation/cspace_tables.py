@@ -59,6 +59,13 @@ def cspace_report(learning: CSpaceLearning, recordings, task) -> dict:
             row["normal_error"] = float(np.hypot(p.e - tp.e, p.f - tp.f))
             row["vertex_error"] = float(np.hypot(p.c - tp.c, p.d - tp.d))
             row["offset_error"] = float(abs(p.b - tp.b))
+            p0 = learning.position_fits.get(label, fit).params   # the position regression alone
+            row["normal_error_position_only"] = float(np.hypot(p0.e - tp.e, p0.f - tp.f))
+            row["vertex_error_position_only"] = float(np.hypot(p0.c - tp.c, p0.d - tp.d))
+        if learning.force is not None and label in learning.force.constraints:
+            fa = learning.force.constraints[label]
+            row["force_samples"] = fa.force_samples
+            row["sign_flipped_by_force"] = fa.sign_flipped
         enough_range = fit.conditioning >= MIN_CONDITIONING
         row["enough_range"] = bool(enough_range)
         notes = []
@@ -96,6 +103,11 @@ def cspace_report(learning: CSpaceLearning, recordings, task) -> dict:
         "comparable_range": len(covered),
         "comparable_range_meeting_bounds": sum(c["normal_ok"] and c["vertex_offset_ok"] for c in covered),
         "normal_within_tolerance": sum(c["normal_ok"] for c in scored),
+        "normal_within_tolerance_position_only": sum(c["normal_error_position_only"] <= NORMAL_TOLERANCE
+                                                     for c in scored),
+        "normals_worse_with_force": sum(c["normal_error"] > c["normal_error_position_only"] + 0.01 for c in scored),
+        "force_aided_labels": sum(c.get("force_samples", 0) > 0 for c in constraints),
+        "friction": learning.force.friction if learning.force is not None else None,
         "rmse_within_twice_noise": sum(c["rmse_ok"] for c in constraints),
         "normal_tolerance": NORMAL_TOLERANCE, "vertex_offset_tolerance_m": VERTEX_OFFSET_TOLERANCE,
         "comparable_fraction": COMPARABLE,
@@ -158,4 +170,16 @@ def format_report(report: dict) -> str:
                 f"vertex/offset within {g['vertex_offset_tolerance_m'] * mm:.0f} mm.",
             f"  Over all constraints: |Δn| <= {g['normal_tolerance']} for {g['normal_within_tolerance']}; RMSE within "
             f"twice the pose noise's effect on φ for {g['rmse_within_twice_noise']} of {g['constraints']}."]
+    if g.get("friction") is not None:
+        out += ["", "Force-aided regression (thesis §6.3.1): |Δn| without force -> with force, for the labels "
+                    "the force took part in (loaded samples felt alone)"]
+        for c in report["constraints"]:
+            if c.get("force_samples") and "normal_error" in c:
+                out.append(f"  {c['label']:<10} {c['normal_error_position_only']:.3f} -> {c['normal_error']:.3f}   "
+                           f"vertex {c['vertex_error_position_only'] * mm:.1f} -> {c['vertex_error'] * mm:.1f} mm   "
+                           f"{c['force_samples']} samples" + ("; sign turned by the force" if c.get("sign_flipped_by_force") else ""))
+        out.append(f"  |Δn| <= {g['normal_tolerance']}: {g['normal_within_tolerance_position_only']} without force, "
+                   f"{g['normal_within_tolerance']} with; worse by more than 0.01 with force: "
+                   f"{g['normals_worse_with_force']}; friction coefficient estimated from sliding samples: "
+                   f"{g['friction']:.2f}")
     return "\n".join(out)

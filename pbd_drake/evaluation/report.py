@@ -178,10 +178,11 @@ def _chapter_3(doc: dict, figures: dict) -> list[str]:
 
         rows.append([c["label"], c.get("true_constraint", "-"), pair("b", mm), pair("c", mm), pair("d", mm),
                      pair("e", 1), pair("f", 1), f"{c['rmse'] * mm:.3f} / {c['noise_rmse'] * mm:.3f}",
-                     f"{c['normal_error']:.3f}" if "normal_error" in c else "-", ", ".join(c["states"]),
-                     c.get("note", "")])
-    out += _table(["label", "true", "b", "c", "d", "e", "f", "RMSE / noise [mm]", "\\|Δn\\|", "states in data set",
-                   "note"], rows)
+                     f"{c['normal_error']:.3f}" if "normal_error" in c else "-",
+                     f"{c['normal_error_position_only']:.3f}" if "normal_error_position_only" in c else "-",
+                     str(c.get("force_samples", 0)), ", ".join(c["states"]), c.get("note", "")])
+    out += _table(["label", "true", "b", "c", "d", "e", "f", "RMSE / noise [mm]", "\\|Δn\\|",
+                   "\\|Δn\\| without force", "force samples", "states in data set", "note"], rows)
     short = sum(1 for c in doc["constraints"] if c.get("coverage") and not c["coverage"]["comparable"])
     ours, rows_n = normals_within(doc, g["normal_tolerance"])
     out += ["", f"Normals within {g['normal_tolerance']} of the truth: {g['normal_within_tolerance']} of "
@@ -194,6 +195,12 @@ def _chapter_3(doc: dict, figures: dict) -> list[str]:
                 "the thesis's §3.5.3 reason for its less accurate rows (a surface visited briefly, or one the "
                 "task's geometry lets the spindle move over only a little). Those fits describe the surface "
                 "where it was demonstrated, not beyond; the note column says which.", ""]
+    if g.get("friction") is not None:
+        out += [f"The force-aided regression (thesis §6.3.1) refined the {g['force_aided_labels']} labels felt alone "
+                f"under load: the contact force, less Coulomb friction (μ = {g['friction']:.2f} estimated from the "
+                f"sliding samples), fixes the normal's sign and the force's line of action the vertex. Normals within "
+                f"{g['normal_tolerance']}: {g['normal_within_tolerance_position_only']} without force, "
+                f"{g['normal_within_tolerance']} with; {g['normals_worse_with_force']} worse by more than 0.01.", ""]
     return out
 
 

@@ -11,7 +11,7 @@ fixes the sign of the fitted normal.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -42,6 +42,10 @@ class DataSet:
         ``(demonstration, state id)`` of every span that contributed, in order.
     source : ndarray of int, shape (N, 2)
         ``(recording index, sample index)`` of each row of ``X``.
+    contacts : list of tuple of str
+        The labels of every state span that contributed rows (this constraint's among them).
+    span : ndarray of int, shape (N,)
+        Each row's span, an index into ``contacts``: the constraints in contact with it.
     """
 
     label: str
@@ -50,6 +54,8 @@ class DataSet:
     motions: np.ndarray
     states: list[tuple[str, int]]
     source: np.ndarray
+    contacts: list = field(default_factory=list)
+    span: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
 
 
 def spans(recording) -> list[tuple[int, int]]:
@@ -68,6 +74,7 @@ def build(identification: Identification, recordings, trim: int = DEFAULT_TRIM) 
     sources: dict[str, list[np.ndarray]] = {}
     wrenches: dict[str, list[np.ndarray]] = {}
     motions: dict[str, list[np.ndarray]] = {}
+    contacts: dict[str, list[tuple[str, ...]]] = {}
     where: dict[str, list[tuple[str, int]]] = {}
     for p, rec in enumerate(recordings):
         name = numbered.demos[p].name
@@ -80,6 +87,7 @@ def build(identification: Identification, recordings, trim: int = DEFAULT_TRIM) 
                     chunks.setdefault(label, []).append(pose[lo:hi])
                     sources.setdefault(label, []).append(np.column_stack([np.full(hi - lo, p), np.arange(lo, hi)]))
                     wrenches.setdefault(label, []).append(rec.wrench[lo:hi])
+                    contacts.setdefault(label, []).append(tuple(sorted(sets[p][r])))
             for events, sign in ((numbered.gained, 1.0), (numbered.lost, -1.0)):
                 label = events.get((p, r))
                 if label is None or r == 0:
@@ -97,5 +105,8 @@ def build(identification: Identification, recordings, trim: int = DEFAULT_TRIM) 
         W = np.vstack(wrenches[label]) if label in wrenches else np.zeros((0, 3))
         M = np.array(motions[label]) if label in motions else np.zeros((0, 3, 4))
         src = np.vstack(sources[label]) if label in sources else np.zeros((0, 2), dtype=int)
-        out[label] = DataSet(label, X, W, M, where.get(label, []), src.astype(int))
+        spans_of = contacts.get(label, [])
+        span = (np.concatenate([np.full(len(c), i) for i, c in enumerate(chunks[label])]).astype(int)
+                if spans_of else np.zeros(0, dtype=int))
+        out[label] = DataSet(label, X, W, M, where.get(label, []), src.astype(int), spans_of, span)
     return out

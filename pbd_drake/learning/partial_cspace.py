@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import datasets
 from .cspace import CSpaceModel, LearnedConstraint
+from .force_regression import ForceRegression, force_aided_fits
 from .identification import Identification, demo_triples_from_recording, label_type, merge, number
 from .refinement import Decision, RefinementConfig, refine
 from .regression import Fit, tls_fit
@@ -30,7 +31,12 @@ class CSpaceLearning:
     data : dict of str → DataSet
         Of the refined labels.
     fits : dict of str → Fit
+        The fits the model holds: force-aided where the force took part (:mod:`.force_regression`).
     model : CSpaceModel
+    position_fits : dict of str → Fit
+        The position regression's fits alone (§3.5), for the with/without comparison.
+    force : ForceRegression or None
+        What the force-aided regression found (``None`` when it was not run).
     """
 
     thesis: Identification
@@ -39,6 +45,8 @@ class CSpaceLearning:
     data: dict
     fits: dict[str, Fit]
     model: CSpaceModel
+    position_fits: dict[str, Fit] = field(default_factory=dict)
+    force: ForceRegression | None = None
 
     @property
     def state_labels(self) -> dict[int, list[str]]:
@@ -60,8 +68,12 @@ def pose_noise(recordings) -> np.ndarray:
 
 def learn_cspace(recordings, *, refine_with_poses: bool = True, trim: int = datasets.DEFAULT_TRIM,
                  characteristic_length: float = 0.09,
-                 refinement: RefinementConfig | None = None) -> CSpaceLearning:
-    """Learn the partial C-space of thesis Chapter 3 from ``recordings`` alone."""
+                 refinement: RefinementConfig | None = None, force_aided: bool = True) -> CSpaceLearning:
+    """Learn the partial C-space of thesis Chapter 3 from ``recordings`` alone.
+
+    ``force_aided``: refine the position fits with the contact forces (thesis §6.3.1,
+    :mod:`.force_regression`); without it the model holds the position regression's fits.
+    """
     recordings = list(recordings)
     refinement = refinement or RefinementConfig()
     numbered = number([demo_triples_from_recording(r) for r in recordings])
@@ -71,8 +83,11 @@ def learn_cspace(recordings, *, refine_with_poses: bool = True, trim: int = data
     else:
         refined, decisions = thesis, []
     data = datasets.build(refined, recordings, trim=trim)
-    fits = {lab: tls_fit(label_type(lab), d.X, d.motions) for lab, d in data.items()
-            if len(d.X) >= MIN_FIT_SAMPLES}
+    position_fits = {lab: tls_fit(label_type(lab), d.X, d.motions) for lab, d in data.items()
+                     if len(d.X) >= MIN_FIT_SAMPLES}
+    fits, force = position_fits, None
+    if force_aided and position_fits:
+        fits, force = force_aided_fits(position_fits, data, recordings, pose_noise(recordings), rho=characteristic_length)
     states: dict[int, list[str]] = {}
     for sets, ids in zip(refined.sets(), numbered.states):
         for s, state in zip(sets, ids):
@@ -87,4 +102,4 @@ def learn_cspace(recordings, *, refine_with_poses: bool = True, trim: int = data
                         free_state=int(recordings[0].metadata.free_state),
                         goal_state=int(recordings[0].metadata.goal_state),
                         characteristic_length=characteristic_length)
-    return CSpaceLearning(thesis, refined, decisions, data, fits, model)
+    return CSpaceLearning(thesis, refined, decisions, data, fits, model, position_fits, force)

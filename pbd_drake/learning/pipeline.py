@@ -177,6 +177,8 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
         geometry_sha256=geometry_sha256,
         parameters={"seed": seed, "pairs": pairs, "refine_with_poses": refine_with_poses,
                     "characteristic_length": characteristic_length, "monitor_window": monitor.window,
+                    "force_aided_regression": cspace.force is not None,
+                    "friction_estimate": cspace.force.friction if cspace.force is not None else None,
                     "position_parameters": commands.position_parameters.__dict__,
                     "force_parameters": commands.force_parameters.__dict__})
     skill = Skill(cspace.model, commands, automaton, presets, monitor, provenance, weights, avoided)
