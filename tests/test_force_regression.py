@@ -62,7 +62,7 @@ def test_contact_velocity_of_a_turn_is_omega_cross_r():
 
 def test_normal_and_tangent_match_the_c_surface_gradient():
     X = np.array([[-0.02, 0.01, 0.07, 0.0], [0.01, -0.03, -0.2, 0.0]])
-    N, T, r = fr.normal_and_tangent(TRUTH, X, RHO)
+    N, T, _ = fr.normal_and_tangent(TRUTH, X, RHO)
     h = 1e-7
     for i in range(3):   # N is ∂φ/∂[y, z, θ] with its θ part over ρ
         dX = X.copy()

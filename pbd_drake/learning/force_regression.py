@@ -81,8 +81,6 @@ MIN_FRICTION_SAMPLES = 20
 #: Most loaded samples per constraint in the force rows (evenly spread): neighbours at 120 Hz
 #: carry nearly the same evidence.
 MAX_FORCE_SAMPLES = 1500
-#: Least spread of the holding friction ratio's prior.
-MIN_HOLDING_SPREAD = 0.02
 #: Fewest loaded one-contact samples for the force to take part (sign and fit).
 MIN_FORCE_SAMPLES = 5
 #: ``ε`` of the first sweep, and its bounds once estimated from the residuals.
@@ -94,7 +92,7 @@ MAX_MODEL_ERROR = 0.3
 #: turns), the fit would otherwise wander along the normal without changing anything it can see.
 VERTEX_PRIOR = 0.05
 #: Sweeps of sign, fit and ``ε``.
-SWEEPS = 2
+SWEEPS = 3
 
 
 @dataclass(frozen=True)
@@ -172,7 +170,7 @@ def normal_and_tangent(params: CSurfaceParams, X, rho: float):
     nu = G[:, 0, :2]                                     # unit for every type
     tau = np.column_stack([-nu[:, 1], nu[:, 0]])
     r = contact_point(params, X)
-    cross = lambda a, b: a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]   # noqa: E731
+    cross = lambda a, b: a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
     N = np.column_stack([nu, cross(r, nu) / rho])
     T = np.column_stack([tau, cross(r, tau) / rho])
     return N, T, r
@@ -218,7 +216,7 @@ class ForceSamples:
     W: np.ndarray
 
     @classmethod
-    def of(cls, data, velocities, wrench_sigma: float, rho: float) -> "ForceSamples":
+    def of(cls, data, velocities, wrench_sigma: float, rho: float) -> ForceSamples:
         """From a :class:`.datasets.DataSet` and :func:`pose_velocities` of its recordings."""
         Wd = -np.asarray(data.W, dtype=float) * np.array([1.0, 1.0, 1.0 / rho])
         alone = np.array([len(data.contacts[s]) == 1 for s in data.span], dtype=bool)
@@ -265,18 +263,21 @@ class ForceModel:
                         + (v[3] if p.type.startswith("h") else 0.0) ** 2)
         return np.where(np.abs(vt) > SLIDING_SIGMAS * noise, np.sign(vt), 0.0)
 
-    def solve(self, p: CSurfaceParams, s: ForceSamples, holding_width: float | None = None):
+    def solve(self, p: CSurfaceParams, s: ForceSamples, holding_width: float | None = None,
+              correlation: float = 1.0):
         """``(residual rows (n, 4), [λ, t] (n, 2) [N], σ_f (n,) [N], sliding sign (n,))`` of contact
         ``p`` at samples ``s``.
 
         Rows: the wrench (3) over ``σ_f``; the friction against Coulomb's law while sliding, or
         the prior of zero while holding, of width ``holding_width`` (relative to the load; default
-        worth one sample of width ``μ`` over all of them: :func:`holding_width`).
+        worth one sample of width ``μ`` over all of them: :func:`holding_width`). ``correlation``:
+        how many consecutive samples carry one sample's worth of evidence on the wrench rows (their
+        ``σ_f`` grows by its square root).
         """
         n = len(s)
         N, T, _ = normal_and_tangent(p, s.X, self.rho)
         scale = np.linalg.norm(s.W, axis=1)
-        sf = np.sqrt(self.wrench_sigma ** 2 + (self.model_error * scale) ** 2)
+        sf = np.sqrt(self.wrench_sigma ** 2 + (self.model_error * scale) ** 2) * np.sqrt(correlation)
         mu = self.friction
         slide = self.sliding(p, s.X, s.V, T)
         hold = max(mu, 0.05) * np.sqrt(max(n, 1)) if holding_width is None else holding_width
@@ -299,20 +300,22 @@ class ForceModel:
 
 
 def holding_width(model: ForceModel, p: CSurfaceParams, s: ForceSamples) -> float:
-    """Width of the holding-friction prior per sample, from the data at ``p``.
+    """Width of the holding-friction prior per sample, relative to the load.
 
-    While a contact holds, the friction ratio ``t/λ`` is whatever the person's push makes it;
-    its prior is zero with the spread those ratios show (their standard deviation, at least
-    :data:`MIN_HOLDING_SPREAD`), counted once per *independent* sample: consecutive samples of one
-    hold carry nearly the same push, so the width grows by the square root of the ratios'
-    integrated autocorrelation time (in samples; :func:`autocorrelation_time`).
+    While a contact holds, the friction is whatever the person's push makes it, inside the
+    friction cone ``|t| ≤ μλ``: its prior is zero with the cone's half width ``μ/2`` as one
+    standard deviation, counted once per *independent* sample: consecutive samples of one hold
+    carry nearly the same push, so the width grows by the square root of the friction ratios'
+    integrated autocorrelation time (in samples; :func:`autocorrelation_time`, at ``p``).
     """
     _, u, _, slide = model.solve(p, s)
     holding = (slide == 0) & (u[:, 0] > 0)
+    cone = max(model.friction, 0.05) / 2.0
     if holding.sum() < MIN_FORCE_SAMPLES:
-        return max(model.friction, 0.05) * np.sqrt(max(len(s), 1))
+        return cone * np.sqrt(max(len(s), 1))
     ratio = u[holding, 1] / u[holding, 0]
-    return float(max(np.std(ratio), MIN_HOLDING_SPREAD) * np.sqrt(autocorrelation_time(ratio)))
+    spread = min(float(np.sqrt(np.mean(ratio ** 2))), cone)
+    return float(spread * np.sqrt(autocorrelation_time(ratio)))
 
 
 def autocorrelation_time(x) -> float:
@@ -415,13 +418,16 @@ def force_aided_fits(fits: dict[str, Fit], data: dict, recordings, pose_sigma, *
                 params[lab] = flipped(params[lab])
             X, ctype, s = data[lab].X, params[lab].type, samples[lab]
             hold = holding_width(model, params[lab], s)
+            res0 = model.solve(params[lab], s)[0]
+            tau = autocorrelation_time(np.linalg.norm(res0[:, :3], axis=1))   # consecutive samples, one push
             sigma_phi = max(expected_noise(params[lab], X, pose_sigma), 1e-6)
 
             anchor = _angle_params(fits[lab].params)[1:3]
 
-            def residuals(v, X=X, ctype=ctype, s=s, sigma_phi=sigma_phi, anchor=anchor, hold=hold):
+            def residuals(v, X=X, ctype=ctype, s=s, sigma_phi=sigma_phi, anchor=anchor, hold=hold, tau=tau,
+                          model=model):
                 p = _from_angle(ctype, v)
-                return np.concatenate([phi(p, X) / sigma_phi, model.solve(p, s, hold)[0].ravel(),
+                return np.concatenate([phi(p, X) / sigma_phi, model.solve(p, s, hold, tau)[0].ravel(),
                                        (v[1:3] - anchor) / VERTEX_PRIOR])
 
             sol = least_squares(residuals, _angle_params(params[lab]), x_scale=np.array([1e-3, 1e-3, 1e-3, 1e-2]))

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -17,7 +20,16 @@ from .paths import demonstration_spans
 from .position_commands import KEEP_CLEAR, PositionParameters
 from .skill import Preset, Provenance, Skill, recording_digest
 from .state_surface import StateSurface
-from .strategy import PRESETS, Automaton, StrategyError, Weights, avoided_route, build_automaton, path_commands, select_path
+from .strategy import (
+    PRESETS,
+    Automaton,
+    StrategyError,
+    Weights,
+    avoided_route,
+    build_automaton,
+    path_commands,
+    select_path,
+)
 
 
 @dataclass
@@ -46,6 +58,24 @@ class Learning:
     baselines: dict[str, pm.MonitorScore] = field(default_factory=dict)
 
 
+def monitor_stage(model, recordings, data, seed: int, cross_validate: bool, threads: int | None = None):
+    """The process monitor trained on ``recordings``, its leave-one-out score and its baselines'
+    (``None`` and ``{}`` when not scored), and the stage's wall time [s]. ``threads``: the most
+    BLAS threads it may use (one, beside the command planning: two processes of two threads
+    each on two cores only wait for each other)."""
+    if threads is not None:
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(threads):
+            return monitor_stage(model, recordings, data, seed, cross_validate)
+    t0 = time.perf_counter()
+    monitor = pm.train(model, recordings, support=pm.support_points(data))
+    score = pm.cross_validate(model, recordings, data=data) if cross_validate and len(recordings) > 1 else None
+    baselines = ({"mlp": mlp_monitor.cross_validate(recordings, model.characteristic_length, seed=seed)}
+                 if score is not None else {})
+    return monitor, score, baselines, time.perf_counter() - t0
+
+
 #: Times the presets' paths are chosen again, each time with the passes that had no command blocked.
 MAX_RESELECTIONS = 10
 
@@ -72,7 +102,7 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
                 pairs: str = "presets", seed: int = 0, refine_with_poses: bool = True,
                 cross_validate: bool = True, progress=None, command_progress=None,
                 keep_roadmaps: bool = False, position: PositionParameters | None = None,
-                geometry_sha256: str | None = None) -> Learning:
+                geometry_sha256: str | None = None, parallel: bool = True) -> Learning:
     """Learn the whole skill from ``recordings``.
 
     ``pairs``: ``"presets"`` plans the commands of the presets' paths (and of ``weights``'
@@ -82,7 +112,8 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     kept clear of the contacts other than their own two states'; ``PositionParameters()`` is the
     thesis's plain least length). ``geometry_sha256``: the task the skill is for (its geometry
     file's hash, which ``execute`` checks); default: the one the recordings name, which they
-    must all agree on (imported recordings name none).
+    must all agree on (imported recordings name none). ``parallel``: train and score the process
+    monitor in a second process while the commands are planned (when the machine has two cores).
     """
     recordings = list(recordings)
     if geometry_sha256 is None:
@@ -105,72 +136,78 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     spans = demonstration_spans(recordings, cspace.thesis.numbered.states)
     timings["cspace"] = time.perf_counter() - t0
 
-    t0 = stage("strategy")
-    automaton = automaton_from(cspace, spans)
-    routes = {demo[0].demo: [sp.state for sp in demo] for demo in spans if demo}
-    # the control route's passes: each demonstrated over at least one sample (a one-point pass through
-    # a visit of no sample is the least sure of commands; with them the bundled control was D1's
-    # route, which timed out in 54295 or 1339 in 5 of 5 runs)
-    supported = supported_pairs(cspace.model, [[sp for sp in demo if not sp.instant] for demo in spans])
-    chosen = {**PRESETS, **({"custom": weights} if weights is not None else {})}
+    # the process monitor needs only the C-space model: on a second core it is trained and scored
+    # while the commands are planned (identical results; its time is its own stage's)
+    pool = monitor_job = None
+    if parallel and (os.cpu_count() or 1) > 1:
+        pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+        monitor_job = pool.submit(monitor_stage, cspace.model, recordings, cspace.data, seed, cross_validate, 1)
+    try:
+        t0 = stage("strategy")
+        automaton = automaton_from(cspace, spans)
+        routes = {demo[0].demo: [sp.state for sp in demo] for demo in spans if demo}
+        # the control route's passes: each demonstrated over at least one sample (a one-point pass through
+        # a visit of no sample is the least sure of commands; with them the bundled control was D1's
+        # route, which timed out in 54295 or 1339 in 5 of 5 runs)
+        supported = supported_pairs(cspace.model, [[sp for sp in demo if not sp.instant] for demo in spans])
+        chosen = {**PRESETS, **({"custom": weights} if weights is not None else {})}
 
-    def plannable(route):  # every pass lasting, not blocked, on a surface (not a point state's one-point command)
-        return all(k in supported and k not in automaton.blocked and StateSurface(cspace.model, k[0]).dimension > 0
-                   for k in path_commands(route))
+        def plannable(route):  # every pass lasting, not blocked, on a surface (not a point state's one-point command)
+            return all(k in supported and k not in automaton.blocked and StateSurface(cspace.model, k[0]).dimension > 0
+                       for k in path_commands(route))
 
-    def select():
-        presets = {name: Preset(w, select_path(automaton, w)) for name, w in chosen.items()}
-        return presets, avoided_route(automaton, routes, [p.path.states for p in presets.values()], feasible=plannable)
+        def select():
+            presets = {name: Preset(w, select_path(automaton, w)) for name, w in chosen.items()}
+            return presets, avoided_route(automaton, routes, [p.path.states for p in presets.values()], feasible=plannable)
 
-    presets, avoided = select()
-    timings["strategy"] = time.perf_counter() - t0
+        presets, avoided = select()
+        timings["strategy"] = time.perf_counter() - t0
 
-    t0 = stage("commands")
-    # the presets' and the control's commands always; with "demonstrated" or "all", those pairs too
-    position = PositionParameters(**KEEP_CLEAR) if position is None else position
-    only: set = set()
-    if pairs != "presets":
-        only |= {(s, a, b) for s, ways in wanted_pairs(spans, cspace.model, pairs).items() for a, b, _ in ways}
-    def needed():  # the passes of the chosen paths
-        paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
-        return {key for path in paths for key in path_commands(path)}
+        t0 = stage("commands")
+        # the presets' and the control's commands always; with "demonstrated" or "all", those pairs too
+        position = PositionParameters(**KEEP_CLEAR) if position is None else position
+        only: set = set()
+        if pairs != "presets":
+            only |= {(s, a, b) for s, ways in wanted_pairs(spans, cspace.model, pairs).items() for a, b, _ in ways}
+        def needed():  # the passes of the chosen paths
+            paths = [p.path.states for p in presets.values()] + ([avoided.path.states] if avoided else [])
+            return {key for path in paths for key in path_commands(path)}
 
-    commands: CommandSet | None = None
-    for _ in range(MAX_RESELECTIONS):
-        on_paths = needed()
-        new = (only | on_paths) - (set(commands.commands) | set(commands.failures) if commands else set())
-        if new:
-            more = synthesise(cspace.model, spans, pairs="all", seed=seed, only=new, position=position,
-                              progress=command_progress, keep_roadmaps=keep_roadmaps)
-            commands = more if commands is None else commands.merged(more)
-        failed = on_paths & set(commands.failures)
-        if not failed:
-            break
-        # beyond the thesis: a pass no command could be planned for is blocked, and the paths chosen again
-        before = automaton, presets, avoided
-        automaton = replace(automaton, blocked=automaton.blocked | failed)
-        try:
-            presets, avoided = select()
-        except StrategyError:  # some weights have no path left: keep the paths, and their missing commands
-            automaton, presets, avoided = before
-            break
-    # the commands of the paths finally chosen (and the pairs asked for); what an earlier choice
-    # needed and the final paths do not is dropped (a blocked pass stays in automaton.blocked)
-    wanted = only | needed()
-    commands = replace(commands, commands={k: c for k, c in commands.commands.items() if k in wanted},
-                       failures={k: f for k, f in commands.failures.items() if k in wanted},
-                       roadmaps={s: r for s, r in commands.roadmaps.items() if any(k[0] == s for k in wanted)},
-                       point_states=[s for s in commands.point_states if any(k[0] == s for k in wanted)])
-    timings["commands"] = time.perf_counter() - t0
+        commands: CommandSet | None = None
+        for _ in range(MAX_RESELECTIONS):
+            on_paths = needed()
+            new = (only | on_paths) - (set(commands.commands) | set(commands.failures) if commands else set())
+            if new:
+                more = synthesise(cspace.model, spans, pairs="all", seed=seed, only=new, position=position,
+                                  progress=command_progress, keep_roadmaps=keep_roadmaps)
+                commands = more if commands is None else commands.merged(more)
+            failed = on_paths & set(commands.failures)
+            if not failed:
+                break
+            # beyond the thesis: a pass no command could be planned for is blocked, and the paths chosen again
+            before = automaton, presets, avoided
+            automaton = replace(automaton, blocked=automaton.blocked | failed)
+            try:
+                presets, avoided = select()
+            except StrategyError:  # some weights have no path left: keep the paths, and their missing commands
+                automaton, presets, avoided = before
+                break
+        # the commands of the paths finally chosen (and the pairs asked for); what an earlier choice
+        # needed and the final paths do not is dropped (a blocked pass stays in automaton.blocked)
+        wanted = only | needed()
+        commands = replace(commands, commands={k: c for k, c in commands.commands.items() if k in wanted},
+                           failures={k: f for k, f in commands.failures.items() if k in wanted},
+                           roadmaps={s: r for s, r in commands.roadmaps.items() if any(k[0] == s for k in wanted)},
+                           point_states=[s for s in commands.point_states if any(k[0] == s for k in wanted)])
+        timings["commands"] = time.perf_counter() - t0
 
-    t0 = stage("process monitor")
-    support = pm.support_points(cspace.data)
-    monitor = pm.train(cspace.model, recordings, support=support)
-    score = (pm.cross_validate(cspace.model, recordings, data=cspace.data)
-             if cross_validate and len(recordings) > 1 else None)
-    baselines = ({"mlp": mlp_monitor.cross_validate(recordings, cspace.model.characteristic_length, seed=seed)}
-                 if score is not None else {})
-    timings["process_monitor"] = time.perf_counter() - t0
+        stage("process monitor")
+        monitor, score, baselines, timings["process_monitor"] = (
+            monitor_job.result() if monitor_job is not None
+            else monitor_stage(cspace.model, recordings, cspace.data, seed, cross_validate))
+    finally:  # a failure in the commands leaves no worker behind
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
 
     provenance = Provenance(
         recordings=[{"name": r.metadata.name, "sha256": recording_digest(r)} for r in recordings],

@@ -50,7 +50,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import minimize
 from scipy.spatial import cKDTree
-from scipy.special import logsumexp
 
 from ..errors import InputError
 from ..inputs import Fields, finite_array, finite_float, integer
@@ -133,7 +132,7 @@ class ProcessMonitorModel:
         """``log p(s | x, w)`` per sample, shape ``(N, S)``."""
         f = self.features(model, X, W)
         z = f @ self.theta
-        return z - logsumexp(z, axis=1, keepdims=True)
+        return z - _lse(z, axis=1)[:, None]
 
     # ----- filtering ------------------------------------------------------------------
     def log_transition(self, model: CSpaceModel) -> np.ndarray:
@@ -174,9 +173,9 @@ class ProcessMonitorModel:
         out = np.empty(len(lp), dtype=np.int64)
         states = np.array(self.states)
         for i in range(len(lp)):
-            predicted = logsumexp(b[:, None] + T, axis=0)
+            predicted = _lse(b[:, None] + T, axis=0)
             b = np.where(predicted >= predicted.max() - BEAM, lp[i] + predicted, -np.inf)
-            b -= logsumexp(b)
+            b -= _lse(b)
             out[i] = states[int(np.argmax(b))]
         return out
 
@@ -188,7 +187,7 @@ class ProcessMonitorModel:
                 "support": {lab: P.tolist() for lab, P in sorted(self.support.items())}}
 
     @classmethod
-    def from_dict(cls, d: dict, source="(process monitor)", prefix: str = "process_monitor.") -> "ProcessMonitorModel":
+    def from_dict(cls, d: dict, source="(process monitor)", prefix: str = "process_monitor.") -> ProcessMonitorModel:
         """Inverse of :meth:`to_dict`, every field checked: an :class:`InputError` names ``source``
         and the dotted field under ``prefix``."""
         fields = Fields(source, prefix)
@@ -287,7 +286,8 @@ def _prepared(model: CSpaceModel):
 
 
 def _lse(a, axis=None):
-    """``log Σ exp(a)`` (plain numpy: scipy's is slow on the small arrays of one filter step)."""
+    """``log Σ exp(a)`` (plain numpy: scipy's carries an overhead per call that the filter's one
+    call per sample and the training's one per objective evaluation paid many times over)."""
     m = np.max(a, axis=axis, keepdims=True)
     m = np.where(np.isfinite(m), m, 0.0)
     out = np.log(np.sum(np.exp(a - m), axis=axis, keepdims=True)) + m
@@ -424,13 +424,15 @@ def train(model: CSpaceModel, recordings, *, support: dict | None = None, l2: fl
     target = np.array([pos[s] for s in y[known]])
     F = features(model, states, wrench_noise, X[known], W[known], trees)
     rows = np.arange(len(target))
+    flat = F.reshape(-1, F.shape[2])                 # (N S, 7): both products below are one BLAS call
+    chosen = F[rows, target].mean(axis=0)
 
     def nll(theta):
-        z = F @ theta
-        lse = logsumexp(z, axis=1)
+        z = (flat @ theta).reshape(F.shape[:2])
+        lse = _lse(z, axis=1)
         p = np.exp(z - lse[:, None])
         value = np.mean(lse - z[rows, target]) + 0.5 * l2 * theta @ theta
-        grad = np.einsum("ns,nsf->f", p, F) / len(rows) - F[rows, target].mean(axis=0) + l2 * theta
+        grad = (p.reshape(-1) @ flat) / len(rows) - chosen + l2 * theta
         return value, grad
 
     result = minimize(nll, np.zeros(len(FEATURES)), jac=True, method="L-BFGS-B")
