@@ -5,7 +5,11 @@ the process monitor with its leave-one-demonstration-out figures, the skill file
 a temporary folder) and prints the wall time of each stage, the total, and the share of the
 2-minute budget it uses. One run; figures measured in it.
 
-    python benchmarks/learn_stages.py [--seed 0] [--pairs presets|demonstrated|all]
+    python benchmarks/learn_stages.py [--seed 0] [--pairs presets|demonstrated|all] [--serial]
+
+On a machine with two cores the process monitor's stage runs in a second process beside the
+command planning (its time overlaps the commands'); ``--serial`` also runs it after them, in
+the same run, and prints both totals and their ratio.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--pairs", choices=("presets", "demonstrated", "all"), default="presets")
+    parser.add_argument("--serial", action="store_true", help="also time the stages one after another")
     args = parser.parse_args()
 
     from pbd_drake.demonstration.recording import load_recordings
@@ -47,6 +52,14 @@ def main() -> int:
     print(f"  {'writing':<16} {writing:7.2f} s   ({size / 1e3:.0f} kB skill file)")
     print(f"  {'total':<16} {total:7.2f} s   ({100 * total / BUDGET_S:.0f} % of the {BUDGET_S:.0f} s budget; "
           "the CLI adds the ground-truth report)")
+    if args.serial:
+        t0 = time.perf_counter()
+        serial = learn_skill(recordings, characteristic_length=task.geometry.characteristic_length,
+                             pairs=args.pairs, seed=args.seed, parallel=False)
+        serial_total = time.perf_counter() - t0 + loading
+        same = serial.skill == learning.skill
+        print(f"  one stage after another: {serial_total:7.2f} s ({serial_total / total:.2f}x the parallel run's "
+              f"time); the skills are {'identical' if same else 'DIFFERENT'}")
     return 0
 
 

@@ -116,3 +116,23 @@ def test_chapter_4_options_need_the_commands_stage(tmp_path):
     out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "learn", "--stage", "cspace", "--least-length"],
                          capture_output=True, text=True)
     assert out.returncode == 2 and "--least-length" in out.stderr and "Traceback" not in out.stderr
+
+
+def test_force_aided_regression_on_the_bundled_set(task, learning):
+    """§6.3.1 against the truth (scoring only): the force turns the one normal whose free side the
+    motion got wrong, fixes the vertex the position data leave open, and makes no normal worse."""
+    from pbd_drake.evaluation.cspace_tables import cspace_report
+
+    report = cspace_report(learning, load_recordings(), task)
+    g = report["regression"]
+    assert g["force_aided_labels"] >= 5 and g["normals_worse_with_force"] == 0
+    assert g["normal_within_tolerance"] >= g["normal_within_tolerance_position_only"]
+    assert 0.2 <= g["friction"] <= 0.4                     # the simulated Coulomb friction is 0.3
+    rows = {c["label"]: c for c in report["constraints"]}
+    aided = [c for c in rows.values() if c.get("force_samples") and "vertex_error" in c]
+    assert sum(c["vertex_error"] for c in aided) < 0.25 * sum(c["vertex_error_position_only"] for c in aided)
+    turned = [c for c in aided if c["sign_flipped_by_force"]]
+    assert turned and all(c["normal_error_position_only"] > 1.5 > 0.2 > c["normal_error"] for c in turned)
+    without = learn_cspace(load_recordings(), force_aided=False)
+    assert without.force is None and all(without.fits[k].params == learning.position_fits[k].params
+                                         for k in without.fits)
