@@ -32,7 +32,9 @@ sin α)``) minimise, in one weighted least squares (:func:`scipy.optimize.least_
   pose noise gives on ``φ``), and
 - at every loaded sample (``|F| >`` :data:`LOADED_SIGMAS` ``σ_w``) of a state where it is the
   only contact, the force model's residual once ``λ`` and ``t`` are eliminated by linear least
-  squares: the wrench rows over ``σ_f = sqrt(σ_w² + (ε |w̃|)²)`` and the friction row;
+  squares: the wrench rows over ``σ_f = sqrt(σ_w² + (ε |w̃|)²)``, inflated by the square root of
+  their residual's autocorrelation time (one push fills many consecutive samples), and the
+  friction row;
 - and a weak prior (:data:`VERTEX_PRIOR`) holding the vertex near the position fit's, for the
   direction along which nothing else fixes it.
 
@@ -392,6 +394,27 @@ class ForceRegression:
                 "constraints": {lab: c.as_dict() for lab, c in sorted(self.constraints.items())}}
 
 
+def fit_constraint(model: ForceModel, start: CSurfaceParams, position_only: CSurfaceParams, X, s: ForceSamples,
+                   pose_sigma) -> tuple[CSurfaceParams, float]:
+    """One constraint's force-aided parameters from ``start`` and the normal angle's standard
+    deviation [rad]: position rows ``φ(X)/σ_φ``, the force rows at ``s`` (the holding prior's
+    width and the wrench rows' autocorrelation measured at ``start``), and the weak prior
+    holding the vertex near ``position_only``'s."""
+    hold = holding_width(model, start, s)
+    tau = autocorrelation_time(np.linalg.norm(model.solve(start, s)[0][:, :3], axis=1))  # one push, many samples
+    sigma_phi = max(expected_noise(start, X, pose_sigma), 1e-6)
+    anchor = _angle_params(position_only)[1:3]
+
+    def residuals(v):
+        p = _from_angle(start.type, v)
+        return np.concatenate([phi(p, X) / sigma_phi, model.solve(p, s, hold, tau)[0].ravel(),
+                               (v[1:3] - anchor) / VERTEX_PRIOR])
+
+    sol = least_squares(residuals, _angle_params(start), x_scale=np.array([1e-3, 1e-3, 1e-3, 1e-2]))
+    cov = np.linalg.pinv(sol.jac.T @ sol.jac) * (2 * sol.cost / max(len(sol.fun) - 4, 1))
+    return _from_angle(start.type, sol.x), float(np.sqrt(max(cov[3, 3], 0.0)))
+
+
 def force_aided_fits(fits: dict[str, Fit], data: dict, recordings, pose_sigma, *,
                      rho: float) -> tuple[dict[str, Fit], ForceRegression]:
     """The force-aided estimate of every fitted constraint (module docstring).
@@ -416,24 +439,8 @@ def force_aided_fits(fits: dict[str, Fit], data: dict, recordings, pose_sigma, *
             # the sign first: supports push, never pull
             if np.median(model.solve(params[lab], samples[lab])[1][:, 0]) < 0:
                 params[lab] = flipped(params[lab])
-            X, ctype, s = data[lab].X, params[lab].type, samples[lab]
-            hold = holding_width(model, params[lab], s)
-            res0 = model.solve(params[lab], s)[0]
-            tau = autocorrelation_time(np.linalg.norm(res0[:, :3], axis=1))   # consecutive samples, one push
-            sigma_phi = max(expected_noise(params[lab], X, pose_sigma), 1e-6)
-
-            anchor = _angle_params(fits[lab].params)[1:3]
-
-            def residuals(v, X=X, ctype=ctype, s=s, sigma_phi=sigma_phi, anchor=anchor, hold=hold, tau=tau,
-                          model=model):
-                p = _from_angle(ctype, v)
-                return np.concatenate([phi(p, X) / sigma_phi, model.solve(p, s, hold, tau)[0].ravel(),
-                                       (v[1:3] - anchor) / VERTEX_PRIOR])
-
-            sol = least_squares(residuals, _angle_params(params[lab]), x_scale=np.array([1e-3, 1e-3, 1e-3, 1e-2]))
-            params[lab] = _from_angle(ctype, sol.x)
-            cov = np.linalg.pinv(sol.jac.T @ sol.jac) * (2 * sol.cost / max(len(sol.fun) - 4, 1))
-            std[lab] = float(np.sqrt(max(cov[3, 3], 0.0)))
+            params[lab], std[lab] = fit_constraint(model, params[lab], fits[lab].params, data[lab].X, samples[lab],
+                                                   pose_sigma)
         if used:   # ε from what this sweep left
             rel = np.concatenate([model.relative_errors(params[lab], samples[lab]) for lab in used])
             model = ForceModel(rho, model.friction, v_sigma, wrench_sigma,
