@@ -4,8 +4,8 @@ import json
 import subprocess
 import sys
 
-import numpy as np
 import pytest
+from conftest import assert_reproduces
 
 from pbd_drake.commands import demonstrate as demonstrate_cmd
 from pbd_drake.demonstration.recording import bundled_recordings_dir, load_recording
@@ -30,7 +30,7 @@ def test_one_bundled_demonstration_with_replay(tmp_path):
     # the same seed as the bundled D5: the same recording
     mine = load_recording(tmp_path / "recs" / "D5.npz")
     ref = load_recording(bundled_recordings_dir() / "D5.npz")
-    np.testing.assert_array_equal(mine.pose, ref.pose)
+    assert_reproduces(mine, ref)
     text = html.read_text()
     assert "<html" in text.lower() and "meshcat" in text.lower()
     assert "<script src=\"http" not in text                # self-contained, opens offline

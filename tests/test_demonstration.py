@@ -2,10 +2,16 @@
 
 import numpy as np
 import pytest
+from conftest import assert_reproduces
 
 from pbd_drake.demonstration.features import TaskFeatures
 from pbd_drake.demonstration.recording import load_recordings
-from pbd_drake.demonstration.session import BUNDLED_SET, DEFAULT_SEED, demonstration_seed, run_demonstration
+from pbd_drake.demonstration.session import (
+    BUNDLED_SET,
+    DEFAULT_SEED,
+    demonstration_seed,
+    run_demonstration,
+)
 from pbd_drake.demonstration.strategies import body_in_rebate, head_in_rebate
 
 
@@ -111,10 +117,7 @@ def test_friction_shows_while_sliding(task, bundled):
 @pytest.mark.parametrize("index", range(6))  # the whole bundled set: code and data stay in step
 def test_a_bundled_demonstration_reproduces_exactly(task, bundled, index):
     rec, info = run_demonstration(task, BUNDLED_SET[index], demonstration_seed(DEFAULT_SEED, index))
-    ref = bundled[index]
-    assert rec.metadata == ref.metadata
-    for key, value in ref.arrays().items():
-        np.testing.assert_array_equal(rec.arrays()[key], value, err_msg=key)
+    assert_reproduces(rec, bundled[index])
     assert info.stop_reason.endswith("ReachedTerminationCondition")
 
 
