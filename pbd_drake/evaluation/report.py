@@ -186,7 +186,8 @@ def _chapter_3(doc: dict, figures: dict) -> list[str]:
     short = sum(1 for c in doc["constraints"] if c.get("coverage") and not c["coverage"]["comparable"])
     ours, rows_n = normals_within(doc, g["normal_tolerance"])
     out += ["", f"Normals within {g['normal_tolerance']} of the truth: {g['normal_within_tolerance']} of "
-                f"{g['constraints']} here with the sign our fits fix from the events; {ours} of {rows_n} "
+                f"{g['constraints']} here with the sign our fits fix (from the events, or from the force where it "
+                f"took part); {ours} of {rows_n} "
                 f"({ours / rows_n:.0%}) either sign, as the thesis's table can be read (its sign convention differs "
                 f"row to row): {t_norm} of {t_rows} ({t_norm / t_rows:.0%}) from Table 3.3's printed values "
                 f"({_verdict(abs(ours / rows_n - t_norm / t_rows) < 0.15)}). RMSE within twice the noise: "
