@@ -232,6 +232,13 @@ class ForceSamples:
         return len(self.W)
 
 
+def batched_least_squares(A, b) -> np.ndarray:
+    """The least-squares solutions ``(n, k)`` of ``n`` small systems ``A`` ``(n, r, k)``, ``b`` ``(n, r)``
+    (normal equations, a hair of ridge so that a degenerate sample gives zeros, not an error)."""
+    AtA = np.einsum("nri,nrj->nij", A, A) + 1e-12 * np.eye(A.shape[2])
+    return np.linalg.solve(AtA, np.einsum("nri,nr->ni", A, b)[..., None])[..., 0]
+
+
 # ----- the force model ---------------------------------------------------------------------
 @dataclass(frozen=True)
 class ForceModel:
@@ -291,8 +298,7 @@ class ForceModel:
         A[:, 3, 1] = 1.0 / width
         b = np.zeros((n, 4))
         b[:, :3] = s.W / sf[:, None]
-        AtA = np.einsum("nri,nrj->nij", A, A) + 1e-12 * np.eye(2)
-        u = np.linalg.solve(AtA, np.einsum("nri,nr->ni", A, b)[..., None])[..., 0]
+        u = batched_least_squares(A, b)
         return b - np.einsum("nri,ni->nr", A, u), u, sf, slide
 
     def relative_errors(self, p: CSurfaceParams, s: ForceSamples) -> np.ndarray:
@@ -351,8 +357,7 @@ def friction_coefficient(params: dict, samples: dict, velocity_sigma, wrench_sig
         if not slide.any():
             continue
         A = np.stack([N[slide], T[slide]], axis=2)                       # (m, 3, 2)
-        u = np.linalg.solve(np.einsum("nri,nrj->nij", A, A) + 1e-12 * np.eye(2),
-                            np.einsum("nri,nr->ni", A, s.W[slide])[..., None])[..., 0]
+        u = batched_least_squares(A, s.W[slide])
         ok = u[:, 0] > 0
         ratios.extend(np.abs(u[ok, 1] / u[ok, 0]).tolist())
     return float(np.median(ratios)) if len(ratios) >= MIN_FRICTION_SAMPLES else DEFAULT_FRICTION
