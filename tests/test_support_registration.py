@@ -178,6 +178,10 @@ def test_the_system_estimates_in_a_diagram(task):
     assert n @ shift[:2] == pytest.approx(n @ moved[:2], abs=5e-5)
     assert np.all(shift[3:] == 0.0) and sigma[3] == pytest.approx(RegistrationConfig().prior_sigma[0])
     assert reg.memo(context).used > 100
+    # the monitor widens only the C-surfaces of a support not yet registered: the right one here
+    unregistered = reg.GetOutputPort("unregistered_sigma").Eval(context)
+    assert np.all(unregistered[:3] == 0.0)
+    assert np.allclose(unregistered[3:], RegistrationConfig().prior_sigma)
 
 
 def test_the_monitors_features_move_with_the_supports(task):
@@ -200,6 +204,36 @@ def test_the_monitors_features_move_with_the_supports(task):
                        features(moved, states, np.full(3, 0.05), X, W))
     assert not np.allclose(features(model, states, np.full(3, 0.05), X, W),
                            features(moved, states, np.full(3, 0.05), X, W))
+
+
+def test_an_uncertain_support_place_weakens_its_surfaces_evidence(task):
+    """With a support's place uncertain (``shift_sigma``), its C-surfaces' residuals are divided by
+    ``√(σ_k² + |∇φ|² σ²)`` and their nearness scaled by the densities' ratio; the other support's,
+    and every feature with no uncertainty given, are as before."""
+    from pbd_drake.learning.process_monitor import FEATURES, features
+
+    model = true_cspace(task)                      # as if fitted to 0.3 mm
+    model = CSpaceModel({lab: replace(c, rmse=3e-4) for lab, c in model.constraints.items()}, model.states,
+                        free_state=2, goal_state=1)
+    states = sorted(model.states)
+    noise = np.full(3, 0.05)
+    # 1 mm off the left support's rebate-bottom contact b-11, nowhere near the right support
+    x = place_on_surface(task.geometry, task.oracle.by_label["b-11"], [0.004], [0.0], [0.002])[0]
+    X = np.array([x + [0.0, 0.001, 0.0, 0.0]])
+    W = np.array([[0.0, -3.0, 0.0]])
+    plain = features(model, states, noise, X, W)
+    zero = {"left_support": np.zeros(2), "right_support": np.zeros(2)}
+    assert np.array_equal(features(model, states, noise, X, W, shift_sigma=zero), plain)
+    wide = features(model, states, noise, X, W, shift_sigma={"left_support": np.full(2, 1.5e-3),
+                                                               "right_support": np.zeros(2)})
+    residual, extent = FEATURES.index("residual"), FEATURES.index("extent")
+    b11 = states.index(100 + LABELS.index("b-11"))
+    g23 = states.index(100 + LABELS.index("g-23"))
+    # |φ| = 1 mm: (1/0.3)² ≈ 11 with the place known, (1 / √(0.3² + 1.5²))² ≈ 0.43 with it uncertain
+    assert plain[0, b11, residual] == pytest.approx(-(1e-3 / 3e-4) ** 2, rel=0.05)
+    assert wide[0, b11, residual] == pytest.approx(-1e-6 / (9e-8 + 2.25e-6), rel=0.05)
+    assert wide[0, g23, residual] == plain[0, g23, residual]      # the right support's surfaces as before
+    assert np.array_equal(wide[..., extent], plain[..., extent])
 
 
 def test_a_first_touch_felt_on_a_supports_sensor_counts_as_the_expected_contact(task):

@@ -273,6 +273,9 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
             for user in (pm, dec):
                 builder.Connect(registration.GetOutputPort("support_displacement"),
                                 user.GetInputPort("support_displacement"))
+            if config.registration.uncertainty_downstream:
+                builder.Connect(registration.GetOutputPort("unregistered_sigma"),
+                                pm.GetInputPort("displacement_sigma"))
 
     # the trace of the run: true spindle configuration, setpoint, contact state, measured wrench
     period = 1.0 / rig.sample_rate

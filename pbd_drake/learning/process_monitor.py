@@ -147,17 +147,19 @@ class ProcessMonitorModel:
         b[self.states.index(state)] = 0.0
         return b
 
-    def step(self, model: CSpaceModel, log_belief: np.ndarray, x, w, shift: dict | None = None) -> np.ndarray:
+    def step(self, model: CSpaceModel, log_belief: np.ndarray, x, w, shift: dict | None = None,
+             shift_sigma: dict | None = None) -> np.ndarray:
         """One filter update with one sample; returns the new normalised log belief ``(S,)``.
 
         Only the states in the beam (:data:`BEAM`) are scored, which keeps the monitor cheap
         enough to run live; :meth:`track` gives the same result in one batch. ``shift``: each
-        support's translation from where it was demonstrated (:func:`features`).
+        support's translation from where it was demonstrated, ``shift_sigma`` its uncertainty
+        (:func:`features`).
         """
         predicted = _lse(log_belief[:, None] + self.log_transition(model), axis=0)
         keep = np.flatnonzero(predicted >= predicted.max() - BEAM)
         f = features(model, [self.states[i] for i in keep], self.wrench_noise, np.atleast_2d(x), np.atleast_2d(w),
-                     self.trees(model), shift)
+                     self.trees(model), shift, shift_sigma)
         b = np.full(len(self.states), -np.inf)
         b[keep] = (f[0] @ self.theta) + predicted[keep]
         return b - _lse(b)
@@ -296,7 +298,8 @@ def _lse(a, axis=None):
 
 def support_shifts(model: CSpaceModel, shift: dict | None):
     """``(K, 2)`` [m]: each constraint's support translation of ``shift`` (support name → (2,)),
-    in :func:`_prepared`'s order; ``None`` for no shift."""
+    in :func:`_prepared`'s order; ``None`` for no shift. (Used alike for the translations'
+    standard deviations.)"""
     if not shift:
         return None
     from ..task.contacts import support_of_type
@@ -309,24 +312,48 @@ def support_shifts(model: CSpaceModel, shift: dict | None):
     return np.array([np.asarray(shift.get(name, zero), dtype=float)[:2] for name in names[1]])
 
 
+def effective_sigma(sigma: np.ndarray, G: np.ndarray, shift_sigma: np.ndarray | None) -> np.ndarray:
+    """``σ_k`` of each C-surface residual at each sample, ``(N, K)`` [m], with its support's place
+    uncertain: ``√(σ_k² + (∂φ_k/∂y)² σ_y² + (∂φ_k/∂z)² σ_z²)`` (moving a support by ``t`` moves
+    its C-surfaces as moving the spindle by ``−t`` would, so a translation's spread reaches the
+    residual through the translation part of ``∇φ_k``; the translations' correlation is left
+    out, which errs on the wide side only where a support's uncertainty is oblique to both axes).
+
+    ``sigma`` ``(K,)``: the fits' RMSE; ``G`` ``(N, K, 3)``: ``∂φ/∂[y, z, θ]``; ``shift_sigma``
+    ``(K, 2)`` [m] (:func:`support_shifts` of the registration's standard deviations) or
+    ``None`` (the place known: ``σ_k`` alone). The feature then uses ``z_k = φ_k / σ_eff``, and a
+    contact's *nearness* in ``unexplained`` is the Gaussian density's ratio to the known-place
+    one, ``(σ_k / σ_eff) exp(−z_k² / 2)``: a C-surface smeared over a millimetre says little
+    about whether its contact is open, rather than that it might be closed everywhere."""
+    base = np.broadcast_to(sigma, G.shape[:2])
+    if shift_sigma is None:
+        return base
+    extra = (G[:, :, 0] * shift_sigma[:, 0]) ** 2 + (G[:, :, 1] * shift_sigma[:, 1]) ** 2
+    return np.sqrt(base ** 2 + extra)
+
+
 def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None = None,
-             shift: dict | None = None) -> np.ndarray:
+             shift: dict | None = None, shift_sigma: dict | None = None) -> np.ndarray:
     """See the module docstring; shape ``(N, S, 7)``. ``trees``: label → KD-tree of its support.
     ``shift``: support name → its translation (2,) [m] from where it was demonstrated (the online
-    registration's): each C-surface, and the data it was seen at, moved with its support."""
+    registration's): each C-surface, and the data it was seen at, moved with its support.
+    ``shift_sigma``: support name → the standard deviations (2,) [m] of that translation's ``y``
+    and ``z`` (the registration's): a C-surface whose place is that uncertain is that much weaker
+    evidence (:func:`effective_sigma`)."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
     W = np.atleast_2d(np.asarray(W, dtype=float))
     rho = model.characteristic_length
     labels, index, sigma, params = _prepared(model)
     shifts = support_shifts(model, shift)
     Z, G = phi_and_gradients(params, X, shifts)               # (N, K), (N, K, 3)
-    Z = Z / sigma
+    spread = effective_sigma(sigma, G, support_shifts(model, shift_sigma))
+    Z = Z / spread
     G[:, :, 2] /= rho
     Wd = -W * np.array([1.0, 1.0, 1.0 / rho])   # the supports' reaction: the recordings hold the push
     sw = float(np.mean(np.asarray(wrench_noise, dtype=float)[:2]))
     scale2 = (Wd ** 2).sum(axis=1) + (3.0 * sw) ** 2           # |w̃|² + (3σ_w)², per sample
     load0 = np.maximum(0.1 * np.sqrt(scale2), 3.0 * sw)        # a contact carries ≳ 10 % of the load, above the noise
-    near = np.exp(-0.5 * Z ** 2)
+    near = (sigma / spread) * np.exp(-0.5 * Z ** 2)
     sq = np.minimum(Z ** 2, CAP)
     far = np.zeros_like(Z)
     if trees:

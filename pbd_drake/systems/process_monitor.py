@@ -17,7 +17,11 @@ Input ports: ``pose`` (4: ``[y, z, θ, δ]`` [m, m, rad, m]), ``wrench`` (3: ``[
 [N, N, N m]), and, optionally, ``support_displacement`` (6: the online registration's
 ``[Δy, Δz, Δθ]`` of the left support then the right,
 :mod:`.support_registration`): when connected, the learned classifier scores each C-surface,
-and the data it was seen at, moved with its support's translation. Output ports:
+and the data it was seen at, moved with its support's translation; and ``displacement_sigma``
+(6: the registration's standard deviations of those, the same order): when connected, each
+C-surface residual allows for its support's uncertain place
+(:func:`..learning.process_monitor.effective_sigma`), so that before a support is registered
+its C-surfaces are weak evidence and the force decides. Output ports:
 ``contact_state`` (1: state id), ``triple`` (abstract :class:`PMTriple`, the last change;
 ``None`` before the first); both depend on the system's state alone.
 """
@@ -60,14 +64,16 @@ class LearnedClassifier:
     def start(self, state: int):
         return ((), (), self.monitor.initial_belief(state))
 
-    def push(self, memo, x, w, shift: dict | None = None):
+    def push(self, memo, x, w, shift: dict | None = None, shift_sigma: dict | None = None):
         """``(new memo, reported state)`` after one sample; ``shift``: support name → its
-        translation (2,) [m] (:meth:`..learning.process_monitor.ProcessMonitorModel.step`)."""
+        translation (2,) [m], ``shift_sigma`` → its standard deviations (2,) [m]
+        (:meth:`..learning.process_monitor.ProcessMonitorModel.step`)."""
         X, W, belief = memo
         n = self.monitor.window
         X = (X + (np.asarray(x, dtype=float),))[-n:]
         W = (W + (np.asarray(w, dtype=float),))[-n:]
-        belief = self.monitor.step(self.cspace, belief, np.mean(X, axis=0), np.mean(W, axis=0), shift)
+        belief = self.monitor.step(self.cspace, belief, np.mean(X, axis=0), np.mean(W, axis=0), shift,
+                                    shift_sigma)
         return (X, W, belief), int(self.monitor.states[int(np.argmax(belief))])
 
     def constraints(self, state: int) -> dict[str, str]:
@@ -86,7 +92,7 @@ class OracleClassifier:
 
         return Debouncer(self.oracle.contacts_of_state(state), self.debounce)
 
-    def push(self, memo, x, w, shift: dict | None = None):
+    def push(self, memo, x, w, shift: dict | None = None, shift_sigma: dict | None = None):
         """As :meth:`LearnedClassifier.push`; the truth needs no registration (``shift`` unused)."""
         memo = copy.deepcopy(memo)
         reported, _ = memo.push(self.oracle.active_contacts(np.asarray(x, dtype=float)))
@@ -124,6 +130,7 @@ class ProcessMonitor(LeafSystem):
         self._pose_port = self.DeclareVectorInputPort(name="pose", size=4)
         self._wrench_port = self.DeclareVectorInputPort(name="wrench", size=3)
         self._shift_port = self.DeclareVectorInputPort(name="support_displacement", size=6)
+        self._sigma_port = self.DeclareVectorInputPort(name="displacement_sigma", size=6)
         self._state_index = self.DeclareAbstractState(AbstractValue.Make(self._start))
         self._memo_index = self.DeclareAbstractState(AbstractValue.Make(classifier.start(self._start)))
         self._triple_index = self.DeclareAbstractState(AbstractValue.Make((None,)))
@@ -158,8 +165,12 @@ class ProcessMonitor(LeafSystem):
         if self._shift_port.HasValue(context):
             v = self._shift_port.Eval(context)
             shift = {"left_support": v[0:2], "right_support": v[3:5]}
+        sigma = None
+        if self._sigma_port.HasValue(context):
+            v = self._sigma_port.Eval(context)
+            sigma = {"left_support": v[0:2], "right_support": v[3:5]}
         memo, now = classifier.push(context.get_abstract_state(self._memo_index).get_value(),
-                                    self._pose_port.Eval(context), self._wrench_port.Eval(context), shift)
+                                    self._pose_port.Eval(context), self._wrench_port.Eval(context), shift, sigma)
         state.get_mutable_abstract_state(self._memo_index).set_value(memo)
         if now != before:
             triple = change_triple(context.get_time(), classifier.constraints(before), classifier.constraints(now), now)

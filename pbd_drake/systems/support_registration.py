@@ -44,7 +44,9 @@ whose C-surfaces the displacement has moved, can recognise it; with ``left_wrenc
 it), a push on a support along a contact it is not yet registered along, in any state; and a
 contact counts only while its support's sensor shows its push (:meth:`RegistrationFilter.carried`).
 Output ports: ``support_displacement`` (6: ``[Δy, Δz, Δθ]`` of the left support then the right
-[m, m, rad]), ``displacement_sigma`` (6: their standard deviations, the same units).
+[m, m, rad]), ``displacement_sigma`` (6: their standard deviations, the same units),
+``unregistered_sigma`` (6: those of a support no measurement has been used of yet, zeros for
+one that has).
 """
 
 from __future__ import annotations
@@ -154,6 +156,15 @@ class RegistrationConfig:
     used_downstream : bool
         The execution cell feeds the estimate to the process monitor and the discrete event
         controller (``False``: it only observes, for comparison).
+    uncertainty_downstream : bool
+        With ``used_downstream``, the process monitor also takes the standard deviations of
+        each support not yet registered (``unregistered_sigma``: the prior's, until a first
+        contact with it has been used) and weighs that support's C-surface residuals by them
+        (:func:`..learning.process_monitor.effective_sigma`): the first touch of a support is
+        then told by the force rather than by a pose a millimetre off. Off by default: under the
+        default perturbation it changed which runs fail, not how many (README, "Guarded
+        transitions and force-checked events"); ``False``: the residuals as if the estimate
+        were exact.
     """
 
     prior_sigma: tuple[float, float, float] = (1.5e-3, 1.5e-3, float(np.radians(0.75)))
@@ -167,6 +178,7 @@ class RegistrationConfig:
     support_load: float = 0.3
     every: int = 2
     used_downstream: bool = True
+    uncertainty_downstream: bool = False
 
 
 @dataclass(frozen=True)
@@ -439,6 +451,8 @@ class SupportRegistration(LeafSystem):
                                      prerequisites_of_calc={self.abstract_state_ticket(self._memo_index)})
         self.DeclareVectorOutputPort(name="displacement_sigma", size=6, calc=self._calc_sigma,
                                      prerequisites_of_calc={self.abstract_state_ticket(self._memo_index)})
+        self.DeclareVectorOutputPort(name="unregistered_sigma", size=6, calc=self._calc_unregistered_sigma,
+                                     prerequisites_of_calc={self.abstract_state_ticket(self._memo_index)})
 
     @property
     def filter(self) -> RegistrationFilter:
@@ -469,3 +483,8 @@ class SupportRegistration(LeafSystem):
 
     def _calc_sigma(self, context, output: BasicVector):
         output.SetFromVector(np.sqrt(np.clip(np.diag(self.memo(context).cov), 0.0, None)))
+
+    def _calc_unregistered_sigma(self, context, output: BasicVector):
+        memo = self.memo(context)
+        sigma = np.sqrt(np.clip(np.diag(memo.cov), 0.0, None))
+        output.SetFromVector(sigma * np.repeat([0.0 if t else 1.0 for t in memo.touched], 3))
