@@ -519,3 +519,87 @@ def test_dec_leaves_the_free_state_only_on_a_felt_load_and_returns_only_without_
     dec.GetInputPort("measured_wrench").FixValue(context, [0.05, 0.0, 0.0])  # and without: back to free
     simulator.AdvanceTo(context.get_time() + 0.3)
     assert dec.progress(context).index == 0 and dec.progress(context).fallbacks == 1
+
+
+def test_dec_takes_an_event_only_once_its_new_contact_is_felt_on_its_support(two_commands):
+    """With ``confirm_load`` and the supports' own sensors: an event the monitor reports is taken
+    only once each contact it gains has carried load along its learned normal by its support's
+    sensor for the event hold (a lip reported a millimetre short of the head pushes on nothing);
+    meanwhile the command plays on, and the run neither ends nor falls back."""
+    from pbd_drake.task.contacts import phi_gradient
+
+    model, _, a, _ = two_commands
+    dec, simulator, context = make_dec(two_commands, constraint_sets=model.states, cspace=model,
+                                       confirm_load=0.3, event_hold_s=0.05)
+    x = a.position.X[0]
+    gained = sorted(set(model.states[36634]) - set(model.states[916]))
+    assert len(gained) == 1
+    n = phi_gradient(model.constraints[gained[0]].params, np.atleast_2d(x))[0][:2]
+    n = n / np.linalg.norm(n)
+    side = "left" if model.constraints[gained[0]].params.type.startswith("h") else "right"
+    other = "right" if side == "left" else "left"
+    dec.GetInputPort(f"{other}_wrench").FixValue(context, [0.0, 0.0, 0.0])
+    dec.GetInputPort(f"{side}_wrench").FixValue(context, [0.01, -0.01, 0.0])   # nothing pushes yet
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+    simulator.AdvanceTo(0.5)
+    assert dec.progress(context).index == 0 and dec.outcome(context) is None
+    # the support's reaction on the spindle along the new contact's normal: the sensor reads its negation
+    dec.GetInputPort(f"{side}_wrench").FixValue(context, [*(-1.0 * n), 0.0])
+    simulator.AdvanceTo(context.get_time() + 0.03)
+    assert dec.progress(context).index == 0          # felt, but not yet for the event hold
+    simulator.AdvanceTo(context.get_time() + 0.05)
+    assert dec.progress(context).index == 1
+
+
+def test_parallel_contacts_share_their_supports_load(two_commands):
+    """Two contacts of one support along (nearly) one normal carry the pair's load each; contacts at
+    an angle split it by least squares."""
+    from pbd_drake.systems.support_registration import carried_loads
+    from pbd_drake.task.contacts import phi_gradient
+
+    model, _, a, _ = two_commands
+    x = np.atleast_2d(a.position.X[0])
+    labels = sorted(model.constraints)
+    normal = {lab: phi_gradient(model.constraints[lab].params, x)[0][:2] for lab in labels}
+    normal = {lab: n / np.linalg.norm(n) for lab, n in normal.items()}
+    side = {lab: "left_support" if model.constraints[lab].params.type.startswith("h") else "right_support"
+            for lab in labels}
+    pairs = [(p, q) for p in labels for q in labels if p < q and side[p] == side[q]]
+    parallel = next((p, q) for p, q in pairs if normal[p] @ normal[q] > np.cos(np.radians(2.0)))
+    angled = next((p, q) for p, q in pairs if abs(normal[p] @ normal[q]) < 0.5)
+    for (p, q), load in ((parallel, 2.0 * normal[parallel[0]]),
+                         (angled, 1.5 * normal[angled[0]] + 0.7 * normal[angled[1]])):
+        loads = np.zeros((2, 3))
+        loads[0 if side[p] == "left_support" else 1, :2] = -load
+        carried = carried_loads(model, [p, q], x[0], loads)
+        if (p, q) == parallel:
+            assert carried[p] == pytest.approx(carried[q]) and carried[p] == pytest.approx(2.0, rel=0.01)
+        else:
+            assert carried[p] == pytest.approx(1.5, abs=1e-9) and carried[q] == pytest.approx(0.7, abs=1e-9)
+
+
+def test_dec_holds_a_state_that_makes_part_of_the_next_event(two_commands):
+    """In 1203 (the body's back corner on the right rebate's bottom) toward 36634 (and its front
+    corner on the wall), the monitor reporting 916 (the front corner on the wall, the back corner
+    seen off the bottom) is part of the next event made: with ``confirm_load`` the process counts
+    as still in 1203 and the command plays on; without it, 916 is an unexpected state."""
+    from pbd_drake.task.contacts import phi_gradient
+
+    model, _, a, _ = two_commands
+    assert set(model.states[916]) < set(model.states[36634]) and not set(model.states[916]) <= set(model.states[1203])
+    gained = sorted(set(model.states[916]) - set(model.states[1203]))
+    x = a.position.X[0]
+    n = phi_gradient(model.constraints[gained[0]].params, np.atleast_2d(x))[0][:2]
+    push = [*(-2.0 * n / np.linalg.norm(n)), 0.0]
+    outcomes = {}
+    for confirm in (0.3, 0.0):
+        dec, simulator, context = make_dec(two_commands, commands={(1203, None, 36634): "a", (36634, 1203, 1): "b"},
+                                           path=(1203, 36634, 1), constraint_sets=model.states, cspace=model,
+                                           confirm_load=confirm, unexpected_hold_s=0.1)
+        dec.GetInputPort("left_wrench").FixValue(context, [0.0, 0.0, 0.0])
+        dec.GetInputPort("right_wrench").FixValue(context, push)
+        dec.GetInputPort("contact_state").FixValue(context, [916.0])
+        simulator.AdvanceTo(0.5)
+        outcomes[confirm] = (dec.progress(context).index, dec.outcome(context))
+    assert outcomes[0.3] == (0, None)
+    assert outcomes[0.0][1].startswith("unexpected state 916 in state 1203")

@@ -98,6 +98,10 @@ class ExecutionConfig:
         How far before the end such a command slows down already (0 by default: slowing over
         the last 2 mm gave 3 false goals in 6 unperturbed runs of the time path, the learned
         monitor taking the goal's lip contact from the pose for longer near it).
+    confirm_load : float [N]
+        The least load each contact an event gains must carry by its support's own force sensor
+        before the discrete event controller takes the event (its ``confirm_load``; 0: the
+        monitor's word alone, as in the thesis).
     registration : RegistrationConfig or None
         The online registration of the supports
         (:class:`..systems.support_registration.SupportRegistration`): its prior and gates
@@ -124,6 +128,7 @@ class ExecutionConfig:
     contact_load: float = 0.5
     guard_slow: float = 0.25
     guard_zone: float = 0.0
+    confirm_load: float = 0.3
     registration: RegistrationConfig | None = field(default_factory=RegistrationConfig)
 
     def with_overrun(self, overrun: float | None) -> ExecutionConfig:
@@ -238,7 +243,8 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
                                       guard=config.guard, guard_slow=config.guard_slow,
                                       guard_zone=config.guard_zone, contact_load=config.contact_load,
                                       contact_normals=DiscreteEventController.contact_normals_of(skill.cspace,
-                                                                                                 skill.commands)),
+                                                                                                 skill.commands),
+                                      cspace=skill.cspace, confirm_load=config.confirm_load),
              "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),
@@ -248,6 +254,9 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     builder.Connect(dec.GetOutputPort("replan_from"), epp.GetInputPort("from_state"))
     builder.Connect(pose.GetOutputPort("measured_pose"), dec.GetInputPort("measured_pose"))
     builder.Connect(wrench.GetOutputPort("measured_wrench"), dec.GetInputPort("measured_wrench"))
+    if config.confirm_load > 0:
+        for side in ("left", "right"):
+            builder.Connect(sensors.jr3[side].GetOutputPort("wrench"), dec.GetInputPort(f"{side}_wrench"))
     builder.Connect(dec.GetOutputPort("setpoint"), cc.GetInputPort("setpoint"))
     builder.Connect(dec.GetOutputPort("surface_state"), cc.GetInputPort("surface_state"))
     builder.Connect(pose.GetOutputPort("measured_pose"), cc.GetInputPort("measured_pose"))

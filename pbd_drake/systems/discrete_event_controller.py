@@ -63,7 +63,9 @@ time-out (per visit of a state). The reason is kept in its state (:meth:`outcome
 Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids),
 ``measured_pose`` (4), and, optionally, ``measured_wrench`` (3: ``[Fy, Fz, T]`` [N, N, N m];
 with ``contact_load``, the process leaves the free state only when a load is felt, and
-returns there only when none is), and ``support_displacement`` (6: the online
+returns there only when none is), ``left_wrench`` and ``right_wrench`` (3 each: each support's
+own force sensor, what the spindle applies on it; with ``confirm_load``, an event's new contacts
+must carry load by them), and ``support_displacement`` (6: the online
 registration's ``[Δy, Δz, Δθ]`` of the left support then the right,
 :mod:`.support_registration`): when connected, each command's position is moved with the
 supports its state touches (the mean of their translations over the state's constraints;
@@ -90,6 +92,7 @@ from ..learning.identification import label_type
 from ..task.contacts import phi_gradient, support_of_type
 from ..task.metric import weights as metric_weights
 from . import timed
+from .support_registration import carried_loads
 
 
 @dataclass(frozen=True)
@@ -333,6 +336,13 @@ class DiscreteEventController(LeafSystem):
         the monitor reports). The learned monitor recognises a contact from the pose; in a
         world moved by a millimetre it reports one that far short of it, where nothing pushes
         back yet, and the free state where the spindle is jammed against a support.
+    cspace : CSpaceModel, optional
+        The learned C-space (its constraints' parameters), for ``confirm_load``.
+    confirm_load : float [N]
+        With ``cspace`` and the supports' sensors connected, the least load each contact an
+        event gains must carry by its support's own sensor before the event is taken
+        (:meth:`_confirmed`; 0: the monitor's word alone), and any other change to a state with
+        a contact not felt is not taken either (the process is held to be where it was).
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
@@ -340,8 +350,10 @@ class DiscreteEventController(LeafSystem):
                  constraint_sets: dict | None = None, fall_back: bool = True, replan: bool = False,
                  max_replans: int = 3, overrun: float = 0.0, event_hold_s: float = 0.0,
                  approach: bool = False, guard: float = 0.0, guard_slow: float = 0.25,
-                 guard_zone: float = 0.002, contact_load: float = 0.0, contact_normals: dict | None = None):
+                 guard_zone: float = 0.002, contact_load: float = 0.0, contact_normals: dict | None = None,
+                 cspace=None, confirm_load: float = 0.0):
         super().__init__()
+        self._cspace, self._confirm_load = cspace, float(confirm_load)
         self._fall_back = bool(fall_back)
         self._replan, self._max_replans = bool(replan), int(max_replans)
         self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
@@ -366,6 +378,7 @@ class DiscreteEventController(LeafSystem):
         self._pose_port = self.DeclareVectorInputPort(name="measured_pose", size=4)
         self._shift_port = self.DeclareVectorInputPort(name="support_displacement", size=6)
         self._wrench_port = self.DeclareVectorInputPort(name="measured_wrench", size=3)
+        self._support_ports = [self.DeclareVectorInputPort(name=f"{side}_wrench", size=3) for side in ("left", "right")]
         self._progress = self.DeclareAbstractState(AbstractValue.Make(Progress()))
         # the current command's move with its supports, refreshed at the sample rate (the setpoint
         # is read far more often than that)
@@ -455,8 +468,12 @@ class DiscreteEventController(LeafSystem):
         current, following = path[p.index], path[p.index + 1] if p.index + 1 < len(path) else None
         previous = path[p.index - 1] if p.index > 0 else None
         outcome = None
-        if not self._felt(context, current, now):
-            now = current                        # a contact made, or all lost, that the wrench belies
+        if not self._felt(context, current, now) or not self._confirmed(context, current, now):
+            # a contact made, or all lost, that the wrench belies; or a contact gained that its
+            # support's sensor does not feel: the process is held to be where it was (an event hold
+            # starts again: a new contact must be felt for event_hold_s, as friction across a held
+            # contact's normal can show for a sample as a load along the new one's)
+            now = current
         ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, following, path))
         if ahead and self._event_hold > 0:
             # an event is taken once the monitor has reported it for event_hold_s
@@ -466,7 +483,8 @@ class DiscreteEventController(LeafSystem):
                 ahead, now = False, current
         elif p.pending:
             p = replace(p, pending=0)
-        if not ahead and (now in (current, previous) or (now not in path and self._contains(now, current, path))):
+        if not ahead and (now in (current, previous) or (now not in path and (self._contains(now, current, path)
+                                                                               or self._partial(now, current, following)))):
             p = replace(p, off_path_since=None, visited=visited, replan_from=0)
         elif ahead:
             # the next state, a later one when the states between were passed within a sample,
@@ -554,6 +572,37 @@ class DiscreteEventController(LeafSystem):
             return True
         loaded = float(np.linalg.norm(self._wrench_port.Eval(context)[:2])) >= self._contact_load
         return loaded if free_before else not loaded
+
+    def _confirmed(self, context, current: int, now: int) -> bool:
+        """With ``confirm_load``, ``cspace`` and the supports' own sensors (``left_wrench``,
+        ``right_wrench``): whether every learned constraint ``now`` gains over ``current``
+        carries at least ``confirm_load`` of its support's push, split along the normals of
+        ``now``'s constraints with that support (:func:`.support_registration.carried_loads`).
+        The learned monitor tells a contact from the pose; with a support a millimetre off its
+        demonstrated place it reports one that far short of it (e.g. the goal's lip contact with
+        the head still a millimetre from the lip), where nothing pushes. Not confirmed, the event
+        is not taken and the command plays on (a guarded one goes on toward the contact)."""
+        if self._confirm_load <= 0 or self._cspace is None or not all(q.HasValue(context) for q in self._support_ports):
+            return True
+        if now == current or now not in self._sets:
+            return True
+        gained = sorted(self._sets[now] - self._sets.get(current, frozenset()))
+        if not gained:
+            return True
+        loads = np.array([q.Eval(context) for q in self._support_ports])
+        carried = carried_loads(self._cspace, sorted(self._sets[now]), self._pose_port.Eval(context), loads)
+        return all(carried[lab] >= self._confirm_load for lab in gained)
+
+    def _partial(self, now: int, current: int, following: int | None) -> bool:
+        """``now``'s learned constraints are some of ``following``'s, one at least that ``current``
+        lacks: part of the next event made, a contact of the current state left on the way (e.g.
+        the body's front corner on the right rebate's wall a moment before its back corner is
+        seen still on the rebate bottom). The process counts as in ``current``, the command plays
+        on; only with ``confirm_load`` (the new contact felt on its support's sensor)."""
+        if self._confirm_load <= 0 or following is None or now not in self._sets or following not in self._sets:
+            return False
+        mine = self._sets[now]
+        return bool(mine) and mine < self._sets[following] and not mine <= self._sets.get(current, frozenset())
 
     def _contains(self, now: int, state: int | None, path) -> bool:
         """``now``'s learned constraints strictly contain ``state``'s (never for the goal)."""

@@ -86,6 +86,45 @@ def displaced_params(p: CSurfaceParams, displacement, centre) -> CSurfaceParams:
     return replace(p, c=float(v[0]), d=float(v[1]))
 
 
+def carried_loads(cspace: CSpaceModel, labels, x, loads, share_parallel: bool = True) -> dict[str, float]:
+    """Per learned constraint of ``labels``, the load [N] it carries by its support's own sensor:
+    that support's reaction on the spindle (the negated sensor force; ``loads`` ``(2, 3)``, the
+    left support's ``[Fy, Fz, T]`` then the right's [N, N, N m]) split by least squares along
+    the unit normals (``∇φ`` in ``(y, z)`` at the pose ``x`` (4,)) of ``labels``' constraints
+    with it. A contact pushes along its normal: one whose share is nil (e.g. a body vertex taken
+    for its neighbour on a wall at right angles, or a lip a millimetre short of the head) is not
+    the contact being made.
+
+    Constraints whose normals are within :data:`PARALLEL_ANGLE` of each other (e.g. two vertices
+    of the head on one rebate bottom) cannot be told apart by the force: they share one normal
+    and each is given the load of the pair (a least-squares split of nearly parallel normals
+    gives each a thousand newtons of opposite sign)."""
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    out = {}
+    for i, support in enumerate(SUPPORTS):
+        mine = [lab for lab in labels if support_of(cspace.constraints[lab].params.type) == support]
+        if not mine:
+            continue
+        N = np.array([phi_gradient(cspace.constraints[lab].params, x)[0][:2] for lab in mine])
+        N = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-12)
+        group, shared = [], []                   # each constraint's group; each group's normal
+        for n in N:
+            k = next((j for j, m in enumerate(shared) if n @ m > np.cos(PARALLEL_ANGLE)), None)
+            if k is None:
+                k = len(shared)
+                shared.append(n)
+            group.append(k)
+        if not share_parallel:
+            shared, group = list(N), list(range(len(N)))
+        lam = np.linalg.lstsq(np.array(shared).T, -np.asarray(loads[i], dtype=float)[:2], rcond=None)[0]
+        out.update({lab: float(lam[k]) for lab, k in zip(mine, group, strict=True)})
+    return out
+
+
+#: Largest angle between two constraints' normals for :func:`carried_loads` to take them as one.
+PARALLEL_ANGLE = float(np.radians(10.0))
+
+
 def rotates(constraint) -> bool:
     """Whether a learned constraint carries its support's rotation (:data:`ROTATION_CONDITIONING`)."""
     return constraint.conditioning >= ROTATION_CONDITIONING
@@ -310,22 +349,8 @@ class RegistrationFilter:
         return replace(memo, mean=mean, cov=cov, used=used, rejected=rejected, felt=felt, touched=tuple(touched))
 
     def carried(self, labels: list[str], x, loads) -> dict[str, float]:
-        """Per constraint of ``labels``, the load [N] it carries by its support's own sensor:
-        that support's reaction on the spindle (the negated sensor force, ``loads`` ``(2, 3)``)
-        split by least squares along the unit normals of ``labels``' constraints with it. A
-        contact pushes along its normal: one whose share is nil (e.g. a body vertex taken for
-        its neighbour on a wall at right angles) is not the contact being made."""
-        x = np.atleast_2d(np.asarray(x, dtype=float))
-        out = {}
-        for i in range(len(SUPPORTS)):
-            mine = [lab for lab in labels if self._support[lab] == i]
-            if not mine:
-                continue
-            N = np.array([phi_gradient(self.cspace.constraints[lab].params, x)[0][:2] for lab in mine])
-            N = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-12)
-            lam = np.linalg.lstsq(N.T, -np.asarray(loads[i], dtype=float)[:2], rcond=None)[0]
-            out.update({lab: float(v) for lab, v in zip(mine, lam)})
-        return out
+        """:func:`carried_loads` of the skill's constraints ``labels``."""
+        return carried_loads(self.cspace, labels, x, loads, share_parallel=False)
 
     def _brushes(self, state: int, on_path: int) -> bool:
         """``state``'s learned constraints strictly contain ``on_path``'s: the controller counts
