@@ -603,3 +603,80 @@ def test_dec_holds_a_state_that_makes_part_of_the_next_event(two_commands):
         outcomes[confirm] = (dec.progress(context).index, dec.outcome(context))
     assert outcomes[0.3] == (0, None)
     assert outcomes[0.0][1].startswith("unexpected state 916 in state 1203")
+
+
+@pytest.mark.parametrize("alternate_key, expected_path, expected_index", [
+    ((916, None, 36634), (916, 36634, 1), 0),    # 916 stands in for the current state, 1203
+    ((916, 1203, 1), (1203, 916, 1), 1),         # for the next one, 36634
+])
+def test_dec_takes_an_alternate_route_the_skill_holds_a_command_for(two_commands, alternate_key, expected_path,
+                                                                  expected_index):
+    """With ``alternates``, an off-path state whose new contact is felt and for which the skill
+    holds a command toward the path's next state (or, entered from the current state, toward
+    the state after it) takes that state's place on the path, and its command plays from the
+    measured pose; not felt, or without ``alternates``, it does not."""
+    from pbd_drake.task.contacts import phi_gradient
+
+    model, _, a, _ = two_commands
+    gained = sorted(set(model.states[916]) - set(model.states[1203]))
+    x = a.position.X[len(a.position.X) // 2]
+    n = phi_gradient(model.constraints[gained[0]].params, np.atleast_2d(x))[0][:2]
+    felt = [*(-2.0 * n / np.linalg.norm(n)), 0.0]
+    results = {}
+    for alternates, push in ((True, felt), (True, [0.0, 0.0, 0.0]), (False, felt)):
+        dec, simulator, context = make_dec(two_commands, path=(1203, 36634, 1), constraint_sets=model.states,
+                                           commands={(1203, None, 36634): "b", (36634, 1203, 1): "b",
+                                                     alternate_key: "a"},
+                                           cspace=model, confirm_load=0.3, alternates=alternates,
+                                           event_hold_s=0.05, unexpected_hold_s=0.1)
+        dec.GetInputPort("left_wrench").FixValue(context, [0.0, 0.0, 0.0])
+        dec.GetInputPort("right_wrench").FixValue(context, push)
+        dec.GetInputPort("measured_pose").FixValue(context, x)
+        dec.GetInputPort("contact_state").FixValue(context, [916.0])
+        simulator.AdvanceTo(0.5)
+        p = dec.progress(context)
+        results[alternates, push is felt] = (dec._path(context, p), p.index, p.alternates, dec.outcome(context))
+        if alternates and push is felt:
+            assert p.since == pytest.approx(0.05, abs=2.0 / RATE)   # taken once reported for event_hold_s
+            timed = TimedCommand.of(a, model.characteristic_length)
+            # the alternate's command, joined at its point nearest the pose, went on from there
+            assert np.allclose(dec.GetOutputPort("setpoint").Eval(context)[:3],
+                               timed.at(p.joined + 0.01 * (0.5 - p.since))[:3], atol=1e-9)
+    assert results[True, True][:3] == (expected_path, expected_index, 1)
+    assert results[True, True][3] is None
+    # not felt: held where it was (916 is part of 36634's contacts, so it counts as 1203)
+    assert results[True, False][:3] == ((1203, 36634, 1), 0, 0)
+    assert results[False, True][:3] == ((1203, 36634, 1), 0, 0)
+
+
+def test_dec_takes_an_event_its_supports_feel_before_the_monitor_reports_it(two_commands):
+    """With ``event_load``, in 916 toward 36634 (which gains the body's back corner on the
+    rebate bottom) with the monitor still reporting 916: a push on the right support along that
+    corner's learned normal is the event; a push along the wall the body already holds is not,
+    nor is any push without ``event_load``."""
+    from pbd_drake.task.contacts import phi_gradient
+
+    model, _, a, _ = two_commands
+    x = a.position.X[-1]
+    gained = sorted(set(model.states[36634]) - set(model.states[916]))
+    held = sorted(set(model.states[916]) & set(model.states[36634]) - set(model.states[5]))
+    assert len(gained) == 1 and len(held) == 1
+
+    def push(label, newtons=2.0):
+        n = phi_gradient(model.constraints[label].params, np.atleast_2d(x))[0][:2]
+        return [*(-newtons * n / np.linalg.norm(n)), 0.0]     # the sensor reads the spindle's push
+
+    results = {}
+    for event_load, right in ((1.0, push(gained[0])), (1.0, push(held[0])), (0.0, push(gained[0])),
+                              (1.0, push(gained[0], 0.5))):
+        dec, simulator, context = make_dec(two_commands, constraint_sets=model.states, cspace=model,
+                                           event_load=event_load, event_hold_s=0.05)
+        dec.GetInputPort("left_wrench").FixValue(context, [0.0, 0.0, 0.0])
+        dec.GetInputPort("right_wrench").FixValue(context, right)
+        dec.GetInputPort("measured_pose").FixValue(context, x)
+        simulator.AdvanceTo(0.3)
+        results[len(results)] = (dec.progress(context).index, dec.outcome(context))
+    assert results[0] == (1, None)               # felt along the new contact: now in 36634
+    assert results[1] == (0, None)               # along the wall already held: still 916
+    assert results[2] == (0, None)               # without event_load: the monitor's word
+    assert results[3] == (0, None)               # under event_load

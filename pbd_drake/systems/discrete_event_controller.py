@@ -31,6 +31,20 @@ becomes the rest of the path: the run goes on from there with that state's comma
 the new next state (the one entered from the state just left, or else any command of that
 state toward it, joined at its point nearest the measured pose). At most ``max_replans``.
 
+With ``alternates`` (off by default), a state off the path for which the skill holds a command
+toward the path's next state (from another demonstrated route) takes the current state's place
+once reported for ``event_hold_s`` with its new contacts felt: the body's vertex met on the
+right rebate's wall rather than on its bottom is the route through the wall's state, not a
+state to wait out. Likewise for the next state: one entered from the current state with a
+command toward the state after the next is taken as the event (:meth:`_alternate`).
+
+With ``event_load`` (0 by default), an event that only makes contacts is also taken when the
+supports' own sensors feel it: each contact it gains carries that load, along its learned
+normal, for ``event_hold_s``, while the monitor still reports the current state (or one
+containing it; :meth:`_felt_event`). A support registered a millimetre short moves the
+monitor's C-surfaces by as much, and a guarded command then pushes against the contact it
+was to make without the monitor ever seeing it.
+
 With ``guard`` (0 by default), a command whose event only makes contacts (e.g. the free
 approach to the first contact) is guarded: it slows down over its last ``guard_zone`` and
 goes on past its end along its last direction, slowly, for at most ``guard``, until the
@@ -84,6 +98,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from scipy.optimize import nnls
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
@@ -92,7 +107,7 @@ from ..learning.identification import label_type
 from ..task.contacts import phi_gradient, support_of_type
 from ..task.metric import weights as metric_weights
 from . import timed
-from .support_registration import carried_loads
+from .support_registration import SUPPORTS, carried_loads
 
 
 @dataclass(frozen=True)
@@ -136,6 +151,8 @@ class Progress:
         the setpoint goes straight to the joined point before it follows the command.
     approach : float [m]
         The metric length of that straight stretch (0: none).
+    alternates : int
+        How often an off-path state took the place of one on the path (``alternates``).
     """
 
     index: int = 0
@@ -154,7 +171,12 @@ class Progress:
     pending_since: float = 0.0
     entry: tuple | None = None
     approach: float = 0.0
+    alternates: int = 0
 
+
+#: Largest angle [rad] between a support's reaction and the cone its expected contacts' normals
+#: span for :meth:`DiscreteEventController._felt_event` (the friction cone of μ 0.3 is 17°).
+EVENT_CONE = float(np.radians(25.0))
 
 #: The stretch [m] (C-space metric) at a command's end whose chord gives the way a guarded
 #: command goes on past it (:attr:`TimedCommand.advance`).
@@ -343,6 +365,16 @@ class DiscreteEventController(LeafSystem):
         event gains must carry by its support's own sensor before the event is taken
         (:meth:`_confirmed`; 0: the monitor's word alone), and any other change to a state with
         a contact not felt is not taken either (the process is held to be where it was).
+    alternates : bool
+        Let an off-path state for which the skill holds a command toward the path's next state
+        take the current or the next state's place on the path (:meth:`_alternate`; module
+        docstring). At most ``max_replans`` times.
+    event_load : float [N]
+        With ``cspace`` and the supports' sensors connected, take an event that only makes
+        contacts when each contact it gains carries at least this load by its support's own
+        sensor, the load lying along the next state's normals with that support, for
+        ``event_hold_s``, while the monitor reports the current state or one containing it
+        (:meth:`_felt_event`; 0: the monitor's word alone).
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
@@ -351,9 +383,10 @@ class DiscreteEventController(LeafSystem):
                  max_replans: int = 3, overrun: float = 0.0, event_hold_s: float = 0.0,
                  approach: bool = False, guard: float = 0.0, guard_slow: float = 0.25,
                  guard_zone: float = 0.002, contact_load: float = 0.0, contact_normals: dict | None = None,
-                 cspace=None, confirm_load: float = 0.0):
+                 cspace=None, confirm_load: float = 0.0, alternates: bool = False, event_load: float = 0.0):
         super().__init__()
-        self._cspace, self._confirm_load = cspace, float(confirm_load)
+        self._cspace, self._confirm_load, self._event_load = cspace, float(confirm_load), float(event_load)
+        self._alternates = bool(alternates)
         self._fall_back = bool(fall_back)
         self._replan, self._max_replans = bool(replan), int(max_replans)
         self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
@@ -475,16 +508,26 @@ class DiscreteEventController(LeafSystem):
             # contact's normal can show for a sample as a load along the new one's)
             now = current
         ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, following, path))
-        if ahead and self._event_hold > 0:
+        slot = None if ahead else self._alternate(table, path, p, now)
+        if not ahead and slot is None and self._felt_event(context, current, now, following, path):
+            now, ahead = following, True
+        if (ahead or slot is not None) and self._event_hold > 0:
             # an event is taken once the monitor has reported it for event_hold_s
             if p.pending != now:
                 p = replace(p, pending=now, pending_since=t)
             if t - p.pending_since < self._event_hold - 1e-12:
-                ahead, now = False, current
+                ahead, slot, now = False, None, current
         elif p.pending:
             p = replace(p, pending=0)
-        if not ahead and (now in (current, previous) or (now not in path and (self._contains(now, current, path)
-                                                                               or self._partial(now, current, following)))):
+        if slot is not None:
+            # an alternate of the current or the next state: it takes that state's place on the
+            # path and its command, toward the same state after it, plays from where the process is
+            path = path[:slot] + (now,) + path[slot + 1:]
+            p = replace(p, path=path, index=slot, since=t, joined=0.0, off_path_since=None, visited=visited,
+                        replan_from=0, pending=0, entry=None, approach=0.0, alternates=p.alternates + 1)
+            p = self._join(p, self._lookup(table, self.command_key_of(path, slot), replanned), context)
+        elif not ahead and (now in (current, previous) or (now not in path and (self._contains(now, current, path)
+                                                                                 or self._partial(now, current, following)))):
             p = replace(p, off_path_since=None, visited=visited, replan_from=0)
         elif ahead:
             # the next state, a later one when the states between were passed within a sample,
@@ -592,6 +635,61 @@ class DiscreteEventController(LeafSystem):
         loads = np.array([q.Eval(context) for q in self._support_ports])
         carried = carried_loads(self._cspace, sorted(self._sets[now]), self._pose_port.Eval(context), loads)
         return all(carried[lab] >= self._confirm_load for lab in gained)
+
+    def _alternate(self, table: dict, path, p: Progress, now: int) -> int | None:
+        """With ``alternates``: the index on ``path`` whose state the off-path state ``now`` can
+        stand in for, or ``None``. ``now`` stands in for the current state when the skill holds
+        a command of ``now`` entered from the previous state toward the next (e.g. on the way
+        5 → 1203 → 36634, the body's vertex on the right rebate's wall, 916, instead of on its
+        bottom, 1203: the command 916 → 36634 of another demonstrated route), and for the next
+        state when it holds one of ``now`` entered from the current state toward the state
+        after the next. Its command then plays toward the same state as the one it replaces.
+        A state the monitor reports with a contact not felt never gets here (``confirm_load``)."""
+        if not self._alternates or p.alternates >= self._max_replans or now in path or not self._sets.get(now):
+            return None
+        w = p.index
+        after = [(w, (now, path[w - 1] if w > 0 else None, path[w + 1]))] if w + 1 < len(path) else []
+        if w + 2 < len(path):
+            after.append((w + 1, (now, path[w], path[w + 2])))
+        return next((slot for slot, key in after if key in table), None)
+
+    def _felt_event(self, context, current: int, now: int, following: int | None, path) -> bool:
+        """With ``event_load``: whether the event to ``following``, which only makes contacts,
+        is felt by the supports' own sensors although the monitor reports ``current`` (or a
+        state containing it): every constraint ``following`` gains carries at least
+        ``event_load`` of its support's reaction, split along ``following``'s normals with that
+        support (:func:`.support_registration.carried_loads`), and the reaction lies within
+        :data:`EVENT_CONE` of the cone those normals span (a push along another face, e.g. the
+        support's corner under the body's edge, is not the contact expected). The guarded move's
+        "until the contact is felt" where the monitor, its C-surfaces moved by a support
+        registered a millimetre short, does not see it (the body against the right rebate's
+        wall, its edge on the rebate's top corner, read as the head's state alone)."""
+        if self._event_load <= 0 or self._cspace is None or following is None or following == path[-1]:
+            return False
+        if not all(q.HasValue(context) for q in self._support_ports):
+            return False
+        mine, nxt, seen = self._sets.get(current), self._sets.get(following), self._sets.get(now)
+        if mine is None or nxt is None or seen is None or not mine < nxt or not mine <= seen:
+            return False
+        loads = np.array([q.Eval(context) for q in self._support_ports])
+        x = self._pose_port.Eval(context)
+        labels = sorted(nxt)
+        carried = carried_loads(self._cspace, labels, x, loads)
+        gained = sorted(nxt - mine)
+        if not all(carried[lab] >= self._event_load for lab in gained):
+            return False
+        for i, support in enumerate(SUPPORTS):
+            mine_here = [lab for lab in labels if support_of_type(self._cspace.constraints[lab].params.type) == support]
+            if not any(lab in gained for lab in mine_here):
+                continue
+            reaction = -np.asarray(loads[i], dtype=float)[:2]
+            N = np.array([phi_gradient(self._cspace.constraints[lab].params, np.atleast_2d(x))[0][:2]
+                          for lab in mine_here])
+            N = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-12)
+            off = nnls(N.T, reaction)[1]         # how far the reaction is from the normals' cone [N]
+            if off > np.sin(EVENT_CONE) * np.linalg.norm(reaction):
+                return False
+        return True
 
     def _partial(self, now: int, current: int, following: int | None) -> bool:
         """``now``'s learned constraints are some of ``following``'s, one at least that ``current``
