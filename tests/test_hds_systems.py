@@ -648,35 +648,3 @@ def test_dec_takes_an_alternate_route_the_skill_holds_a_command_for(two_commands
     assert results[True, False][:3] == ((1203, 36634, 1), 0, 0)
     assert results[False, True][:3] == ((1203, 36634, 1), 0, 0)
 
-
-def test_dec_takes_an_event_its_supports_feel_before_the_monitor_reports_it(two_commands):
-    """With ``event_load``, in 916 toward 36634 (which gains the body's back corner on the
-    rebate bottom) with the monitor still reporting 916: a push on the right support along that
-    corner's learned normal is the event; a push along the wall the body already holds is not,
-    nor is any push without ``event_load``."""
-    from pbd_drake.task.contacts import phi_gradient
-
-    model, _, a, _ = two_commands
-    x = a.position.X[-1]
-    gained = sorted(set(model.states[36634]) - set(model.states[916]))
-    held = sorted(set(model.states[916]) & set(model.states[36634]) - set(model.states[5]))
-    assert len(gained) == 1 and len(held) == 1
-
-    def push(label, newtons=2.0):
-        n = phi_gradient(model.constraints[label].params, np.atleast_2d(x))[0][:2]
-        return [*(-newtons * n / np.linalg.norm(n)), 0.0]     # the sensor reads the spindle's push
-
-    results = {}
-    for event_load, right in ((1.0, push(gained[0])), (1.0, push(held[0])), (0.0, push(gained[0])),
-                              (1.0, push(gained[0], 0.5))):
-        dec, simulator, context = make_dec(two_commands, constraint_sets=model.states, cspace=model,
-                                           event_load=event_load, event_hold_s=0.05)
-        dec.GetInputPort("left_wrench").FixValue(context, [0.0, 0.0, 0.0])
-        dec.GetInputPort("right_wrench").FixValue(context, right)
-        dec.GetInputPort("measured_pose").FixValue(context, x)
-        simulator.AdvanceTo(0.3)
-        results[len(results)] = (dec.progress(context).index, dec.outcome(context))
-    assert results[0] == (1, None)               # felt along the new contact: now in 36634
-    assert results[1] == (0, None)               # along the wall already held: still 916
-    assert results[2] == (0, None)               # without event_load: the monitor's word
-    assert results[3] == (0, None)               # under event_load

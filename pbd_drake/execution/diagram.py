@@ -106,10 +106,6 @@ class ExecutionConfig:
         Let an off-path state for which the skill holds a command toward the path's next state
         (from another demonstrated route) take the current or the next state's place (the
         discrete event controller's ``alternates``; off: the thesis's fixed path).
-    event_load : float [N]
-        The least load along each new contact's learned normal, by its support's own sensor,
-        with which an event that only makes contacts is taken although the monitor does not
-        report it yet (the discrete event controller's ``event_load``; 0: the monitor's word).
     registration : RegistrationConfig or None
         The online registration of the supports
         (:class:`..systems.support_registration.SupportRegistration`): its prior and gates
@@ -138,7 +134,6 @@ class ExecutionConfig:
     guard_zone: float = 0.0
     confirm_load: float = 0.3
     alternates: bool = True
-    event_load: float = 0.0
     registration: RegistrationConfig | None = field(default_factory=RegistrationConfig)
 
     def with_overrun(self, overrun: float | None) -> ExecutionConfig:
@@ -255,7 +250,7 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
                                       contact_normals=DiscreteEventController.contact_normals_of(skill.cspace,
                                                                                                  skill.commands),
                                       cspace=skill.cspace, confirm_load=config.confirm_load,
-                                      alternates=config.alternates, event_load=config.event_load),
+                                      alternates=config.alternates),
              "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),
@@ -265,7 +260,7 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     builder.Connect(dec.GetOutputPort("replan_from"), epp.GetInputPort("from_state"))
     builder.Connect(pose.GetOutputPort("measured_pose"), dec.GetInputPort("measured_pose"))
     builder.Connect(wrench.GetOutputPort("measured_wrench"), dec.GetInputPort("measured_wrench"))
-    if config.confirm_load > 0 or config.event_load > 0:
+    if config.confirm_load > 0:
         for side in ("left", "right"):
             builder.Connect(sensors.jr3[side].GetOutputPort("wrench"), dec.GetInputPort(f"{side}_wrench"))
     builder.Connect(dec.GetOutputPort("setpoint"), cc.GetInputPort("setpoint"))

@@ -38,13 +38,6 @@ right rebate's wall rather than on its bottom is the route through the wall's st
 state to wait out. Likewise for the next state: one entered from the current state with a
 command toward the state after the next is taken as the event (:meth:`_alternate`).
 
-With ``event_load`` (0 by default), an event that only makes contacts is also taken when the
-supports' own sensors feel it: each contact it gains carries that load, along its learned
-normal, for ``event_hold_s``, while the monitor still reports the current state (or one
-containing it; :meth:`_felt_event`). A support registered a millimetre short moves the
-monitor's C-surfaces by as much, and a guarded command then pushes against the contact it
-was to make without the monitor ever seeing it.
-
 With ``guard`` (0 by default), a command whose event only makes contacts (e.g. the free
 approach to the first contact) is guarded: it slows down over its last ``guard_zone`` and
 goes on past its end along its last direction, slowly, for at most ``guard``, until the
@@ -98,7 +91,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import nnls
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
@@ -107,7 +99,7 @@ from ..learning.identification import label_type
 from ..task.contacts import phi_gradient, support_of_type
 from ..task.metric import weights as metric_weights
 from . import timed
-from .support_registration import SUPPORTS, carried_loads
+from .support_registration import carried_loads
 
 
 @dataclass(frozen=True)
@@ -173,10 +165,6 @@ class Progress:
     approach: float = 0.0
     alternates: int = 0
 
-
-#: Largest angle [rad] between a support's reaction and the cone its expected contacts' normals
-#: span for :meth:`DiscreteEventController._felt_event` (the friction cone of μ 0.3 is 17°).
-EVENT_CONE = float(np.radians(25.0))
 
 #: The stretch [m] (C-space metric) at a command's end whose chord gives the way a guarded
 #: command goes on past it (:attr:`TimedCommand.advance`).
@@ -369,12 +357,6 @@ class DiscreteEventController(LeafSystem):
         Let an off-path state for which the skill holds a command toward the path's next state
         take the current or the next state's place on the path (:meth:`_alternate`; module
         docstring). At most ``max_replans`` times.
-    event_load : float [N]
-        With ``cspace`` and the supports' sensors connected, take an event that only makes
-        contacts when each contact it gains carries at least this load by its support's own
-        sensor, the load lying along the next state's normals with that support, for
-        ``event_hold_s``, while the monitor reports the current state or one containing it
-        (:meth:`_felt_event`; 0: the monitor's word alone).
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
@@ -383,9 +365,9 @@ class DiscreteEventController(LeafSystem):
                  max_replans: int = 3, overrun: float = 0.0, event_hold_s: float = 0.0,
                  approach: bool = False, guard: float = 0.0, guard_slow: float = 0.25,
                  guard_zone: float = 0.002, contact_load: float = 0.0, contact_normals: dict | None = None,
-                 cspace=None, confirm_load: float = 0.0, alternates: bool = False, event_load: float = 0.0):
+                 cspace=None, confirm_load: float = 0.0, alternates: bool = False):
         super().__init__()
-        self._cspace, self._confirm_load, self._event_load = cspace, float(confirm_load), float(event_load)
+        self._cspace, self._confirm_load = cspace, float(confirm_load)
         self._alternates = bool(alternates)
         self._fall_back = bool(fall_back)
         self._replan, self._max_replans = bool(replan), int(max_replans)
@@ -509,8 +491,6 @@ class DiscreteEventController(LeafSystem):
             now = current
         ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, following, path))
         slot = None if ahead else self._alternate(table, path, p, now)
-        if not ahead and slot is None and self._felt_event(context, current, now, following, path):
-            now, ahead = following, True
         if (ahead or slot is not None) and self._event_hold > 0:
             # an event is taken once the monitor has reported it for event_hold_s
             if p.pending != now:
@@ -652,44 +632,6 @@ class DiscreteEventController(LeafSystem):
         if w + 2 < len(path):
             after.append((w + 1, (now, path[w], path[w + 2])))
         return next((slot for slot, key in after if key in table), None)
-
-    def _felt_event(self, context, current: int, now: int, following: int | None, path) -> bool:
-        """With ``event_load``: whether the event to ``following``, which only makes contacts,
-        is felt by the supports' own sensors although the monitor reports ``current`` (or a
-        state containing it): every constraint ``following`` gains carries at least
-        ``event_load`` of its support's reaction, split along ``following``'s normals with that
-        support (:func:`.support_registration.carried_loads`), and the reaction lies within
-        :data:`EVENT_CONE` of the cone those normals span (a push along another face, e.g. the
-        support's corner under the body's edge, is not the contact expected). The guarded move's
-        "until the contact is felt" where the monitor, its C-surfaces moved by a support
-        registered a millimetre short, does not see it (the body against the right rebate's
-        wall, its edge on the rebate's top corner, read as the head's state alone)."""
-        if self._event_load <= 0 or self._cspace is None or following is None or following == path[-1]:
-            return False
-        if not all(q.HasValue(context) for q in self._support_ports):
-            return False
-        mine, nxt, seen = self._sets.get(current), self._sets.get(following), self._sets.get(now)
-        if mine is None or nxt is None or seen is None or not mine < nxt or not mine <= seen:
-            return False
-        loads = np.array([q.Eval(context) for q in self._support_ports])
-        x = self._pose_port.Eval(context)
-        labels = sorted(nxt)
-        carried = carried_loads(self._cspace, labels, x, loads)
-        gained = sorted(nxt - mine)
-        if not all(carried[lab] >= self._event_load for lab in gained):
-            return False
-        for i, support in enumerate(SUPPORTS):
-            mine_here = [lab for lab in labels if support_of_type(self._cspace.constraints[lab].params.type) == support]
-            if not any(lab in gained for lab in mine_here):
-                continue
-            reaction = -np.asarray(loads[i], dtype=float)[:2]
-            N = np.array([phi_gradient(self._cspace.constraints[lab].params, np.atleast_2d(x))[0][:2]
-                          for lab in mine_here])
-            N = N / np.maximum(np.linalg.norm(N, axis=1, keepdims=True), 1e-12)
-            off = nnls(N.T, reaction)[1]         # how far the reaction is from the normals' cone [N]
-            if off > np.sin(EVENT_CONE) * np.linalg.norm(reaction):
-                return False
-        return True
 
     def _partial(self, now: int, current: int, following: int | None) -> bool:
         """``now``'s learned constraints are some of ``following``'s, one at least that ``current``
