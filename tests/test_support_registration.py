@@ -316,3 +316,31 @@ def test_a_brush_counts_as_the_paths_state_and_a_silent_support_not_at_all(task)
     across[0, :2] = 3.0 * np.array([-n[1], n[0]])                       # a load no push along a-11 makes
     assert run(a11, a11, pushed).used == alone.used
     assert run(a11, a11, silent).used == 0 and run(a11, a11, across).used == 0
+
+
+def test_a_push_along_the_next_states_contact_registers_while_the_monitor_sees_neither(task):
+    """The controller in a state with a right-support contact the monitor does not see (it
+    reports the head's state alone), the body pushing on the right support along the contact
+    the next state gains instead: that contact registers the right support (the body met on the
+    rebate's wall rather than its bottom); with the path's state expected alone, nothing does."""
+    model = CSpaceModel(true_cspace(task).constraints,
+                        {2: [], 5: ["a-11"], 1203: ["a-11", "h-22"], 36634: ["a-11", "h-22", "g-23"]},
+                        free_state=2, goal_state=1)
+    flt = RegistrationFilter(model)
+    X = place_on_surface(task.geometry, task.oracle.by_label["g-23"], np.linspace(0.004, 0.006, 120),
+                         np.zeros(120), np.full(120, 0.002))
+    n = phi_gradient(model.constraints["g-23"].params, X[:1])[0][:2]
+    h = phi_gradient(model.constraints["h-22"].params, X[:1])[0][:2]
+    assert abs(n @ h) / np.linalg.norm(n) / np.linalg.norm(h) < np.cos(RegistrationConfig().felt_angle)
+    loads = np.zeros((2, 3))
+    loads[1, :2] = -5.0 * n / np.linalg.norm(n)              # the spindle pushes the support: −reaction
+
+    def run(expected):
+        memo = flt.start()
+        for k, x in enumerate(X):
+            memo = flt.update(memo, k / RATE, 5, x, expected=expected, on_path=1203, support_loads=loads)
+        return memo
+
+    ahead, alone = run(36634), run(1203)
+    assert ahead.touched[1] and ahead.used > 0
+    assert not alone.touched[1] and alone.used == 0

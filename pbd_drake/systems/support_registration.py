@@ -292,8 +292,9 @@ class RegistrationFilter:
         A state that holds ``on_path``'s constraints and more (a brush) counts as ``on_path``,
         with its constraints only. With ``support_loads``, a state that holds fewer (the free
         state while the controller has felt the contact) counts as ``on_path`` with the
-        monitor's constraints, and ``on_path``'s others are expected: each counts once its
-        support's sensor feels it (:meth:`felt_on_supports`).
+        monitor's constraints, and ``on_path``'s others are expected (with those ``expected``
+        gains when it holds ``on_path``'s): each counts once its support's sensor feels it
+        (:meth:`felt_on_supports`).
 
         With the state the controller expects next, ``expected``, a contact felt but not yet
         recognised counts as the expected one, so that a support met early or late is registered
@@ -310,8 +311,12 @@ class RegistrationFilter:
                 state, labels = on_path, list(self.cspace.states[on_path])   # one more contact brushing
             elif support_loads is not None and self._brushes(int(on_path), int(state)):
                 # the controller holds contacts the monitor does not see (their supports' sensors
-                # may show them): the path's state, its missing contacts expected
-                state, expected = on_path, on_path
+                # may show them): the path's state, its missing contacts expected, and the next
+                # state's when it holds them (the body met on the rebate's wall instead of its
+                # bottom, pushing on it while the monitor, the support not yet registered, sees
+                # neither)
+                grows = expected is not None and self._brushes(int(expected), int(on_path))
+                state, expected = on_path, expected if grows else on_path
         if state != memo.state:
             return replace(memo, state=int(state), since=float(time), felt=0)
         if time - memo.since < self.config.settle_s or (on_path is not None and state != on_path):
