@@ -341,7 +341,7 @@ def test_points_within_eps_of_a_boundary_count_on_its_free_side():
 
 
 def test_bridging_joins_components_by_their_shortest_free_arc_within_the_radius():
-    import networkx as nx
+    from pbd_drake.learning.roadmap_graph import ArcGraph
 
     model = CSpaceModel({}, {2: []}, free_state=2, goal_state=2, characteristic_length=RHO)
     surface = pc.StateSurface(model, 2)
@@ -353,20 +353,46 @@ def test_bridging_joins_components_by_their_shortest_free_arc_within_the_radius(
     loose = a + [0.02, 0.0, 0.0, 0.0]                       # ... and region points alone between them
     points = np.vstack([a, b, far, loose])
     M = surface.metric(points)
-    G = nx.Graph()
+    G = ArcGraph(len(points))
     for o in (0, 20, 40, 60):                               # each cluster a chain
-        nx.add_path(G, range(o, o + 20))
+        G.add(np.arange(o, o + 19), np.arange(o + 1, o + 20), 1.0)
     inter = np.zeros(len(points), dtype=bool)
     inter[:60] = True                                       # the first three hold demonstrated points
     params = pc.PositionParameters(roadmap_neighbours=12, line_check_step=0.001)
     from pbd_drake.learning.roadmap_bridge import bridge_components
 
     added = bridge_components(G, surface, region, points, M, inter, 0.1, params)
-    assert added == 1 and nx.number_connected_components(G) == 3   # a+b joined; far and loose apart
+    assert added == 1 and len(G.components()) == 3   # a+b joined; far and loose apart
     (u, v), = [e for e in G.edges if (e[0] < 20) != (e[1] < 20) and max(e) < 40]
     cross = np.linalg.norm(M[:20, None] - M[None, 20:40], axis=2)
     assert np.isclose(np.linalg.norm(M[u] - M[v]), cross.min())
     assert not any(60 <= max(e) and min(e) < 60 for e in G.edges)   # the region-only cluster is not a terminal
+
+
+def test_the_roadmap_graph_keeps_one_arc_per_pair_with_its_last_weight_as_networkx_does():
+    import networkx as nx
+
+    from pbd_drake.learning.roadmap_graph import ArcGraph
+
+    rng = np.random.default_rng(5)
+    a, b = rng.integers(0, 40, 300), rng.integers(0, 40, 300)
+    keep = a != b
+    a, b = a[keep], b[keep]
+    w = rng.uniform(0.0, 1.0, len(a))
+    w[:5] = 0.0                                              # coincident nodes: zero-weight arcs stay arcs
+    G, ref = ArcGraph(45), nx.Graph()                        # nodes 40-44 have no arcs
+    ref.add_nodes_from(range(45))
+    G.add(a[:100], b[:100], w[:100])
+    G.add(a[100:], b[100:], w[100:])
+    for x, y, z in zip(a.tolist(), b.tolist(), w.tolist(), strict=True):
+        ref.add_edge(x, y, weight=z)
+    u, v, weight = G.arcs()
+    assert G.number_of_edges() == ref.number_of_edges() and (u < v).all()
+    assert {(x, y): z for x, y, z in zip(u.tolist(), v.tolist(), weight.tolist(), strict=True)} == \
+        {(min(x, y), max(x, y)): z for x, y, z in ref.edges(data="weight")}
+    assert [set(c.tolist()) for c in G.components()] == sorted(nx.connected_components(ref), key=min)
+    with pytest.raises(ValueError, match="outside"):
+        G.add([0], [45], [1.0])
 
 
 def test_segment_ends_across_a_boundary_the_next_state_does_not_hold_are_cut(toy):
@@ -434,6 +460,8 @@ def test_roadmap_shortest_paths_match_networkx_with_and_without_a_clearance_pena
     """The compiled Dijkstra over a roadmap's edges gives networkx's least costs and a path of that cost."""
     import networkx as nx
 
+    from pbd_drake.learning.roadmap_graph import ArcGraph
+
     rng = np.random.default_rng(7)
     n = 300
     G = nx.Graph()
@@ -442,7 +470,9 @@ def test_roadmap_shortest_paths_match_networkx_with_and_without_a_clearance_pena
         if u != v:
             G.add_edge(int(u), int(v), weight=float(rng.uniform(0.0, 1.0)))
     G.add_edge(0, 1, weight=0.0)                              # coincident nodes: a zero-weight edge
-    roadmap = pc.Roadmap(None, None, [], [], G, np.zeros((n, 4)), np.full(n, -1), [], 0.0, 0.0)
+    arcs = ArcGraph(n)
+    arcs.add(*zip(*G.edges(data="weight"), strict=True))
+    roadmap = pc.Roadmap(None, None, [], [], arcs, np.zeros((n, 4)), np.full(n, -1), [], 0.0, 0.0)
     close = rng.random(n) < 0.2
     for penalised in (None, (close, 3.0)):
         def weight(u, v, d, penalised=penalised):

@@ -42,11 +42,16 @@ def likely_free_region(surface: StateSurface, region: BoundedRegion, segment: np
             break
         R = segment[rng.integers(len(segment), size=n)]
         dst = md * (1.0 - rng.random(n))  # uniform on (0, md]
-        Q = np.empty_like(R)
-        for i, (r, d) in enumerate(zip(R, dst)):
-            B = surface.tangent_basis(r)
-            u = B @ rng.normal(size=B.shape[1])
-            Q[i] = surface.from_metric(surface.metric(r) + d * u / np.linalg.norm(u))[0]
+        U = np.empty_like(R)           # a random unit tangent at each R, metric coordinates
+        bases = surface.tangent_bases(R)
+        dims = {B.shape[1] for B in bases}
+        if len(dims) == 1:             # one draw of every point's coefficients, in the same order
+            coefficients = rng.normal(size=(n, dims.pop()))
+            U = np.einsum("nij,nj->ni", np.stack(bases), coefficients)
+        else:
+            for i, B in enumerate(bases):
+                U[i] = B @ rng.normal(size=B.shape[1])
+        Q = surface.from_metric(surface.metric(R) + dst[:, None] * U / np.linalg.norm(U, axis=1, keepdims=True))
         Q, near = projected_near(surface, Q)
         Q = Q[near]
         kept.append(Q[region.contains(Q)])

@@ -14,7 +14,7 @@ the process entered ``γ`` from ``α`` to one where it left ``γ`` for ``β``:
    inequality set) (:mod:`.likely_free`, :mod:`.bounded_region`).
 3. **Interior segments** (§4.3.5): ``γ``'s own demonstrated spans, smoothed along time and
    projected onto ``c_γ``, their ends projected onto the boundary they meet.
-4. **Graphs** (§4.3.6, networkx): ``L`` joins region points closer than ``mcd_l`` whose
+4. **Graphs** (§4.3.6, arrays of arcs searched by scipy's csgraph; :mod:`.roadmap_graph`): ``L`` joins region points closer than ``mcd_l`` whose
    straight line stays in the bounded region; ``D`` chains each interior segment and joins
    points of two segments closer than ``mcd_d`` (and, beyond the thesis, two points of one
    segment that far apart in time, where its path loops back on itself); ``K`` is both, plus interior–region arcs
@@ -35,7 +35,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import networkx as nx
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 from scipy.spatial import cKDTree
@@ -51,6 +50,7 @@ from .cspace import CSpaceModel
 from .likely_free import likely_free_region, within_corridor
 from .paths import Span
 from .roadmap_bridge import bridge_components, free_crossings
+from .roadmap_graph import ArcGraph
 from .segments import Segment, boundary_segments, interior_segments, trimmed_across
 from .state_surface import StateSurface, path_length
 
@@ -261,7 +261,7 @@ class Roadmap:
     region: BoundedRegion
     interior: list[Segment]
     regions: list[np.ndarray]
-    graph: nx.Graph
+    graph: ArcGraph
     points: np.ndarray  # (nodes, 4) configurations; node i is points[i]
     segment_of: np.ndarray  # interior segment index of a node, −1 for region points
     offsets: list[int]  # first node of each interior segment
@@ -272,35 +272,20 @@ class Roadmap:
     boundary_distance: dict[int, np.ndarray] = field(default_factory=dict)
     #: known boundary (label) → whether each node is within its ``eps`` of it, ``(nodes,)``
     boundary_near: dict[str, np.ndarray] = field(default_factory=dict)
-    #: ``graph``'s edges as arrays ``(u, v, weight)``, made on first use by :meth:`shortest_from`
-    _edges: tuple | None = field(default=None, repr=False, compare=False)
 
     def shortest_from(self, sources, penalised=None) -> tuple[np.ndarray, np.ndarray]:
         """Least-cost distances and predecessors from each of ``sources`` over ``graph``.
 
-        scipy's compiled Dijkstra (``scipy.sparse.csgraph``) on the graph's edges; the same
-        least costs as networkx's, some hundred times faster on a roadmap of a million edges.
+        scipy's compiled Dijkstra (``scipy.sparse.csgraph``) on the graph's arcs.
         ``penalised``, ``(close, factor)``, multiplies the weight of every edge with a node
         where ``close`` ``(nodes,)`` is true by ``factor``. Returns ``(len(sources), nodes)``
         distances (``inf`` where unreachable) and predecessors (−9999 for none).
         """
-        from scipy.sparse import csr_matrix
-        from scipy.sparse.csgraph import dijkstra
-
-        if self._edges is None:
-            edges = list(self.graph.edges(data="weight"))
-            u = np.fromiter((e[0] for e in edges), dtype=np.int64, count=len(edges))
-            v = np.fromiter((e[1] for e in edges), dtype=np.int64, count=len(edges))
-            w = np.fromiter((e[2] for e in edges), dtype=float, count=len(edges))
-            self._edges = (u, v, w)
-        u, v, w = self._edges
+        u, v, w = self.graph.arcs()
         if penalised is not None:
             close, factor = penalised
             w = np.where(close[u] | close[v], w * factor, w)
-        n = self.graph.number_of_nodes()
-        # explicit zero weights stay edges (coincident nodes) in csgraph's sparse input
-        matrix = csr_matrix((w, (u, v)), shape=(n, n))
-        return dijkstra(matrix, directed=False, indices=list(sources), return_predecessors=True)
+        return self.graph.shortest_from(sources, w)
 
     def close_nodes(self, incoming: int | None, outgoing: int, clearance: float) -> np.ndarray:
         """Whether each node is close to a contact the command must not make, shape ``(nodes,)``:
@@ -324,7 +309,8 @@ def _near_pairs(tree: cKDTree, M: np.ndarray, region: np.ndarray, radius: float,
     at one end at least: every such pair, or with ``neighbours > 0`` each node joined to its that
     many nearest region points (the union over both ends)."""
     if neighbours <= 0:
-        pairs = np.array(sorted(tree.query_pairs(radius)), dtype=int).reshape(-1, 2)
+        pairs = tree.query_pairs(radius, output_type="ndarray").reshape(-1, 2)
+        pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]          # in order, as sorted tuples
         return pairs[region[pairs[:, 0]] | region[pairs[:, 1]]]
     idx = np.flatnonzero(region)
     if len(idx) == 0:
@@ -337,6 +323,16 @@ def _near_pairs(tree: cKDTree, M: np.ndarray, region: np.ndarray, radius: float,
     other = idx[np.minimum(j, len(idx) - 1)]
     keep &= other != i
     return np.unique(np.sort(np.column_stack([i[keep], other[keep]]), axis=1), axis=0).reshape(-1, 2)
+
+
+def _lengths(M: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Metric lengths ``(P,)`` of the arcs from nodes ``a`` to nodes ``b``."""
+    return np.sqrt(np.einsum("ij,ij->i", M[b] - M[a], M[b] - M[a]))
+
+
+def _add_arcs(G: ArcGraph, M: np.ndarray, a: np.ndarray, b: np.ndarray) -> None:
+    """Add the arcs ``a[i]``–``b[i]`` to ``G`` in order, each weighted by its metric length."""
+    G.add(a, b, _lengths(M, a, b))
 
 
 def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Span]],
@@ -376,13 +372,11 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
     segment_of = np.concatenate([np.full(len(s.X), i) for i, s in enumerate(interior)]
                                 + [np.full(len(r), -1) for r in regions]).astype(int) if pts else np.zeros(0, int)
     offsets = list(np.cumsum([0] + [len(s.X) for s in interior])[:-1])
-    G = nx.Graph()
-    G.add_nodes_from(range(len(points)))
+    G = ArcGraph(len(points))
     # D: each interior segment a chain ...
     for i, s in enumerate(interior):
-        o = offsets[i]
-        for k in range(len(s.X) - 1):
-            G.add_edge(o + k, o + k + 1, weight=float(np.linalg.norm(M[o + k + 1] - M[o + k])))
+        chain = np.arange(offsets[i], offsets[i] + len(s.X))
+        _add_arcs(G, M, chain[:-1], chain[1:])
     tree = cKDTree(M) if len(M) else None
     if tree is not None:
         inter = segment_of >= 0
@@ -390,18 +384,17 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
         if mcd_d > 0:
             along = np.concatenate([np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(sg.M, axis=0), axis=1))]
                                     for sg in interior] + [np.zeros(len(r)) for r in regions])
-            crossing = []
-            for a, b in tree.query_pairs(mcd_d):
-                if not (inter[a] and inter[b]):
-                    continue
-                d = float(np.linalg.norm(M[a] - M[b]))
-                # within one segment only where its path went away and came back (a loop)
-                if segment_of[a] != segment_of[b] or abs(along[a] - along[b]) >= LOOP_FACTOR * d + mcd_d:
-                    crossing.append((a, b, d))
+            ab = tree.query_pairs(mcd_d, output_type="ndarray").reshape(-1, 2)
+            ab = ab[inter[ab[:, 0]] & inter[ab[:, 1]]]
+            a, b = ab[:, 0], ab[:, 1]
+            d = _lengths(M, a, b)
+            # within one segment only where its path went away and came back (a loop)
+            keep = (segment_of[a] != segment_of[b]) | (np.abs(along[a] - along[b]) >= LOOP_FACTOR * d + mcd_d)
+            crossing = list(zip(a[keep].tolist(), b[keep].tolist(), d[keep].tolist()))
             if params.line_check_step > 0:   # 0 keeps the thesis's unchecked crossings
                 crossing = free_crossings(surface, region, points, crossing, params)
-            for a, b, d in crossing:
-                G.add_edge(a, b, weight=d)
+            if crossing:
+                G.add(*zip(*crossing, strict=True))
         # L and the interior–region arcs of K (within mcd_l)
         if mcd_l > 0:
             pairs = _near_pairs(tree, M, ~inter, mcd_l, params.roadmap_neighbours)
@@ -415,8 +408,7 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
             ok = np.ones(len(pairs), dtype=bool)
             ok[checked] = lines_are_free(surface, region, points[a], points[b], params.line_checks,
                                           params.line_check_step, skip)
-            for a, b in pairs[ok]:
-                G.add_edge(int(a), int(b), weight=float(np.linalg.norm(M[a] - M[b])))
+            _add_arcs(G, M, pairs[ok, 0], pairs[ok, 1])
         if params.bridge_factor > 0 and mds:
             bridge_components(G, surface, region, points, M, inter, params.bridge_factor * float(np.mean(mds)),
                                params)

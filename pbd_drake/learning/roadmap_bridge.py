@@ -13,13 +13,14 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .bounded_region import BoundedRegion, lines_are_free
+from .roadmap_graph import ArcGraph
 from .state_surface import StateSurface
 
 #: Arcs tried at most between two components of a roadmap when joining them (:func:`bridge_components`).
 BRIDGE_ATTEMPTS = 16
 
 
-def bridge_components(G: nx.Graph, surface: StateSurface, region: BoundedRegion, points: np.ndarray,
+def bridge_components(G: ArcGraph, surface: StateSurface, region: BoundedRegion, points: np.ndarray,
                        M: np.ndarray, inter: np.ndarray, radius: float, params,
                        attempts: int | None = None) -> int:
     """Join ``G``'s components that hold demonstrated points by their shortest free arcs up to
@@ -41,12 +42,12 @@ def bridge_components(G: nx.Graph, surface: StateSurface, region: BoundedRegion,
     ``line_check_step``). Returns the arcs added.
     """
     attempts = BRIDGE_ATTEMPTS if attempts is None else attempts
-    comps = [c for c in nx.connected_components(G) if inter[list(c)].any()]
+    comps = [c for c in G.components() if inter[c].any()]
     if len(comps) < 2:
         return 0
     comp = np.full(len(points), -1, dtype=int)
     for c, nodes in enumerate(comps):
-        comp[list(nodes)] = c
+        comp[nodes] = c
     found = []
     for c in range(len(comps)):  # each node's nearest nodes of the other components
         inside = np.flatnonzero(comp == c)
@@ -77,13 +78,15 @@ def bridge_components(G: nx.Graph, surface: StateSurface, region: BoundedRegion,
     free = lines_are_free(surface, region, points[x], points[y], params.line_checks, params.line_check_step,
                           np.where(inter[x], eps, 0.0))
     uf = nx.utils.UnionFind(range(len(comps)))
-    added = 0
-    for u, v in zip(x[free], y[free]):
+    joins = []
+    for u, v in zip(x[free], y[free], strict=True):
         if uf[comp[u]] != uf[comp[v]]:
             uf.union(comp[u], comp[v])
-            G.add_edge(int(u), int(v), weight=float(np.linalg.norm(M[u] - M[v])))
-            added += 1
-    return added
+            joins.append((int(u), int(v)))
+    if joins:
+        a, b = np.array(joins).T
+        G.add(a, b, np.linalg.norm(M[a] - M[b], axis=1))
+    return len(joins)
 
 
 def free_crossings(surface: StateSurface, region: BoundedRegion, points: np.ndarray, crossing: list[tuple],

@@ -41,19 +41,23 @@ class StateSurface:
 
     def tangent_basis(self, x) -> np.ndarray:
         """Orthonormal basis (metric coordinates) of the tangent space at ``x``, ``(4, d)``."""
+        return self.tangent_bases(np.atleast_2d(x))[0]
+
+    def tangent_bases(self, X) -> list[np.ndarray]:
+        """:meth:`tangent_basis` at every row of ``X`` ``(N, 4)``: a list of ``N`` arrays
+        ``(4, d)``, from one batched SVD of the constraints' Jacobians (``d`` is the same for
+        every point unless the constraints are dependent at some)."""
+        X = np.atleast_2d(np.asarray(X, dtype=float))
         free = np.ones(4, dtype=bool)
         if self.pin_delta:
             free[3] = False
-        if self.labels:
-            J = self.model.gradient(self.state, x) / self.scale  # ∂φ/∂(metric coordinates)
-        else:
-            J = np.zeros((0, 4))
-        J = np.vstack([J, np.eye(4)[~free]])
-        if len(J) == 0:
-            return np.eye(4)
-        _, s, vt = np.linalg.svd(J)
-        rank = int(np.sum(s > 1e-12 * max(s.max(), 1e-300)))
-        return vt[rank:].T
+        J = self.model.gradients(self.state, X) / self.scale if self.labels else np.zeros((len(X), 0, 4))
+        J = np.concatenate([J, np.broadcast_to(np.eye(4)[~free], (len(X), int((~free).sum()), 4))], axis=1)
+        if J.shape[1] == 0:
+            return [np.eye(4)] * len(X)
+        _, s, vt = np.linalg.svd(J)                       # (N, k), (N, 4, 4)
+        rank = np.sum(s > 1e-12 * np.maximum(s.max(axis=1, keepdims=True), 1e-300), axis=1)
+        return [vt[i, r:].T for i, r in enumerate(rank)]
 
 
 def path_length(M: np.ndarray) -> float:
