@@ -3,7 +3,7 @@
 Runs the whole learning pipeline as the CLI does (C-space, strategy, the presets' commands,
 the process monitor with its leave-one-demonstration-out figures, the skill file written to
 a temporary folder) and prints the wall time of each stage, the total, and the share of the
-2-minute budget it uses. One run; figures measured in it.
+2-minute budget it uses, and whether it is within the 30 s target. One run; figures measured in it.
 
     python benchmarks/learn_stages.py [--seed 0] [--pairs presets|demonstrated|all] [--serial]
 
@@ -20,6 +20,8 @@ import time
 from pathlib import Path
 
 BUDGET_S = 120.0
+#: The performance target for the whole of learn on the bundled set [s].
+TARGET_S = 30.0
 
 
 def main() -> int:
@@ -50,8 +52,8 @@ def main() -> int:
     for stage, seconds in learning.timings_s.items():
         print(f"  {stage:<16} {seconds:7.2f} s")
     print(f"  {'writing':<16} {writing:7.2f} s   ({size / 1e3:.0f} kB skill file)")
-    print(f"  {'total':<16} {total:7.2f} s   ({100 * total / BUDGET_S:.0f} % of the {BUDGET_S:.0f} s budget; "
-          "the CLI adds the ground-truth report)")
+    print(f"  {'total':<16} {total:7.2f} s   ({100 * total / BUDGET_S:.0f} % of the {BUDGET_S:.0f} s budget, "
+          f"{'within' if total <= TARGET_S else 'over'} the {TARGET_S:.0f} s target; the CLI adds the ground-truth report)")
     if args.serial:
         t0 = time.perf_counter()
         serial = learn_skill(recordings, characteristic_length=task.geometry.characteristic_length,
