@@ -13,6 +13,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.slow
+
 
 def cli(*args, timeout=900):
     return subprocess.run([sys.executable, "-m", "pbd_drake.cli", *map(str, args)], capture_output=True, text=True,

@@ -64,6 +64,25 @@ def test_step_is_track_one_sample_at_a_time(trained):
     assert stepped == monitor.track(model, r.pose[:200], r.wrench[:200]).tolist()
 
 
+def test_a_few_samples_get_the_kd_trees_extent_by_brute_force_to_the_bit(trained, monkeypatch):
+    """Online (a sample at a time) the extent is measured over every support point at once;
+    the features are those of the KD-tree queries exactly, the supports moved or not."""
+    recordings, model, monitor = trained
+    r = recordings[5]
+    X, W = r.pose[::400][:6], r.wrench[::400][:6]
+    assert len(X) <= pm.FEW_SAMPLES
+    moved = {"left_support": np.array([0.001, -0.0005]), "right_support": np.array([-0.0007, 0.0003])}
+    spread = {"left_support": np.array([3e-4, 2e-4]), "right_support": np.array([4e-4, 1e-4])}
+    for shift, sigma in ((None, None), (moved, spread)):
+        brute = pm.features(model, monitor.states, monitor.wrench_noise, X, W, monitor.trees(model), shift, sigma)
+        with monkeypatch.context() as m:
+            m.setattr(pm, "FEW_SAMPLES", 0)
+            queried = pm.features(model, monitor.states, monitor.wrench_noise, X, W, monitor.trees(model), shift,
+                                  sigma)
+        np.testing.assert_array_equal(brute, queried)
+        assert (brute[:, :, 6] < 0).any()                # the extent feature is in play
+
+
 def test_held_out_demonstration_is_mostly_recognised(trained):
     recordings, model, monitor = trained
     r = recordings[5]                 # not in the training set

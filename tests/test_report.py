@@ -4,6 +4,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from pbd_drake.evaluation import thesis
 from pbd_drake.evaluation.monte_carlo import wilson_interval
 from pbd_drake.evaluation.report import REPORT_NAME, normals_within, render_report, write_report
@@ -119,6 +121,7 @@ def test_report_refuses_bad_trial_files(tmp_path):
     assert not (tmp_path / "r").exists()                               # nothing half-written
 
 
+@pytest.mark.slow
 def test_the_main_job_runs_end_to_end(tmp_path):
     """`pbd-drake run` with one trial per path: every file, every table and figure of the report."""
     out = _cli("run", "--out", str(tmp_path), "--trials", "1", "--json")

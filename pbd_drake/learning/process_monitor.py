@@ -360,30 +360,74 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
         Xw = X * np.array([1.0, 1.0, rho, 1.0])
         used = {lab for s in states for lab in model.states[s]}   # the candidates' own constraints,
         close = {labels[k] for k in np.flatnonzero((near > 1e-3).any(axis=0))}  # and those near enough to count
-        for lab in (used | close) & set(trees):
-            at = Xw if shifts is None else Xw - np.array([*shifts[index[lab]], 0.0, 0.0])
-            far[:, index[lab]] = np.minimum((trees[lab].query(at)[0] / EXTENT_SCALE) ** 2, CAP)
+        wanted = (used | close) & set(trees)
+        if len(X) <= FEW_SAMPLES:     # online, a sample at a time: one pass over every support point
+            distance = _nearest_support(trees, Xw, None if shifts is None else {
+                lab: np.array([*shifts[index[lab]], 0.0, 0.0]) for lab in wanted})
+        for lab in wanted:
+            if len(X) <= FEW_SAMPLES:
+                d = distance[lab]
+            else:
+                at = Xw if shifts is None else Xw - np.array([*shifts[index[lab]], 0.0, 0.0])
+                d = trees[lab].query(at)[0]
+            far[:, index[lab]] = np.minimum((d / EXTENT_SCALE) ** 2, CAP)
     near = near * np.exp(-far)    # on a C-surface far from where its contact was seen is little evidence of it
     out = np.zeros((len(X), len(states), len(FEATURES)))
     near_all = near.sum(axis=1)
+    by_count: dict[int, list] = {}        # the states with k constraints, scored together: (N, m, k, ...)
     for j, s in enumerate(states):
-        ks = [index[lab] for lab in model.states[s]]
-        out[:, j, 0] = -sq[:, ks].sum(axis=1)
-        out[:, j, 1] = -(near_all - near[:, ks].sum(axis=1))
-        if ks:
-            N = G[:, ks, :]                                     # (N, k, 3)
-            A = N @ np.swapaxes(N, 1, 2) + 1e-9 * np.eye(len(ks))
-            lam = np.linalg.solve(A, np.einsum("nkj,nj->nk", N, Wd)[..., None])[..., 0]  # (N, k)
-            lam *= np.linalg.norm(N, axis=2)                    # load along each unit normal [N]
-            res = Wd - np.einsum("nkj,nk->nj", N, lam / np.linalg.norm(N, axis=2))
-            out[:, j, 3] = -np.minimum((np.minimum(lam, 0.0) ** 2).sum(axis=1) / scale2, CAP)
-            out[:, j, 4] = -np.exp(-np.maximum(lam, 0.0) / load0[:, None]).sum(axis=1)
+        by_count.setdefault(len(model.states[s]), []).append((j, [index[lab] for lab in model.states[s]]))
+    for k, members in by_count.items():
+        J = np.array([j for j, _ in members])                       # (m,) columns of out
+        KS = np.array([ks for _, ks in members], dtype=int).reshape(len(members), k)
+        out[:, J, 0] = -sq[:, KS].sum(axis=2)
+        out[:, J, 1] = -(near_all[:, None] - near[:, KS].sum(axis=2))
+        if k:
+            N = G[:, KS, :]                                         # (N, m, k, 3)
+            A = N @ np.swapaxes(N, 2, 3) + 1e-9 * np.eye(k)
+            lam = np.linalg.solve(A, np.einsum("nmkj,nj->nmk", N, Wd)[..., None])[..., 0]  # (N, m, k)
+            norm = np.linalg.norm(N, axis=3)
+            lam *= norm                                             # load along each unit normal [N]
+            res = Wd[:, None, :] - np.einsum("nmkj,nmk->nmj", N, lam / norm)
+            out[:, J, 3] = -np.minimum((np.minimum(lam, 0.0) ** 2).sum(axis=2) / scale2[:, None], CAP)
+            out[:, J, 4] = -np.exp(-np.maximum(lam, 0.0) / load0[:, None, None]).sum(axis=2)
         else:
-            res = Wd
-        out[:, j, 2] = -(res ** 2).sum(axis=1) / scale2
-        out[:, j, 5] = len(ks)
-        out[:, j, 6] = -far[:, ks].sum(axis=1)
+            res = Wd[:, None, :]
+        out[:, J, 2] = -(res ** 2).sum(axis=2) / scale2[:, None]
+        out[:, J, 5] = k
+        out[:, J, 6] = -far[:, KS].sum(axis=2)
     return out
+
+
+#: Up to this many samples, :func:`features` measures the extent by brute force over every
+#: support point at once instead of one KD-tree query per constraint (a query's call costs more
+#: than the few thousand distances; the same distances, to the bit).
+FEW_SAMPLES = 8
+
+_STACKED: dict[int, tuple] = {}
+
+
+def _nearest_support(trees: dict, Xw: np.ndarray, offset: dict | None) -> dict:
+    """Label → distance ``(N,)`` from each row of ``Xw`` ``(N, 4)`` (metric-scaled) to the nearest
+    point of that label's KD-tree, less ``offset[label]`` ``(4,)`` where given; by brute force."""
+    entry = _STACKED.get(id(trees))
+    if entry is None or entry[0] is not trees:
+        labels = list(trees)
+        points = np.vstack([trees[lab].data for lab in labels])
+        starts = np.cumsum([0] + [len(trees[lab].data) for lab in labels])[:-1]
+        entry = _STACKED[id(trees)] = (trees, labels, points, starts,
+                                       np.repeat(np.arange(len(labels)), [len(trees[lab].data) for lab in labels]))
+    _, labels, points, starts, owner = entry
+    at = np.broadcast_to(Xw[:, None, :], (len(Xw), len(points), 4))
+    if offset:
+        shift = np.zeros((len(labels), 4))
+        for i, lab in enumerate(labels):
+            if lab in offset:
+                shift[i] = offset[lab]
+        at = at - shift[owner]
+    d = np.sqrt(((points - at) ** 2).sum(axis=2))              # (N, M)
+    nearest = np.minimum.reduceat(d, starts, axis=1)
+    return {lab: nearest[:, i] for i, lab in enumerate(labels)}
 
 
 def log_transition(model: CSpaceModel, states, events, switch_rate: float) -> np.ndarray:
