@@ -165,6 +165,12 @@ class Progress:
     approach: float = 0.0
     alternates: int = 0
 
+    def __deepcopy__(self, memo) -> "Progress":
+        """Itself: every field is immutable (numbers, strings, tuples), and the controller replaces
+        a progress rather than changes it, so the copy Drake makes of the abstract state at each
+        update need not walk its tuples."""
+        return self
+
 
 #: The stretch [m] (C-space metric) at a command's end whose chord gives the way a guarded
 #: command goes on past it (:attr:`TimedCommand.advance`).
