@@ -20,6 +20,9 @@ The simulation's real-time factor (simulated over computing time) and the pacing
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -319,7 +322,13 @@ class LiveSession:
         ``pace`` keeps simulated time with the wall clock (off in tests, which script the
         person); ``on_step(session)`` is called before each step (a scripted person).
         """
+        with _ctrl_c_as_flag() as interrupted:
+            return self._run(interrupted, pace, on_step, max_wall_s)
+
+    def _run(self, interrupted: threading.Event, pace: bool, on_step, max_wall_s: float | None) -> LiveOutcome:
         config = self.config
+        if interrupted.is_set():
+            raise KeyboardInterrupt
         frame_the_rig(self.meshcat)
         self.simulator.Initialize()
         wall0 = time.perf_counter()
@@ -331,6 +340,8 @@ class LiveSession:
         kept: Recording | None = None
         try:
             while True:
+                if interrupted.is_set():
+                    raise KeyboardInterrupt
                 if on_step is not None:
                     on_step(self)
                 if self._pressed(DISCARD):
@@ -389,3 +400,21 @@ class LiveSession:
         recording_s = None if self.recording_from is None else self.context.get_time() - self.recording_from
         self.display.show(self.display.status_lines(recording_s, self.pm_state(), x[3], s.fine, s.holding))
         self.display.arrows(self.support_wrenches())
+
+
+@contextlib.contextmanager
+def _ctrl_c_as_flag():
+    """Within the block, Ctrl-C (SIGINT) sets the yielded event instead of raising at once; the
+    live loop checks it at each step. A KeyboardInterrupt raised in the middle of a call into
+    Drake (a step, a Meshcat call) can be lost or turned into another error on the way through
+    its bindings (seen: a session that ran on after Ctrl-C, and a TypeError from the camera
+    call). Off the main thread, where no handler can be set, the default stays."""
+    flag = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: flag.set())
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
