@@ -292,40 +292,6 @@ def test_dec_takes_an_event_only_once_it_has_lasted_the_event_hold(two_commands)
     assert 0.35 - 1e-9 <= p.since <= 0.36
 
 
-def test_dec_holds_a_pending_event_through_interruptions_shorter_than_the_gap(two_commands):
-    """With ``event_gap_s``, a monitor that flickers between the next state and the current one
-    (each report of the next state shorter than the hold) still gives the event once the next
-    state was first reported ``event_hold_s`` ago; without it the flicker never does."""
-    taken = {}
-    for gap in (0.0, 0.03):
-        dec, simulator, context = make_dec(two_commands, event_hold_s=0.05, event_gap_s=gap)
-        simulator.AdvanceTo(0.2)
-        t = 0.2
-        for _ in range(8):                                       # 20 ms of 36634, 10 ms of 916, in turn
-            dec.GetInputPort("contact_state").FixValue(context, [36634.0])
-            t += 0.02
-            simulator.AdvanceTo(t)
-            dec.GetInputPort("contact_state").FixValue(context, [916.0])
-            t += 0.01
-            simulator.AdvanceTo(t)
-            if dec.progress(context).index == 1:
-                break
-        p = dec.progress(context)
-        taken[gap] = (p.index, p.since)
-    assert taken[0.0][0] == 0                                    # every report of 36634 started the hold again
-    assert taken[0.03][0] == 1 and 0.25 - 1e-9 <= taken[0.03][1] <= 0.25 + 2.0 / RATE   # 50 ms after the first
-    dec, simulator, context = make_dec(two_commands, event_hold_s=0.05, event_gap_s=0.03)
-    simulator.AdvanceTo(0.2)
-    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
-    simulator.AdvanceTo(0.22)
-    dec.GetInputPort("contact_state").FixValue(context, [916.0])
-    simulator.AdvanceTo(0.27)                                    # away for longer than the gap: forgotten
-    assert dec.progress(context).pending == 0
-    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
-    simulator.AdvanceTo(0.3)
-    assert dec.progress(context).index == 0                      # the hold starts again
-
-
 def test_dec_approaches_the_joined_point_straight_instead_of_jumping(two_commands):
     """With ``approach``, the setpoint goes from the measured pose at the event to the next
     command's nearest point at the command speed, then along the command."""

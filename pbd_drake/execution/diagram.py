@@ -82,9 +82,6 @@ class ExecutionConfig:
     event_hold_s : float [s]
         How long the process monitor must report a state ahead on the path before the
         discrete event controller takes the event (0: at once, as in the thesis).
-    event_gap_s : float [s]
-        An interruption of a pending event's reports shorter than this keeps it pending: its
-        ``event_hold_s`` runs on from its first report (0: any interruption starts it again).
     approach : bool
         On an event, go straight from the measured pose to the next command's nearest point
         at the command speed, instead of jumping there.
@@ -130,7 +127,6 @@ class ExecutionConfig:
     contact_approximation: str = "similar"
     overrun: float = 0.003
     event_hold_s: float = 0.05
-    event_gap_s: float = 0.0
     approach: bool = True
     guard: float = 0.004
     contact_load: float = 0.5
@@ -254,7 +250,7 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
                                       contact_normals=DiscreteEventController.contact_normals_of(skill.cspace,
                                                                                                  skill.commands),
                                       cspace=skill.cspace, confirm_load=config.confirm_load,
-                                      alternates=config.alternates, event_gap_s=config.event_gap_s),
+                                      alternates=config.alternates),
              "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),

@@ -138,9 +138,6 @@ class Progress:
         ``event_hold_s`` (0: none).
     pending_since : float [s]
         Since when it has been reported.
-    pending_seen : float [s]
-        When it was last reported (with ``event_gap_s``, an interruption shorter than that keeps
-        it pending).
     entry : tuple of float or None
         With ``approach``: the measured ``[y, z, θ]`` where the command was joined, from which
         the setpoint goes straight to the joined point before it follows the command.
@@ -164,7 +161,6 @@ class Progress:
     asked: float = 0.0
     pending: int = 0
     pending_since: float = 0.0
-    pending_seen: float = 0.0
     entry: tuple | None = None
     approach: float = 0.0
     alternates: int = 0
@@ -375,7 +371,7 @@ class DiscreteEventController(LeafSystem):
                  max_replans: int = 3, overrun: float = 0.0, event_hold_s: float = 0.0,
                  approach: bool = False, guard: float = 0.0, guard_slow: float = 0.25,
                  guard_zone: float = 0.002, contact_load: float = 0.0, contact_normals: dict | None = None,
-                 cspace=None, confirm_load: float = 0.0, alternates: bool = False, event_gap_s: float = 0.0):
+                 cspace=None, confirm_load: float = 0.0, alternates: bool = False):
         super().__init__()
         self._cspace, self._confirm_load = cspace, float(confirm_load)
         self._alternates = bool(alternates)
@@ -394,7 +390,7 @@ class DiscreteEventController(LeafSystem):
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
         self._overrun = float(overrun)
-        self._event_hold, self._event_gap = float(event_hold_s), float(event_gap_s)
+        self._event_hold = float(event_hold_s)
         self._approach = bool(approach)
         self._contact_load = float(contact_load)
         self._rho = float(characteristic_length)
@@ -502,15 +498,12 @@ class DiscreteEventController(LeafSystem):
         ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, following, path))
         slot = None if ahead else self._alternate(table, path, p, now)
         if (ahead or slot is not None) and self._event_hold > 0:
-            # an event is taken once the monitor has reported it for event_hold_s (through
-            # interruptions shorter than event_gap_s: a monitor flickering between the current
-            # state and the next, or a load that dips below confirm_load for a sample)
+            # an event is taken once the monitor has reported it for event_hold_s
             if p.pending != now:
                 p = replace(p, pending=now, pending_since=t)
-            p = replace(p, pending_seen=t)
             if t - p.pending_since < self._event_hold - 1e-12:
                 ahead, slot, now = False, None, current
-        elif p.pending and t - p.pending_seen >= self._event_gap - 1e-12:
+        elif p.pending:
             p = replace(p, pending=0)
         if slot is not None:
             # an alternate of the current or the next state: it takes that state's place on the
