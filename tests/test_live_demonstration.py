@@ -235,9 +235,16 @@ def test_start_recording_needs_the_free_state_and_discard_starts_again():
 
 # ----- the command in its own process: Ctrl-C, the browser ------------------------------
 
+def _default_sigint():
+    """In the child: Ctrl-C as a terminal delivers it. A child inherits an ignored SIGINT (seen:
+    a pytest-xdist worker's, after some earlier test), and Python then installs no handler."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start_cli(tmp_path):
     process = subprocess.Popen([sys.executable, "-m", "pbd_drake.cli", "demonstrate", "--live", "--out",
-                                str(tmp_path / "L.npz")], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+                                str(tmp_path / "L.npz")], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                               preexec_fn=_default_sigint)
     lines = []
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
@@ -257,7 +264,12 @@ def test_ctrl_c_writes_nothing_and_says_so(tmp_path):
     assert url.startswith("http://localhost:")
     time.sleep(1.0)
     process.send_signal(signal.SIGINT)
-    _, err = process.communicate(timeout=60)
+    try:
+        _, err = process.communicate(timeout=60)
+    finally:                                             # never leave a session running
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
     assert process.returncode == 130, err
     assert "nothing written (interrupted (Ctrl-C))" in err and "real-time factor" in err
     assert "Traceback" not in err

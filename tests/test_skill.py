@@ -22,7 +22,7 @@ def test_learn_json(learned):
     pm = d["process_monitor"]
     assert 0 < pm["sample_accuracy"] <= 1 and 0 < pm["event_recall"] <= 1 and pm["max_event_delay_s"] >= 0
     assert pm["protocol"] == "leave one demonstration out" and len(pm["per_demo"]) == 6
-    assert set(d["timings_s"]) == {"cspace", "strategy", "commands", "baselines", "process_monitor"}
+    assert set(d["timings_s"]) == {"cspace", "strategy", "commands", "process_monitor"}
     paths = [p["path"] for p in d["presets"].values()] + [d["avoided"]["path"]]    # and the control route
     needed = {(s, a, b) for path in paths for s, a, b in zip(path[:-1], [None] + path[:-2], path[1:])}
     planned = {(c["state"], c["incoming"], c["outgoing"]) for c in d["commands"]}

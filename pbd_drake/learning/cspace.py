@@ -149,7 +149,7 @@ class CSpaceModel:
             JW = J * Winv                                 # (n, k, 4)
             A = JW @ np.swapaxes(J, 1, 2)                 # (n, k, k)
             rhs = f + np.einsum("nkj,nj->nk", J, x0 - xk)
-            lam = _solve_or_least_squares(A, rhs)
+            lam = np.einsum("nkl,nl->nk", np.linalg.pinv(A), rhs)
             x_next = x0 - np.einsum("nkj,nk->nj", JW, lam)
             done = (np.max(np.abs(x_next - xk), axis=1) < tol) & (np.max(np.abs(f), axis=1) < tol)
             Xk[idx] = x_next
@@ -227,21 +227,6 @@ UNIT_NORMAL_TOLERANCE = 1e-6
 
 #: Range of a state id (the recordings hold them as int64).
 STATE_ID_RANGE = {"lo": -(2 ** 63), "hi": 2 ** 63 - 1}
-
-
-def _solve_or_least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``A⁺ b`` for a stack of small symmetric positive semidefinite systems ``A`` ``(n, k, k)``,
-    ``b`` ``(n, k)``: by LU (``solve``) where ``A`` is well conditioned, by the pseudo-inverse (an
-    SVD each, several times slower) where it is not, the constraints near dependent there.
-    Conditioning is judged by ``det A / Π diag A`` (in ``[0, 1]`` by Hadamard's inequality)."""
-    x = np.full(b.shape, np.nan)
-    good = np.linalg.det(A) > 1e-10 * np.maximum(np.einsum("nii->ni", A).prod(axis=1), 1e-300)
-    if good.any():
-        x[good] = np.linalg.solve(A[good], b[good][..., None])[..., 0]
-    bad = ~good | ~np.isfinite(x).all(axis=1)
-    if bad.any():
-        x[bad] = np.einsum("nkl,nl->nk", np.linalg.pinv(A[bad]), b[bad])
-    return x
 
 
 def state_id(value, *, source=None, field=None, key: bool = False) -> int:

@@ -9,7 +9,6 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from threadpoolctl import threadpool_limits
 
 from ..errors import InputError
 from ..task.metric import path_length
@@ -59,26 +58,22 @@ class Learning:
     baselines: dict[str, pm.MonitorScore] = field(default_factory=dict)
 
 
-def monitor_stage(model, recordings, data, cross_validate: bool, threads: int | None = None):
-    """The process monitor trained on ``recordings``, its leave-one-out score (``None`` when not
-    scored), and the stage's wall time [s]. ``threads``: the most BLAS threads it may use (one,
-    beside the command planning: two processes of two threads each on two cores only wait for
-    each other)."""
-    with threadpool_limits(threads):
-        t0 = time.perf_counter()
-        monitor = pm.train(model, recordings, support=pm.support_points(data))
-        score = pm.cross_validate(model, recordings, data=data) if cross_validate and len(recordings) > 1 else None
-        return monitor, score, time.perf_counter() - t0
+def monitor_stage(model, recordings, data, seed: int, cross_validate: bool, threads: int | None = None):
+    """The process monitor trained on ``recordings``, its leave-one-out score and its baselines'
+    (``None`` and ``{}`` when not scored), and the stage's wall time [s]. ``threads``: the most
+    BLAS threads it may use (one, beside the command planning: two processes of two threads
+    each on two cores only wait for each other)."""
+    if threads is not None:
+        from threadpoolctl import threadpool_limits
 
-
-def baseline_stage(recordings, characteristic_length: float, seed: int, threads: int | None = 1):
-    """The thesis's MLP monitor scored the same way (leave one demonstration out), as
-    ``{"mlp": MonitorScore}``, and the stage's wall time [s]. One BLAS thread, wherever it runs,
-    so that its figures do not depend on where (beside the monitor's process or alone)."""
-    with threadpool_limits(threads):
-        t0 = time.perf_counter()
-        baselines = {"mlp": mlp_monitor.cross_validate(recordings, characteristic_length, seed=seed)}
-        return baselines, time.perf_counter() - t0
+        with threadpool_limits(threads):
+            return monitor_stage(model, recordings, data, seed, cross_validate)
+    t0 = time.perf_counter()
+    monitor = pm.train(model, recordings, support=pm.support_points(data))
+    score = pm.cross_validate(model, recordings, data=data) if cross_validate and len(recordings) > 1 else None
+    baselines = ({"mlp": mlp_monitor.cross_validate(recordings, model.characteristic_length, seed=seed)}
+                 if score is not None else {})
+    return monitor, score, baselines, time.perf_counter() - t0
 
 
 #: Times the presets' paths are chosen again, each time with the passes that had no command blocked.
@@ -146,7 +141,7 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     pool = monitor_job = None
     if parallel and (os.cpu_count() or 1) > 1:
         pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
-        monitor_job = pool.submit(monitor_stage, cspace.model, recordings, cspace.data, cross_validate, 1)
+        monitor_job = pool.submit(monitor_stage, cspace.model, recordings, cspace.data, seed, cross_validate, 1)
     try:
         t0 = stage("strategy")
         automaton = automaton_from(cspace, spans)
@@ -206,15 +201,10 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
                            point_states=[s for s in commands.point_states if any(k[0] == s for k in wanted)])
         timings["commands"] = time.perf_counter() - t0
 
-        # the thesis's MLP, scored as a baseline: here, while the monitor's folds finish in the other process
-        baselines: dict = {}
-        if cross_validate and len(recordings) > 1:
-            stage("baselines")
-            baselines, timings["baselines"] = baseline_stage(recordings, cspace.model.characteristic_length, seed)
         stage("process monitor")
-        monitor, score, timings["process_monitor"] = (
+        monitor, score, baselines, timings["process_monitor"] = (
             monitor_job.result() if monitor_job is not None
-            else monitor_stage(cspace.model, recordings, cspace.data, cross_validate))
+            else monitor_stage(cspace.model, recordings, cspace.data, seed, cross_validate))
     finally:  # a failure in the commands leaves no worker behind
         if pool is not None:
             pool.shutdown(cancel_futures=True)
