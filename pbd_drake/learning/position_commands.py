@@ -14,8 +14,9 @@ the process entered ``γ`` from ``α`` to one where it left ``γ`` for ``β``:
    inequality set) (:mod:`.likely_free`, :mod:`.bounded_region`).
 3. **Interior segments** (§4.3.5): ``γ``'s own demonstrated spans, smoothed along time and
    projected onto ``c_γ``, their ends projected onto the boundary they meet.
-4. **Graphs** (§4.3.6, arrays of arcs searched by scipy's csgraph; :mod:`.roadmap_graph`): ``L`` joins region points closer than ``mcd_l`` whose
-   straight line stays in the bounded region; ``D`` chains each interior segment and joins
+4. **Graphs** (§4.3.6; arrays of arcs searched by scipy's csgraph, :mod:`.roadmap_graph`): ``L``
+   joins region points closer than ``mcd_l`` whose straight line stays in the bounded region;
+   ``D`` chains each interior segment and joins
    points of two segments closer than ``mcd_d`` (and, beyond the thesis, two points of one
    segment that far apart in time, where its path loops back on itself); ``K`` is both, plus interior–region arcs
    closer than ``mcd_l``. Neighbours come from a KD-tree (scipy), never from all pairs.
