@@ -6,6 +6,7 @@ import pytest
 from pbd_drake.demonstration.recording import load_recordings
 from pbd_drake.errors import InputError
 from pbd_drake.learning import process_monitor as pm
+from pbd_drake.learning import support_extent
 from pbd_drake.learning.partial_cspace import learn_cspace
 
 
@@ -70,13 +71,13 @@ def test_a_few_samples_get_the_kd_trees_extent_by_brute_force_to_the_bit(trained
     recordings, model, monitor = trained
     r = recordings[5]
     X, W = r.pose[::400][:6], r.wrench[::400][:6]
-    assert len(X) <= pm.FEW_SAMPLES
+    assert len(X) <= support_extent.FEW_SAMPLES
     moved = {"left_support": np.array([0.001, -0.0005]), "right_support": np.array([-0.0007, 0.0003])}
     spread = {"left_support": np.array([3e-4, 2e-4]), "right_support": np.array([4e-4, 1e-4])}
     for shift, sigma in ((None, None), (moved, spread)):
         brute = pm.features(model, monitor.states, monitor.wrench_noise, X, W, monitor.trees(model), shift, sigma)
         with monkeypatch.context() as m:
-            m.setattr(pm, "FEW_SAMPLES", 0)
+            m.setattr(support_extent, "FEW_SAMPLES", 0)
             queried = pm.features(model, monitor.states, monitor.wrench_noise, X, W, monitor.trees(model), shift,
                                   sigma)
         np.testing.assert_array_equal(brute, queried)

@@ -54,6 +54,7 @@ from scipy.spatial import cKDTree
 from ..errors import InputError
 from ..inputs import Fields, finite_array, finite_float, integer
 from .cspace import CSpaceModel, state_id
+from .support_extent import nearest_support
 
 FEATURES = ("residual", "unexplained", "force_residual", "pulling", "unloaded", "size", "extent")
 
@@ -360,16 +361,9 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
         Xw = X * np.array([1.0, 1.0, rho, 1.0])
         used = {lab for s in states for lab in model.states[s]}   # the candidates' own constraints,
         close = {labels[k] for k in np.flatnonzero((near > 1e-3).any(axis=0))}  # and those near enough to count
-        wanted = (used | close) & set(trees)
-        if len(X) <= FEW_SAMPLES:     # online, a sample at a time: one pass over every support point
-            distance = _nearest_support(trees, Xw, None if shifts is None else {
-                lab: np.array([*shifts[index[lab]], 0.0, 0.0]) for lab in wanted})
-        for lab in wanted:
-            if len(X) <= FEW_SAMPLES:
-                d = distance[lab]
-            else:
-                at = Xw if shifts is None else Xw - np.array([*shifts[index[lab]], 0.0, 0.0])
-                d = trees[lab].query(at)[0]
+        wanted = sorted((used | close) & set(trees))
+        offsets = None if shifts is None else {lab: np.array([*shifts[index[lab]], 0.0, 0.0]) for lab in wanted}
+        for lab, d in nearest_support(trees, wanted, Xw, offsets).items():
             far[:, index[lab]] = np.minimum((d / EXTENT_SCALE) ** 2, CAP)
     near = near * np.exp(-far)    # on a C-surface far from where its contact was seen is little evidence of it
     out = np.zeros((len(X), len(states), len(FEATURES)))
@@ -397,37 +391,6 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
         out[:, J, 5] = k
         out[:, J, 6] = -far[:, KS].sum(axis=2)
     return out
-
-
-#: Up to this many samples, :func:`features` measures the extent by brute force over every
-#: support point at once instead of one KD-tree query per constraint (a query's call costs more
-#: than the few thousand distances; the same distances, to the bit).
-FEW_SAMPLES = 8
-
-_STACKED: dict[int, tuple] = {}
-
-
-def _nearest_support(trees: dict, Xw: np.ndarray, offset: dict | None) -> dict:
-    """Label → distance ``(N,)`` from each row of ``Xw`` ``(N, 4)`` (metric-scaled) to the nearest
-    point of that label's KD-tree, less ``offset[label]`` ``(4,)`` where given; by brute force."""
-    entry = _STACKED.get(id(trees))
-    if entry is None or entry[0] is not trees:
-        labels = list(trees)
-        points = np.vstack([trees[lab].data for lab in labels])
-        starts = np.cumsum([0] + [len(trees[lab].data) for lab in labels])[:-1]
-        entry = _STACKED[id(trees)] = (trees, labels, points, starts,
-                                       np.repeat(np.arange(len(labels)), [len(trees[lab].data) for lab in labels]))
-    _, labels, points, starts, owner = entry
-    at = np.broadcast_to(Xw[:, None, :], (len(Xw), len(points), 4))
-    if offset:
-        shift = np.zeros((len(labels), 4))
-        for i, lab in enumerate(labels):
-            if lab in offset:
-                shift[i] = offset[lab]
-        at = at - shift[owner]
-    d = np.sqrt(((points - at) ** 2).sum(axis=2))              # (N, M)
-    nearest = np.minimum.reduceat(d, starts, axis=1)
-    return {lab: nearest[:, i] for i, lab in enumerate(labels)}
 
 
 def log_transition(model: CSpaceModel, states, events, switch_rate: float) -> np.ndarray:
