@@ -15,7 +15,8 @@ from pbd_drake.learning.partial_cspace import learn_cspace
 from pbd_drake.learning.paths import demonstration_spans
 from pbd_drake.learning.pipeline import automaton_from
 from pbd_drake.learning.strategy import PRESETS, select_path
-from pbd_drake.systems.discrete_event_controller import DiscreteEventController, TimedCommand
+from pbd_drake.systems.discrete_event_controller import DiscreteEventController
+from pbd_drake.systems.timed_command import TimedCommand
 from pbd_drake.systems.event_path_planner import EventPathPlanner
 from pbd_drake.systems.process_monitor import ProcessMonitor, change_triple
 from pbd_drake.task.contacts import support_of_type

@@ -299,7 +299,7 @@ def test_a_visit_of_no_duration_is_commanded_as_its_one_point(toy):
     """Put down on the plane exactly at the high wall: state 10 lasted no sample between the
     free state and the wall (two contacts made at one sample). Its command is that point."""
     from pbd_drake.learning.force_commands import force_command
-    from pbd_drake.systems.discrete_event_controller import TimedCommand
+    from pbd_drake.systems.timed_command import TimedCommand
 
     model, demos = toy
     x = np.array([[Y_HI, Z0, 0.02, 0.0]])

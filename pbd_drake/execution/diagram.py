@@ -77,7 +77,7 @@ class ExecutionConfig:
         evaluation").
     overrun : float [m]
         How far past a command's end the setpoint goes off the contacts its event leaves while
-        the event has not happened (:class:`..systems.discrete_event_controller.TimedCommand`;
+        the event has not happened (:class:`..systems.timed_command.TimedCommand`;
         0: held at the end, as the thesis's robot did).
     event_hold_s : float [s]
         How long the process monitor must report a state ahead on the path before the
