@@ -6,7 +6,7 @@ Runs ``demonstrate --live``'s session paced to the wall clock, with scripted key
 browser would; chromium's software rendering shares this machine's cores with the rig. Prints
 the session's real-time factor (simulated time over the time spent simulating; ≥ 1 keeps up)
 and its pacing (simulated over wall time), both measured in this run. ``--screenshot FILE``
-saves the page (controls open) once the head is in its rebate, for the README.
+saves the page (controls open) once the head is in its rebate, for docs/live-demonstration.md.
 
     python benchmarks/live_rig.py [--seed 1] [--strategy direct-head+direct-body] [--screenshot docs/live.png]
 """

@@ -107,7 +107,7 @@ def add_lift_off_option(parser) -> None:
                         help="beyond the thesis: when a command's event leaves contacts (e.g. the head lifted off an "
                              "edge) and has not happened at its end, go on up to MM millimetres off those contacts, "
                              "along the learned normals toward where the demonstrations were in the next state "
-                             "(default: 3; 0 holds the end, as the thesis's robot did; README, Chapter 4)")
+                             "(default: 3; 0 holds the end, as the thesis's robot did; docs/chapter4-commands.md)")
 
 
 def lift_off_m(args) -> float | None:

@@ -50,7 +50,7 @@ def add_parser(sub) -> None:
                         "states': 10x cost within 1 mm of where another contact was demonstrated or within eps "
                         "of another known boundary, and starts and ends chosen clear of other boundaries. On the "
                         "bundled set 13 of the 13 commands are then obstacle-free by ground truth, 8 with "
-                        "--least-length (README, Chapter 4)")
+                        "--least-length (docs/chapter4-commands.md)")
     add_json_option(p, "the report")
     p.set_defaults(run=run)
 

@@ -188,10 +188,10 @@ class PositionParameters:
 #: presets' paths are then obstacle-free by ground truth (8 by least length). The end of state
 #: 258's command is then where a demonstrator lifted the head off an edge: held there, the arm
 #: stays on it, so the execution goes on past the end off that contact
-#: (``ExecutionConfig.overrun``, :mod:`.lift_off`; README, Chapter 4). Every arc of ``K`` with
+#: (``ExecutionConfig.overrun``, :mod:`.lift_off`; docs/chapter4-commands.md). Every arc of ``K`` with
 #: a region point is checked at most 1 mm apart, and each node joined to its 12 nearest region
 #: points (``line_check_step``, ``roadmap_neighbours``): without them another demonstrator's
-#: free-space command ran 5.5 mm deep through the left support's lip (README, Chapter 4).
+#: free-space command ran 5.5 mm deep through the left support's lip (docs/chapter4-commands.md).
 KEEP_CLEAR = {"clearance_penalty": 10.0, "clearance_exempts_demonstrations": False, "clear_ends": True,
               "line_check_step": 0.001, "roadmap_neighbours": 12, "bridge_factor": 1.0, "corridor": 0.002,
               "trim_radius": 0.005}

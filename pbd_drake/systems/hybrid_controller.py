@@ -61,8 +61,7 @@ class HybridGains:
     compliant_ratio : float
         A constraint with ``|∂φ/∂δ| ≥ compliant_ratio · |∂φ/∂(y, z, ρθ)|`` is compliant
         (module docstring); ``inf`` force-controls every constraint (the plain Raibert–Craig
-        split), which on the bundled skill loses the head's contact in state 5 (README,
-        "Execution and evaluation").
+        split), which on the bundled skill loses the head's contact in state 5 (docs/execution.md).
     """
 
     position: float = 4000.0

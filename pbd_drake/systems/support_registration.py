@@ -201,9 +201,8 @@ class RegistrationConfig:
         contact with it has been used) and weighs that support's C-surface residuals by them
         (:func:`..learning.process_monitor.effective_sigma`): the first touch of a support is
         then told by the force rather than by a pose a millimetre off. Off by default: under the
-        default perturbation it changed which runs fail, not how many (README, "Guarded
-        transitions and force-checked events"); ``False``: the residuals as if the estimate
-        were exact.
+        default perturbation it changed which runs fail, not how many
+        (docs/guarded-transitions.md); ``False``: the residuals as if the estimate were exact.
     """
 
     prior_sigma: tuple[float, float, float] = (1.5e-3, 1.5e-3, float(np.radians(0.75)))
