@@ -649,3 +649,109 @@ def test_dec_takes_an_alternate_route_the_skill_holds_a_command_for(two_commands
     assert results[True, False][:3] == ((1203, 36634, 1), 0, 0)
     assert results[False, True][:3] == ((1203, 36634, 1), 0, 0)
 
+
+
+def _push_along(model, label, x, size):
+    """A support sensor's reading [Fy, Fz, T] when its reaction on the spindle is ``size`` [N] along
+    learned constraint ``label``'s normal at ``x`` (the sensor reads the negation)."""
+    from pbd_drake.task.contacts import phi_gradient
+
+    n = phi_gradient(model.constraints[label].params, np.atleast_2d(x))[0][:2]
+    return [*(-size * n / np.linalg.norm(n)), 0.0]
+
+
+def test_dec_takes_an_event_felt_on_its_support_before_the_monitor_reports_it(two_commands):
+    """With ``felt_event_s``, 916 → 36634 (the body's back corner onto the right rebate's bottom) is
+    taken once its new contact has pushed its support along its learned normal for that long while
+    the monitor still reports 916; a push across that normal (friction along the held wall) or one
+    shorter than the hold is not the event; the goal's event is never taken by force alone."""
+    model, _, a, b = two_commands
+    x = a.position.X[-1]
+    gained = sorted(set(model.states[36634]) - set(model.states[916]))
+    side = "left" if model.constraints[gained[0]].params.type.startswith("h") else "right"
+    other = "right" if side == "left" else "left"
+    along = _push_along(model, gained[0], x, 2.0)
+    across = [along[1], -along[0], 0.0]
+    dec, simulator, context = make_dec(two_commands, constraint_sets=model.states, cspace=model, confirm_load=0.3,
+                                       felt_event_s=0.25)
+    dec.GetInputPort("measured_pose").FixValue(context, x)
+    dec.GetInputPort(f"{other}_wrench").FixValue(context, [0.0, 0.0, 0.0])
+    dec.GetInputPort(f"{side}_wrench").FixValue(context, across)
+    simulator.AdvanceTo(0.5)
+    assert dec.progress(context).index == 0 and dec.progress(context).felt_since is None
+    dec.GetInputPort(f"{side}_wrench").FixValue(context, along)
+    simulator.AdvanceTo(0.7)                                     # 0.2 s felt: not yet
+    assert dec.progress(context).index == 0 and dec.progress(context).felt_since is not None
+    simulator.AdvanceTo(0.8)
+    p = dec.progress(context)
+    assert p.index == 1 and dec.command_key(context) == (36634, 916, 1) and dec.outcome(context) is None
+    assert p.visited[-1] == 916                                  # the monitor's word is kept as it was
+    # the goal's contact pushes its support, the monitor still reports 916: no goal by force
+    goal_new = sorted(set(model.states[1]) - set(model.states[36634]))
+    goal_side = "left" if model.constraints[goal_new[0]].params.type.startswith("h") else "right"
+    loads = {"left": [0.0, 0.0, 0.0], "right": [0.0, 0.0, 0.0]}
+    loads[goal_side] = _push_along(model, goal_new[0], b.position.X[-1], 3.0)
+    for s, w in loads.items():
+        dec.GetInputPort(f"{s}_wrench").FixValue(context, w)
+    simulator.AdvanceTo(1.5)
+    assert dec.progress(context).index == 1 and dec.outcome(context) is None
+
+
+def test_dec_holds_a_state_whose_contacts_the_monitor_misses_while_they_are_felt(two_commands):
+    """With ``felt_event_s``, in 36634 the monitor reporting 1203 (36634 without the front corner on
+    the right rebate's wall, off the path) is held as 36634 while that contact still pushes its
+    support along its normal; once it does not, 1203 is an unexpected state."""
+    model, _, a, b = two_commands
+    assert set(model.states[1203]) < set(model.states[36634])
+    missing = sorted(set(model.states[36634]) - set(model.states[1203]))
+    gained = sorted(set(model.states[36634]) - set(model.states[916]))
+    x = b.position.X[0]
+    dec, simulator, context = make_dec(two_commands, constraint_sets=model.states, cspace=model, confirm_load=0.3,
+                                       felt_event_s=0.25, unexpected_hold_s=0.1)
+    both = np.add(_push_along(model, missing[0], x, 3.0), _push_along(model, gained[0], x, 2.0))
+    dec.GetInputPort("left_wrench").FixValue(context, [0.0, 0.0, 0.0])
+    dec.GetInputPort("right_wrench").FixValue(context, both)     # both the right support's contacts push
+    dec.GetInputPort("measured_pose").FixValue(context, x)
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+    simulator.AdvanceTo(0.2)
+    assert dec.progress(context).index == 1
+    dec.GetInputPort("contact_state").FixValue(context, [1203.0])
+    simulator.AdvanceTo(0.8)
+    assert dec.progress(context).index == 1 and dec.outcome(context) is None
+    dec.GetInputPort("right_wrench").FixValue(context, _push_along(model, gained[0], x, 2.0))   # the wall's push gone
+    simulator.AdvanceTo(1.0)
+    assert dec.outcome(context).startswith("unexpected state 1203 in state 36634")
+
+
+def test_dec_moves_a_command_that_makes_contacts_with_their_supports_toward_its_end(two_commands):
+    """With ``made_shift``, 916 → 36634's setpoint moves, from the joined point to the command's end,
+    from 916's supports' mean translation (one contact on each) to that of the supports of the
+    contact it makes (the right support's alone)."""
+    model, _, a, _ = two_commands
+    shift = np.array([0.001, -0.0004, 0.0, -0.0006, 0.0008, 0.0])
+    gained = sorted(set(model.states[36634]) - set(model.states[916]))
+    made = shift[0:2] if support_of_type(label_type(gained[0])) == "left_support" else shift[3:5]
+    held = np.mean([shift[0:2] if support_of_type(label_type(lab)) == "left_support" else shift[3:5]
+                    for lab in model.states[916]], axis=0)
+    speed = 0.01
+    end = TimedCommand.of(a, model.characteristic_length).length / speed
+    moves = {}
+    for made_shift in (False, True):
+        for connected in (False, True):
+            dec, simulator, context = make_dec(two_commands, speed=speed, constraint_sets=model.states,
+                                               made_shift=made_shift)
+            if connected:
+                dec.GetInputPort("support_displacement").FixValue(context, shift)
+            out = []
+            for t in (1.0 / RATE, 0.5 * end, end + 0.1):
+                simulator.AdvanceTo(t)
+                out.append(dec.GetOutputPort("setpoint").Eval(context)[:2].copy())
+            moves.setdefault(made_shift, []).append(np.array(out))
+    plain, moved = moves[False]
+    np.testing.assert_allclose(moved - plain, [held] * 3, atol=1e-12)      # with its state's throughout
+    plain, moved = moves[True]
+    d = moved - plain
+    np.testing.assert_allclose(d[0], held, atol=2e-5)                     # at the joined point
+    np.testing.assert_allclose(d[2], made, atol=1e-12)                    # at its end
+    assert np.linalg.norm(d[1] - 0.5 * (held + made)) < 0.2 * np.linalg.norm(made - held)
+

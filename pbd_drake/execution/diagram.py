@@ -73,8 +73,7 @@ class ExecutionConfig:
         The plant's discrete contact approximation (:func:`..task.drake_models.plant_config`).
         ``"similar"`` by default: with ``"sap"`` (the demonstration rig's) the contact solver
         failed to converge in 3 to 6 of 30 unperturbed runs of the bundled skill, with the head
-        chattering on an edge; with ``"similar"`` in none of 60 (README, "Execution and
-        evaluation").
+        chattering on an edge; with ``"similar"`` in none of 60 (docs/execution.md).
     overrun : float [m]
         How far past a command's end the setpoint goes off the contacts its event leaves while
         the event has not happened (:class:`..systems.timed_command.TimedCommand`;
@@ -106,6 +105,19 @@ class ExecutionConfig:
         Let an off-path state for which the skill holds a command toward the path's next state
         (from another demonstrated route) take the current or the next state's place (the
         discrete event controller's ``alternates``; off: the thesis's fixed path).
+    made_shift : bool
+        A command whose event makes contacts moves, toward its end, with the registered
+        translation of the supports of the contacts it makes rather than of those its state
+        holds (the discrete event controller's ``made_shift``).
+    felt_event_s : float [s]
+        An event that makes contacts (not the goal's) is taken once its contacts have been felt
+        for this long on their supports' own sensors along their learned normals, while the
+        monitor does not yet report them (the discrete event controller's ``felt_event_s``;
+        needs ``confirm_load`` > 0, which connects those sensors; 0: the monitor's word alone).
+        0.25 s outlasts the registration's settling and felt samples (0.1 s, then 6 samples at
+        60 Hz), so that the support is registered from the contact before the next command plays
+        (at 0.05 s the next command, still in the unregistered frame, lifted the body off the
+        contact just taken).
     registration : RegistrationConfig or None
         The online registration of the supports
         (:class:`..systems.support_registration.SupportRegistration`): its prior and gates
@@ -134,6 +146,8 @@ class ExecutionConfig:
     guard_zone: float = 0.0
     confirm_load: float = 0.3
     alternates: bool = True
+    made_shift: bool = True
+    felt_event_s: float = 0.25
     registration: RegistrationConfig | None = field(default_factory=RegistrationConfig)
 
     def with_overrun(self, overrun: float | None) -> ExecutionConfig:
@@ -250,7 +264,8 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
                                       contact_normals=DiscreteEventController.contact_normals_of(skill.cspace,
                                                                                                  skill.commands),
                                       cspace=skill.cspace, confirm_load=config.confirm_load,
-                                      alternates=config.alternates),
+                                      alternates=config.alternates,
+                                      made_shift=config.made_shift, felt_event_s=config.felt_event_s),
              "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),

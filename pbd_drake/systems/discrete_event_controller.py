@@ -49,6 +49,17 @@ not hold its end: past it the setpoint goes on up to ``overrun`` off those conta
 ``surface_state`` is already the next state, so that the force no longer holds them
 (:class:`TimedCommand`; beyond the thesis).
 
+With ``felt_event_s`` (0 by default), the supports' own force sensors can stand in for the
+monitor: an event that makes contacts (not the goal's) is taken once each contact it makes has
+pushed its support along its learned normal for that long (:meth:`_felt_next`), and a state the
+monitor reports with fewer of the current state's contacts is the current one while the
+contacts it lacks still push (:meth:`_held_by_force`). In a world a millimetre off, the monitor
+reads the pose against C-surfaces not yet moved by the registration and misses contacts the
+sensors plainly feel. With ``made_shift``, a command whose event makes contacts moves toward its
+end with the registered supports of the contacts it makes (:meth:`_shift`): the body's corner
+goes down the right rebate's wall where the right support is, while the head, held on the left
+support by force, takes that support's move up in its spring.
+
 Two more options go beyond the thesis, whose controller switched at once and joined the
 next command where it stood (both off by default here; the execution cell turns them on,
 :class:`..execution.diagram.ExecutionConfig`):
@@ -98,7 +109,7 @@ from ..learning.command_set import CommandSet
 from ..learning.identification import label_type
 from ..task.contacts import phi_gradient, support_of_type
 from . import timed
-from .support_registration import carried_loads
+from .support_registration import carried_loads, pushes_along
 from .timed_command import TimedCommand
 
 
@@ -145,6 +156,9 @@ class Progress:
         The metric length of that straight stretch (0: none).
     alternates : int
         How often an off-path state took the place of one on the path (``alternates``).
+    felt_since : float or None [s]
+        With ``felt_event_s``: since when the contacts the next event makes have been felt on their
+        supports' sensors while the monitor reports none of them (``None``: they are not).
     """
 
     index: int = 0
@@ -164,6 +178,7 @@ class Progress:
     entry: tuple | None = None
     approach: float = 0.0
     alternates: int = 0
+    felt_since: float | None = None
 
     def __deepcopy__(self, memo) -> "Progress":
         """Itself: every field is immutable (numbers, strings, tuples), and the controller replaces
@@ -233,6 +248,21 @@ class DiscreteEventController(LeafSystem):
         Let an off-path state for which the skill holds a command toward the path's next state
         take the current or the next state's place on the path (:meth:`_alternate`; module
         docstring). At most ``max_replans`` times.
+    made_shift : bool
+        With ``support_displacement`` connected: a command whose event makes contacts and breaks
+        none moves, from where it is joined to its end, from its state's supports' translation
+        to that of the supports of the contacts it makes (:meth:`_shift`; ``False``: with its
+        state's throughout).
+    felt_event_s : float [s]
+        With ``cspace`` and the supports' sensors connected: an event that makes contacts (not
+        the goal's) is taken once every contact it makes has been felt for this long on its
+        support's sensor, pushing along its learned normal (:meth:`_felt_next`), while the
+        monitor still reports the current state (0: the monitor's word alone).
+    felt_load : float [N]
+        The least push along a contact's normal, beyond what the held contacts with its support
+        explain, for ``felt_event_s``.
+    felt_angle : float [rad]
+        The largest angle between that push and the contact's normal (friction tilts it).
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
@@ -241,7 +271,9 @@ class DiscreteEventController(LeafSystem):
                  max_replans: int = 3, overrun: float = 0.0, event_hold_s: float = 0.0,
                  approach: bool = False, guard: float = 0.0, guard_slow: float = 0.25,
                  guard_zone: float = 0.002, contact_load: float = 0.0, contact_normals: dict | None = None,
-                 cspace=None, confirm_load: float = 0.0, alternates: bool = False):
+                 cspace=None, confirm_load: float = 0.0, alternates: bool = False,
+                 made_shift: bool = False, felt_event_s: float = 0.0, felt_load: float = 1.0,
+                 felt_angle: float = float(np.radians(35.0))):
         super().__init__()
         self._cspace, self._confirm_load = cspace, float(confirm_load)
         self._alternates = bool(alternates)
@@ -252,12 +284,18 @@ class DiscreteEventController(LeafSystem):
         # move with the supports' translations in that proportion)
         self._left_share = {k: float(np.mean([support_of_type(label_type(lab)) == "left_support" for lab in v]))
                             for k, v in self._sets.items() if v}
+        # per command whose event makes contacts and breaks none: the share of those on the left
+        # support (with made_shift, its end moves with their supports)
+        self._made_share = {k: float(np.mean([support_of_type(label_type(lab)) == "left_support"
+                                              for lab in self._sets[k[2]] - self._sets[k[0]]]))
+                            for k in commands.commands if made_shift and self._makes_contacts_only(k)}
         normals = contact_normals or {}
         timed = {key: TimedCommand.of(c, characteristic_length, overrun,
                                       guard=guard if self._makes_contacts_only(key) else 0.0,
                                       slow=guard_slow, slow_zone=guard_zone, normals=normals.get(key))
                  for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
+        self._felt_event_s, self._felt_load, self._felt_angle = float(felt_event_s), float(felt_load), float(felt_angle)
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
         self._overrun = float(overrun)
         self._event_hold = float(event_hold_s)
@@ -375,6 +413,16 @@ class DiscreteEventController(LeafSystem):
                 ahead, slot, now = False, None, current
         elif p.pending:
             p = replace(p, pending=0)
+        if self._felt_event_s > 0 and not ahead and slot is None:
+            if now in (current, previous) and self._felt_next(context, current, following, path):
+                # the next event's contacts are felt on their supports though the monitor, its
+                # C-surfaces a fraction of a millimetre off the displaced supports, sees none yet
+                since = p.felt_since if p.felt_since is not None else t
+                p = replace(p, felt_since=since)
+                if t - since >= self._felt_event_s - 1e-12:
+                    ahead, now = True, following
+            elif p.felt_since is not None:
+                p = replace(p, felt_since=None)
         if slot is not None:
             # an alternate of the current or the next state: it takes that state's place on the
             # path and its command, toward the same state after it, plays from where the process is
@@ -383,14 +431,15 @@ class DiscreteEventController(LeafSystem):
                         replan_from=0, pending=0, entry=None, approach=0.0, alternates=p.alternates + 1)
             p = self._join(p, self._lookup(table, self.command_key_of(path, slot), replanned), context)
         elif not ahead and (now in (current, previous) or (now not in path and (self._contains(now, current, path)
-                                                                                 or self._partial(now, current, following)))):
+                                                                                 or self._partial(now, current, following)))
+                            or self._held_by_force(context, now, current)):
             p = replace(p, off_path_since=None, visited=visited, replan_from=0)
         elif ahead:
             # the next state, a later one when the states between were passed within a sample,
             # or the next one's contacts and one more
             index = p.index + 1 + path[p.index + 1:].index(now) if now in path[p.index + 1:] else p.index + 1
             p = replace(p, index=index, since=t, joined=0.0, off_path_since=None, visited=visited, replan_from=0,
-                        pending=0, entry=None, approach=0.0)
+                        pending=0, entry=None, approach=0.0, felt_since=None)
             if p.index == len(path) - 1:
                 outcome = "goal"
             else:
@@ -492,6 +541,39 @@ class DiscreteEventController(LeafSystem):
         carried = carried_loads(self._cspace, sorted(self._sets[now]), self._pose_port.Eval(context), loads)
         return all(carried[lab] >= self._confirm_load for lab in gained)
 
+    def _held_by_force(self, context, now: int, current: int) -> bool:
+        """With ``felt_event_s``: ``now``'s learned constraints are some of ``current``'s (one at
+        least), and every one it lacks still pushes its support along its normal
+        (:func:`.support_registration.pushes_along`, beyond what ``now``'s contacts with that
+        support explain): the monitor misses a contact the sensors feel, e.g. one the controller
+        took by force (:meth:`_felt_next`) before the registration could move its C-surface."""
+        if (self._felt_event_s <= 0 or self._cspace is None or now not in self._sets or current not in self._sets
+                or not self._sets[now] or not self._sets[now] < self._sets[current]
+                or not all(q.HasValue(context) for q in self._support_ports)):
+            return False
+        loads = np.array([q.Eval(context) for q in self._support_ports])
+        pose = self._pose_port.Eval(context)
+        held = sorted(self._sets[now])
+        return all(pushes_along(self._cspace, held, lab, pose, loads, self._felt_load, self._felt_angle)
+                   for lab in sorted(self._sets[current] - self._sets[now]))
+
+    def _felt_next(self, context, current: int, following: int | None, path) -> bool:
+        """With ``felt_event_s``: whether every contact the event ``current`` → ``following`` makes
+        pushes its support along its learned normal by at least ``felt_load``, within
+        ``felt_angle``, beyond what ``current``'s contacts with that support explain
+        (:func:`.support_registration.pushes_along`). Only for an event that makes contacts and
+        breaks none, and never the goal's (which the monitor must report)."""
+        if (following is None or following == path[-1] or self._cspace is None
+                or current not in self._sets or following not in self._sets
+                or not self._sets[current] < self._sets[following]
+                or not all(q.HasValue(context) for q in self._support_ports)):
+            return False
+        loads = np.array([q.Eval(context) for q in self._support_ports])
+        pose = self._pose_port.Eval(context)
+        held = sorted(self._sets[current])
+        return all(pushes_along(self._cspace, held, lab, pose, loads, self._felt_load, self._felt_angle)
+                   for lab in sorted(self._sets[following] - self._sets[current]))
+
     def _alternate(self, table: dict, path, p: Progress, now: int) -> int | None:
         """With ``alternates``: the index on ``path`` whose state the off-path state ``now`` can
         stand in for, or ``None``. ``now`` stands in for the current state when the skill holds
@@ -557,6 +639,16 @@ class DiscreteEventController(LeafSystem):
             left = self._left_share.get(key[2])
         if left is None:
             return out
+        made = self._made_share.get(key)
+        if made is not None:
+            # toward its end, a command that makes contacts moves with their supports: its end is
+            # where they were made (e.g. the body's corner down the right rebate's wall while the
+            # head, on the left support, is held by force, its spring taking up that support's move)
+            p = self.progress(context)
+            timed = self._timed(context)
+            if timed is not None and timed.length > p.joined:
+                u = (self._arc(p, context.get_time(), timed) - p.joined) / (timed.length - p.joined)
+                left += float(np.clip(u, 0.0, 1.0)) * (made - left)
         v = self._shift_port.Eval(context)
         out[:2] = left * v[0:2] + (1.0 - left) * v[3:5]
         return out

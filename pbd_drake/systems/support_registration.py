@@ -121,6 +121,32 @@ def carried_loads(cspace: CSpaceModel, labels, x, loads, share_parallel: bool = 
     return out
 
 
+def pushes_along(cspace: CSpaceModel, held, label: str, x, loads, least: float, angle: float) -> bool:
+    """Whether the support of learned constraint ``label`` is pushed along its normal by more than
+    the contacts ``held`` with that support explain.
+
+    The support's reaction on the spindle (the negated sensor force; ``loads`` ``(2, 3)`` as
+    :func:`carried_loads`'s), less its least-squares part along the normals (``∇φ`` in ``(y, z)``
+    at the pose ``x``) of the ``held`` constraints with that support, must be at least ``least``
+    [N] and within ``angle`` [rad] of ``label``'s normal; with such constraints held, it must also
+    be at least their load, which bounds the friction they carry across their normals (a
+    coefficient under 1: a vertex sliding along a wall drags it sideways with a fraction of its
+    push)."""
+    x = np.atleast_2d(np.asarray(x, dtype=float))
+    support = support_of(cspace.constraints[label].params.type)
+    i = SUPPORTS.index(support)
+    reaction = -np.asarray(loads[i], dtype=float)[:2]
+    mine = [k for k in held if support_of(cspace.constraints[k].params.type) == support]
+    if mine:
+        N = np.array([phi_gradient(cspace.constraints[k].params, x)[0][:2] for k in mine])
+        explained = N.T @ np.linalg.lstsq(N.T, reaction, rcond=None)[0]
+        reaction = reaction - explained
+        least = max(least, float(np.linalg.norm(explained)))
+    size = float(np.linalg.norm(reaction))
+    n = phi_gradient(cspace.constraints[label].params, x)[0][:2]
+    return bool(size >= least and n @ reaction > np.cos(angle) * size * np.linalg.norm(n))
+
+
 #: Largest angle between two constraints' normals for :func:`carried_loads` to take them as one.
 PARALLEL_ANGLE = float(np.radians(10.0))
 
@@ -410,22 +436,10 @@ class RegistrationFilter:
         x = np.atleast_2d(np.asarray(x, dtype=float))
         out = []
         for lab in ahead:
-            i = self._support[lab]
-            _, H, _ = self._linearised(lab, i, mean, x)
+            _, H, _ = self._linearised(lab, self._support[lab], mean, x)
             if float(H @ cov @ H) < FELT_SIGMA ** 2:
                 continue                          # already registered along this contact's normal
-            reaction = -np.asarray(loads[i], dtype=float)[:2]
-            held = [k for k in labels if self._support[k] == i]
-            least = self.config.felt_load
-            if held:
-                N = np.array([phi_gradient(self.cspace.constraints[k].params, x)[0][:2] for k in held])
-                explained = N.T @ np.linalg.lstsq(N.T, reaction, rcond=None)[0]
-                reaction = reaction - explained
-                # the held contacts' friction is across their normals too, and at most their load
-                least = max(least, float(np.linalg.norm(explained)))
-            size = float(np.linalg.norm(reaction))
-            n = phi_gradient(self.cspace.constraints[lab].params, x)[0][:2]
-            if size >= least and n @ reaction > np.cos(self.config.felt_angle) * size * np.linalg.norm(n):
+            if pushes_along(self.cspace, labels, lab, x, loads, self.config.felt_load, self.config.felt_angle):
                 out.append(lab)
         return out
 
