@@ -755,3 +755,46 @@ def test_dec_moves_a_command_that_makes_contacts_with_their_supports_toward_its_
     np.testing.assert_allclose(d[2], made, atol=1e-12)                    # at its end
     assert np.linalg.norm(d[1] - 0.5 * (held + made)) < 0.2 * np.linalg.norm(made - held)
 
+
+
+def test_dec_takes_the_goal_only_once_the_spindle_is_stopped_on_its_way(two_commands):
+    """With ``goal_lag``, the goal the monitor reports (its lip contact load-confirmed) is taken only
+    once the guarded goal command's setpoint is that far ahead of the measured pose along the way
+    it goes on: a head sliding on toward the lip drags the support as the lip's push would. With
+    ``felt_event_s`` as well, the stop and the lip contact's load take the goal without the
+    monitor's report."""
+    model, _, a, b = two_commands
+    rho = model.characteristic_length
+    gained = sorted(set(model.states[36634]) - set(model.states[916]))
+    goal_new = sorted(set(model.states[1]) - set(model.states[36634]))
+    side = "left" if model.constraints[goal_new[0]].params.type.startswith("h") else "right"
+    timed = TimedCommand.of(b, rho, guard=0.004)                # as the controller times it (no normals given)
+    w = np.array([1.0, 1.0, rho])
+    for report in (1.0, 36634.0):
+        dec, simulator, context = make_dec(two_commands, constraint_sets=model.states, cspace=model, confirm_load=0.3,
+                                           felt_event_s=0.25 if report == 36634.0 else 0.0, goal_lag=0.001,
+                                           guard=0.004)
+        x = b.position.X[0]
+        loads = {"left": np.zeros(3), "right": np.zeros(3)}
+        loads["left" if model.constraints[gained[0]].params.type.startswith("h") else "right"] += \
+            _push_along(model, gained[0], x, 2.0)
+        loads[side] += _push_along(model, goal_new[0], x, 2.0)
+        for s, v in loads.items():
+            dec.GetInputPort(f"{s}_wrench").FixValue(context, v)
+        dec.GetInputPort("measured_pose").FixValue(context, x)
+        dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+        simulator.AdvanceTo(0.1)
+        assert dec.progress(context).index == 1
+        dec.GetInputPort("contact_state").FixValue(context, [report])
+        t = 0.1
+        for _ in range(40):                                   # the spindle follows the setpoint: no stop
+            t += 0.025
+            setpoint = dec.GetOutputPort("setpoint").Eval(context)
+            dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([setpoint[:3], [x[3]]]))
+            simulator.AdvanceTo(t)
+        assert dec.outcome(context) is None
+        setpoint = dec.GetOutputPort("setpoint").Eval(context)
+        held_back = setpoint[:3] - 0.002 * timed.advance / np.linalg.norm(timed.advance * w)
+        dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([held_back, [x[3]]]))
+        simulator.AdvanceTo(t + 0.4)
+        assert dec.outcome(context) == "goal"

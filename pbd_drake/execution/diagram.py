@@ -118,6 +118,11 @@ class ExecutionConfig:
         60 Hz), so that the support is registered from the contact before the next command plays
         (at 0.05 s the next command, still in the unregistered frame, lifted the body off the
         contact just taken).
+    goal_lag : float [m]
+        The goal is taken only once the goal's guarded command's setpoint is this far ahead of the
+        measured pose (the spindle stopped by the goal's contact), by the monitor's report or, with
+        ``felt_event_s``, by its new contacts' load alone (the discrete event controller's
+        ``goal_lag``; 0: the monitor's report, load-confirmed).
     registration : RegistrationConfig or None
         The online registration of the supports
         (:class:`..systems.support_registration.SupportRegistration`): its prior and gates
@@ -148,6 +153,7 @@ class ExecutionConfig:
     alternates: bool = True
     made_shift: bool = True
     felt_event_s: float = 0.25
+    goal_lag: float = 0.001
     registration: RegistrationConfig | None = field(default_factory=RegistrationConfig)
 
     def with_overrun(self, overrun: float | None) -> ExecutionConfig:
@@ -265,7 +271,8 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
                                                                                                  skill.commands),
                                       cspace=skill.cspace, confirm_load=config.confirm_load,
                                       alternates=config.alternates,
-                                      made_shift=config.made_shift, felt_event_s=config.felt_event_s),
+                                      made_shift=config.made_shift, felt_event_s=config.felt_event_s,
+                                      goal_lag=config.goal_lag),
              "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),

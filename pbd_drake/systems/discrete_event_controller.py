@@ -263,6 +263,12 @@ class DiscreteEventController(LeafSystem):
         explain, for ``felt_event_s``.
     felt_angle : float [rad]
         The largest angle between that push and the contact's normal (friction tilts it).
+    goal_lag : float [m]
+        The goal is taken only once the goal's guarded command's setpoint is this far (C-space
+        metric) ahead of the measured pose (:meth:`_stopped`: the spindle stopped by the goal's
+        contact, not sliding on toward it); with ``felt_event_s``, then also without the monitor's
+        report when the contacts it makes carry ``felt_load`` (:meth:`_blocked`; 0: the monitor's
+        report, load-confirmed, as before).
     """
 
     def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
@@ -273,7 +279,7 @@ class DiscreteEventController(LeafSystem):
                  guard_zone: float = 0.002, contact_load: float = 0.0, contact_normals: dict | None = None,
                  cspace=None, confirm_load: float = 0.0, alternates: bool = False,
                  made_shift: bool = False, felt_event_s: float = 0.0, felt_load: float = 1.0,
-                 felt_angle: float = float(np.radians(35.0))):
+                 felt_angle: float = float(np.radians(35.0)), goal_lag: float = 0.0):
         super().__init__()
         self._cspace, self._confirm_load = cspace, float(confirm_load)
         self._alternates = bool(alternates)
@@ -295,6 +301,7 @@ class DiscreteEventController(LeafSystem):
                                       slow=guard_slow, slow_zone=guard_zone, normals=normals.get(key))
                  for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
+        self._goal_lag = float(goal_lag)
         self._felt_event_s, self._felt_load, self._felt_angle = float(felt_event_s), float(felt_load), float(felt_angle)
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
         self._overrun = float(overrun)
@@ -397,7 +404,8 @@ class DiscreteEventController(LeafSystem):
         current, following = path[p.index], path[p.index + 1] if p.index + 1 < len(path) else None
         previous = path[p.index - 1] if p.index > 0 else None
         outcome = None
-        if not self._felt(context, current, now) or not self._confirmed(context, current, now):
+        if (not self._felt(context, current, now) or not self._confirmed(context, current, now)
+                or (now == path[-1] and self._goal_lag > 0 and not self._stopped(context, p, t, True))):
             # a contact made, or all lost, that the wrench belies; or a contact gained that its
             # support's sensor does not feel: the process is held to be where it was (an event hold
             # starts again: a new contact must be felt for event_hold_s, as friction across a held
@@ -414,7 +422,7 @@ class DiscreteEventController(LeafSystem):
         elif p.pending:
             p = replace(p, pending=0)
         if self._felt_event_s > 0 and not ahead and slot is None:
-            if now in (current, previous) and self._felt_next(context, current, following, path):
+            if now in (current, previous) and self._felt_next(context, current, following, path, p, t):
                 # the next event's contacts are felt on their supports though the monitor, its
                 # C-surfaces a fraction of a millimetre off the displaced supports, sees none yet
                 since = p.felt_since if p.felt_since is not None else t
@@ -557,22 +565,48 @@ class DiscreteEventController(LeafSystem):
         return all(pushes_along(self._cspace, held, lab, pose, loads, self._felt_load, self._felt_angle)
                    for lab in sorted(self._sets[current] - self._sets[now]))
 
-    def _felt_next(self, context, current: int, following: int | None, path) -> bool:
+    def _felt_next(self, context, current: int, following: int | None, path, p: Progress, t: float) -> bool:
         """With ``felt_event_s``: whether every contact the event ``current`` → ``following`` makes
         pushes its support along its learned normal by at least ``felt_load``, within
         ``felt_angle``, beyond what ``current``'s contacts with that support explain
         (:func:`.support_registration.pushes_along`). Only for an event that makes contacts and
-        breaks none, and never the goal's (which the monitor must report)."""
-        if (following is None or following == path[-1] or self._cspace is None
+        breaks none. The goal's (:meth:`_blocked`) only with ``goal_lag``."""
+        if (following is None or self._cspace is None
                 or current not in self._sets or following not in self._sets
                 or not self._sets[current] < self._sets[following]
                 or not all(q.HasValue(context) for q in self._support_ports)):
             return False
         loads = np.array([q.Eval(context) for q in self._support_ports])
         pose = self._pose_port.Eval(context)
+        if following == path[-1]:
+            return self._blocked(context, current, following, p, t, pose, loads)
         held = sorted(self._sets[current])
         return all(pushes_along(self._cspace, held, lab, pose, loads, self._felt_load, self._felt_angle)
                    for lab in sorted(self._sets[following] - self._sets[current]))
+
+    def _blocked(self, context, current: int, goal: int, p: Progress, t: float, pose, loads) -> bool:
+        """With ``goal_lag``: the spindle is stopped on the goal's command (:meth:`_stopped`) and
+        each contact the goal makes carries at least ``felt_load`` of its support's push along
+        its normal (:func:`.support_registration.carried_loads`)."""
+        if self._goal_lag <= 0 or not self._stopped(context, p, t, True):
+            return False
+        carried = carried_loads(self._cspace, sorted(self._sets[goal]), pose, loads)
+        return all(carried[lab] >= self._felt_load for lab in sorted(self._sets[goal] - self._sets[current]))
+
+    def _stopped(self, context, p: Progress, t: float, unknown: bool) -> bool:
+        """With ``goal_lag``: the current guarded command's setpoint is at least ``goal_lag`` (C-space
+        metric) ahead of the measured pose along the way the command goes on past its end (toward
+        the contacts its event makes): something stops the spindle. A head sliding on toward the
+        lip drags its support by friction the way the lip's push does, and with as much force; only
+        the stop tells them apart. ``unknown`` for a command that is not guarded (no such way)."""
+        timed = self._lookup(context.get_abstract_parameter(self._commands).get_value(),
+                             self.command_key_of(self._path(context, p), p.index), p.replans > 0)
+        if timed is None or not timed.guarded:
+            return unknown
+        w = np.array([1.0, 1.0, self._rho])
+        setpoint = timed.at(self._arc(p, t, timed))[:3] + context.get_discrete_state(self._shift_state).get_value()[:3]
+        lag = float(((setpoint - self._pose_port.Eval(context)[:3]) * w) @ (timed.advance * w))
+        return lag >= self._goal_lag
 
     def _alternate(self, table: dict, path, p: Progress, now: int) -> int | None:
         """With ``alternates``: the index on ``path`` whose state the off-path state ``now`` can
