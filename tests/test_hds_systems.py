@@ -701,7 +701,7 @@ def test_dec_holds_a_state_whose_contacts_the_monitor_misses_while_they_are_felt
     """With ``felt_event_s``, in 36634 the monitor reporting 1203 (36634 without the front corner on
     the right rebate's wall, off the path) is held as 36634 while that contact still pushes its
     support along its normal; once it does not, 1203 is an unexpected state."""
-    model, _, a, b = two_commands
+    model, _, _, b = two_commands
     assert set(model.states[1203]) < set(model.states[36634])
     missing = sorted(set(model.states[36634]) - set(model.states[1203]))
     gained = sorted(set(model.states[36634]) - set(model.states[916]))
@@ -763,7 +763,7 @@ def test_dec_takes_the_goal_only_once_the_spindle_is_stopped_on_its_way(two_comm
     it goes on: a head sliding on toward the lip drags the support as the lip's push would. With
     ``felt_event_s`` as well, the stop and the lip contact's load take the goal without the
     monitor's report."""
-    model, _, a, b = two_commands
+    model, _, _, b = two_commands
     rho = model.characteristic_length
     gained = sorted(set(model.states[36634]) - set(model.states[916]))
     goal_new = sorted(set(model.states[1]) - set(model.states[36634]))
