@@ -302,6 +302,8 @@ class DiscreteEventController(LeafSystem):
                  for key, c in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._goal_lag = float(goal_lag)
+        self._support_index = {lab: 0 if support_of_type(label_type(lab)) == "left_support" else 1
+                               for v in self._sets.values() for lab in v}
         self._felt_event_s, self._felt_load, self._felt_angle = float(felt_event_s), float(felt_load), float(felt_angle)
         self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
         self._overrun = float(overrun)
@@ -560,10 +562,18 @@ class DiscreteEventController(LeafSystem):
                 or not all(q.HasValue(context) for q in self._support_ports)):
             return False
         loads = np.array([q.Eval(context) for q in self._support_ports])
+        missing = sorted(self._sets[current] - self._sets[now])
+        if not self._loaded(missing, loads):
+            return False
         pose = self._pose_port.Eval(context)
         held = sorted(self._sets[now])
         return all(pushes_along(self._cspace, held, lab, pose, loads, self._felt_load, self._felt_angle)
-                   for lab in sorted(self._sets[current] - self._sets[now]))
+                   for lab in missing)
+
+    def _loaded(self, labels, loads) -> bool:
+        """Every support of ``labels`` reads at least ``felt_load`` (a cheap test before
+        :func:`.support_registration.pushes_along`, which asks at least that of part of it)."""
+        return all(float(np.hypot(*loads[self._support_index[lab]][:2])) >= self._felt_load for lab in labels)
 
     def _felt_next(self, context, current: int, following: int | None, path, p: Progress, t: float) -> bool:
         """With ``felt_event_s``: whether every contact the event ``current`` → ``following`` makes
@@ -577,12 +587,15 @@ class DiscreteEventController(LeafSystem):
                 or not all(q.HasValue(context) for q in self._support_ports)):
             return False
         loads = np.array([q.Eval(context) for q in self._support_ports])
+        gained = sorted(self._sets[following] - self._sets[current])
+        if not self._loaded(gained, loads):
+            return False
         pose = self._pose_port.Eval(context)
         if following == path[-1]:
             return self._blocked(context, current, following, p, t, pose, loads)
         held = sorted(self._sets[current])
         return all(pushes_along(self._cspace, held, lab, pose, loads, self._felt_load, self._felt_angle)
-                   for lab in sorted(self._sets[following] - self._sets[current]))
+                   for lab in gained)
 
     def _blocked(self, context, current: int, goal: int, p: Progress, t: float, pose, loads) -> bool:
         """With ``goal_lag``: the spindle is stopped on the goal's command (:meth:`_stopped`) and
