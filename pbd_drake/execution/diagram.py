@@ -108,7 +108,9 @@ class ExecutionConfig:
     made_shift : bool
         A command whose event makes contacts moves, toward its end, with the registered
         translation of the supports of the contacts it makes rather than of those its state
-        holds (the discrete event controller's ``made_shift``).
+        holds (the discrete event controller's ``made_shift``). Off by default: at 20 trials per
+        path under the default perturbation it changed no count, and with it an unperturbed run
+        of demonstrator seed 5's skill timed out at the true goal (docs/guarded-transitions.md).
     felt_event_s : float [s]
         An event that makes contacts (not the goal's) is taken once its contacts have been felt
         for this long on their supports' own sensors along their learned normals, while the
@@ -151,7 +153,7 @@ class ExecutionConfig:
     guard_zone: float = 0.0
     confirm_load: float = 0.3
     alternates: bool = True
-    made_shift: bool = True
+    made_shift: bool = False
     felt_event_s: float = 0.25
     goal_lag: float = 0.001
     registration: RegistrationConfig | None = field(default_factory=RegistrationConfig)
