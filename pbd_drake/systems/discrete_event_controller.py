@@ -562,13 +562,16 @@ class DiscreteEventController(LeafSystem):
                 or not all(q.HasValue(context) for q in self._support_ports)):
             return False
         loads = np.array([q.Eval(context) for q in self._support_ports])
-        missing = sorted(self._sets[current] - self._sets[now])
-        if not self._loaded(missing, loads):
+        return self._all_push(context, self._sets[now], sorted(self._sets[current] - self._sets[now]), loads)
+
+    def _all_push(self, context, held, labels, loads) -> bool:
+        """Every constraint of ``labels`` pushes its support along its normal beyond what the
+        ``held`` ones with that support explain (:func:`.support_registration.pushes_along`)."""
+        if not self._loaded(labels, loads):
             return False
         pose = self._pose_port.Eval(context)
-        held = sorted(self._sets[now])
-        return all(pushes_along(self._cspace, held, lab, pose, loads, self._felt_load, self._felt_angle)
-                   for lab in missing)
+        return all(pushes_along(self._cspace, sorted(held), lab, pose, loads, self._felt_load, self._felt_angle)
+                   for lab in labels)
 
     def _loaded(self, labels, loads) -> bool:
         """Every support of ``labels`` reads at least ``felt_load`` (a cheap test before
@@ -588,14 +591,10 @@ class DiscreteEventController(LeafSystem):
             return False
         loads = np.array([q.Eval(context) for q in self._support_ports])
         gained = sorted(self._sets[following] - self._sets[current])
-        if not self._loaded(gained, loads):
-            return False
-        pose = self._pose_port.Eval(context)
         if following == path[-1]:
-            return self._blocked(context, current, following, p, t, pose, loads)
-        held = sorted(self._sets[current])
-        return all(pushes_along(self._cspace, held, lab, pose, loads, self._felt_load, self._felt_angle)
-                   for lab in gained)
+            return self._loaded(gained, loads) and self._blocked(context, current, following, p, t,
+                                                                 self._pose_port.Eval(context), loads)
+        return self._all_push(context, self._sets[current], gained, loads)
 
     def _blocked(self, context, current: int, goal: int, p: Progress, t: float, pose, loads) -> bool:
         """With ``goal_lag``: the spindle is stopped on the goal's command (:meth:`_stopped`) and
