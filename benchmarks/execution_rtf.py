@@ -35,7 +35,7 @@ def main() -> int:
         parser.error("--compare-registration and --compare-events: one comparison per run")
 
     from pbd_drake.demonstration.recording import load_recordings
-    from pbd_drake.execution.diagram import ExecutionConfig
+    from pbd_drake.execution.config import ExecutionConfig
     from pbd_drake.execution.run import simulate_execution
     from pbd_drake.learning.pipeline import learn_skill
     from pbd_drake.learning.skill import Skill

@@ -32,7 +32,9 @@ def main() -> int:
     args = parser.parse_args()
 
     from pbd_drake.evaluation.backends import Backend
-    from pbd_drake.evaluation.monte_carlo import PerturbationModel, run_trials
+    from dataclasses import replace
+
+    from pbd_drake.evaluation.monte_carlo import PerturbationModel, run_trials, trial_defaults
 
     runs = [("1 process", Backend("process", jobs=1)), (f"{args.jobs} processes", Backend("process", jobs=args.jobs))]
     if args.backend == "ray":
@@ -45,8 +47,8 @@ def main() -> int:
     figures, results = {}, {}
     for name, backend in runs:
         start = time.perf_counter()
-        rows = run_trials(args.skill, [args.preset], args.trials, model=PerturbationModel.none(), backend=backend,
-                          max_duration_s=args.max_duration)
+        config = replace(trial_defaults(), perturbation=PerturbationModel.none(), max_duration_s=args.max_duration)
+        rows = run_trials(args.skill, [args.preset], args.trials, config, backend=backend)
         wall = figures[name] = time.perf_counter() - start
         results[name] = [{k: v for k, v in r.to_dict().items() if k not in ("wall_time_s", "computation_s")}
                          for r in rows]

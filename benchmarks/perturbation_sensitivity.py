@@ -24,7 +24,7 @@ def main() -> int:
     parser.add_argument("--jobs", type=int, default=None)
     args = parser.parse_args()
 
-    from pbd_drake.evaluation.monte_carlo import PerturbationModel, failure_cause, run_trials
+    from pbd_drake.evaluation.monte_carlo import PerturbationModel, failure_cause, run_trials, trial_defaults
 
     full, none = PerturbationModel(), PerturbationModel.none()
     models = {
@@ -38,7 +38,8 @@ def main() -> int:
     }
     print(f"{args.trials} trials of {args.preset} per setting (same seeds)")
     for name, model in models.items():
-        rows = run_trials(args.skill, [args.preset], args.trials, model=model, jobs=args.jobs)
+        rows = run_trials(args.skill, [args.preset], args.trials, replace(trial_defaults(), perturbation=model),
+                          jobs=args.jobs)
         causes = Counter(failure_cause(r.stop_reason) if r.stop_reason != "goal" else
                          f"false goal: truly in state {r.true_state}" for r in rows if not r.success)
         top = "; ".join(f"{n}x {c}" for c, n in causes.most_common(2))

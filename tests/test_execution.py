@@ -9,7 +9,8 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from pbd_drake.execution.arm import ARM_JOINTS, PLAY_JOINTS, ArmConfig, motor_state_selector, solve_grasp
-from pbd_drake.execution.diagram import ExecutionConfig, MakeExecutionDiagram, _arm_only_plant
+from pbd_drake.execution.config import ExecutionConfig
+from pbd_drake.execution.diagram import MakeExecutionDiagram, _arm_only_plant
 from pbd_drake.execution.run import simulate_execution
 from pbd_drake.learning.force_commands import force_basis
 from pbd_drake.learning.skill import Skill
@@ -186,13 +187,13 @@ def test_a_contact_is_held_while_its_command_is_traversed(task, skill):
     # force-aided C-surfaces the head bounced off once, 0.7 mm for 0.15 s, 0.3 s after it first met the
     # support (seed 0); from half a second after joining the command on, b-11 must hold throughout.
     event = int(np.flatnonzero(rows[:, 4])[0])
-    on_command = entered + approach / ExecutionConfig().speed
+    on_command = entered + approach / ExecutionConfig().controller.speed
     held = (rows[:, 0] < rows[-1, 0] - 0.2) & (rows[:, 0] >= on_command + 0.5)
     assert held.sum() > 0.8 * len(rows) and rows[held, 3].all()
     assert (rows[:, 3] == 0).sum() <= 24                                    # any bounce lasts under 0.2 s
     assert rows[-1, 0] - rows[event, 0] < 0.1                              # the event is reported in 0.1 s
     # after 1 s of settling once on the command (the setpoint first goes straight from where the head met
-    # the support to the command's nearest point, ExecutionConfig.approach, with F(t) held at that point's
+    # the support to the command's nearest point, ControllerConfig.approach, with F(t) held at that point's
     # value meanwhile), the normal force stays within ±30 % of F(t) (0.25 s means: the sensor is noisy).
     # In the first second it is up to 1.5 times F(t) (with the plant's former "sap" approximation and no
     # approach, 0.5 s of settling sufficed).

@@ -15,6 +15,7 @@ from pbd_drake.learning.partial_cspace import learn_cspace
 from pbd_drake.learning.paths import demonstration_spans
 from pbd_drake.learning.pipeline import automaton_from
 from pbd_drake.learning.strategy import PRESETS, select_path
+from pbd_drake.systems.controller_config import ControllerConfig
 from pbd_drake.systems.discrete_event_controller import DiscreteEventController
 from pbd_drake.systems.timed_command import TimedCommand
 from pbd_drake.systems.event_path_planner import EventPathPlanner
@@ -133,7 +134,9 @@ def make_dec(two_commands, *, commands=None, path=(916, 36634, 1), **kw):
     if commands is not None and not isinstance(commands, CommandSet):
         commands = CommandSet({key: {"a": a, "b": b}[which] for key, which in commands.items()}, {},
                               learned.position_parameters, learned.force_parameters, learned.seed)
-    dec = DiscreteEventController(commands or learned, model.characteristic_length, rate=RATE, **kw)
+    wiring = {k: kw.pop(k) for k in ("constraint_sets", "contact_normals", "cspace") if k in kw}
+    dec = DiscreteEventController(commands or learned, model.characteristic_length, ControllerConfig.thesis(**kw),
+                                  rate=RATE, **wiring)
     simulator = Simulator(dec)
     context = simulator.get_mutable_context()
     dec.GetInputPort("desired_path").FixValue(context, path)
@@ -492,8 +495,9 @@ def test_dec_leaves_the_free_state_only_on_a_felt_load_and_returns_only_without_
     commands = CommandSet({(2, None, 916): a, (916, 2, 36634): b, (36634, 916, 1): b}, {},
                           learned.position_parameters, learned.force_parameters, learned.seed)
     sets = {2: [], **model.states}
-    dec = DiscreteEventController(commands, model.characteristic_length, rate=RATE, constraint_sets=sets,
-                                  contact_load=0.5, unexpected_hold_s=0.1)
+    dec = DiscreteEventController(commands, model.characteristic_length,
+                                  ControllerConfig.thesis(contact_load=0.5, unexpected_hold_s=0.1), rate=RATE,
+                                  constraint_sets=sets)
     simulator = Simulator(dec)
     context = simulator.get_mutable_context()
     dec.GetInputPort("desired_path").FixValue(context, (2, 916, 36634, 1))

@@ -150,11 +150,12 @@ def test_run_records_its_replay_in_a_child_and_keeps_no_server(learned, task, tm
 
     (In-process, pydrake would keep the execution diagram, and with it the server, to the end.)"""
     from pbd_drake.commands.execute import execute_once
+    from pbd_drake.execution.config import ExecutionConfig
     from pbd_drake.learning.skill import Skill
     from pbd_drake.replay import isolated
 
     before = own_listeners()
-    doc, result = isolated(execute_once, Skill.load(learned[0]), task, "even", max_duration_s=0.5,
+    doc, result = isolated(execute_once, Skill.load(learned[0]), task, ExecutionConfig(max_duration_s=0.5),
                            html=tmp_path / "execution.html")
     assert doc["html"] == str(tmp_path / "execution.html") and result.task_time_s == pytest.approx(0.5)
     assert "meshcat" in (tmp_path / "execution.html").read_text().lower()

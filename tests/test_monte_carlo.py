@@ -3,16 +3,23 @@
 import json
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from pbd_drake.evaluation.monte_carlo import (PerturbationModel, Perturbation, TrialRow, perturbed_config,
-                                              perturbed_task, run_trial, run_trials, summarise, wilson_interval)
-from pbd_drake.execution.diagram import ExecutionConfig
+from pbd_drake.evaluation.monte_carlo import (Perturbation, PerturbationModel, TrialRow, perturbed_config,
+                                              perturbed_task, run_trial, run_trials, summarise, trial_defaults,
+                                              wilson_interval)
+from pbd_drake.execution.config import ExecutionConfig
 from pbd_drake.learning.skill import Skill
 
+
+
+def trial_config(max_duration_s: float, model: PerturbationModel | None = None) -> ExecutionConfig:
+    """The trials' configuration, at most ``max_duration_s`` long, under ``model`` (default: the default one)."""
+    return replace(trial_defaults(), max_duration_s=max_duration_s, perturbation=model or PerturbationModel())
 
 def test_perturbations_are_seeded_and_move_the_true_world(task):
     model = PerturbationModel()
@@ -37,15 +44,15 @@ def test_perturbations_are_seeded_and_move_the_true_world(task):
 
 def test_a_trial_is_reproducible(learned):
     """The same seed gives the same row (the issue's rerun of seeds), another seed another draw."""
-    a = run_trial(learned[0], "time", seed=5, max_duration_s=9.0)
-    b = run_trial(learned[0], "time", seed=5, max_duration_s=9.0)
+    a = run_trial(learned[0], "time", 5, trial_config(9.0))
+    b = run_trial(learned[0], "time", 5, trial_config(9.0))
     assert a.perturbation == b.perturbation and a.state_sequence == b.state_sequence
     assert (a.success, a.stop_reason, a.true_state, a.task_time_s) == (b.success, b.stop_reason, b.true_state,
                                                                         b.task_time_s)
     assert a.state_sequence[0] == 2 and a.perturbation["grasp_stiffness"] != 1.0
     assert (a.monitor_agreed, a.monitor_samples) == (b.monitor_agreed, b.monitor_samples)
     assert 0 < a.monitor_agreed <= a.monitor_samples and a.monitor_samples >= 9.0 * 120 * 0.9   # ~120 Hz trace
-    c = run_trial(learned[0], "time", seed=6, max_duration_s=1.0)
+    c = run_trial(learned[0], "time", 6, trial_config(1.0))
     assert c.perturbation != a.perturbation
 
 
@@ -123,8 +130,8 @@ def test_presets_on_one_path_share_its_runs(learned):
     skill = Skill.load(learned[0])
     assert skill.path("time").states == skill.path("reliability").states
     calls = []
-    rows = run_trials(learned[0], ["time", "reliability"], 1, model=PerturbationModel.none(), jobs=1,
-                      max_duration_s=2.0, progress=lambda done, total, row: calls.append((done, total)))
+    rows = run_trials(learned[0], ["time", "reliability"], 1, trial_config(2.0, PerturbationModel.none()), jobs=1,
+                      progress=lambda done, total, row: calls.append((done, total)))
     assert calls == [(1, 1)]                                                     # one run for the two presets
     assert [r.preset for r in rows] == ["time", "reliability"]
     assert rows[0].to_dict() | {"preset": "reliability"} == rows[1].to_dict()
@@ -136,7 +143,7 @@ def test_the_avoided_route_is_in_the_skill_and_runs(learned):
     assert skill.avoided is not None and "avoided" in skill.routes and "avoided" not in skill.presets
     assert skill.weights_of("avoided") is None and skill.path("avoided") == skill.avoided.path
     assert skill.avoided.path.states not in [p.path.states for p in skill.presets.values()]
-    row = run_trial(learned[0], "avoided", seed=0, model=PerturbationModel.none(), max_duration_s=1.0)
+    row = run_trial(learned[0], "avoided", 0, trial_config(1.0, PerturbationModel.none()))
     assert row.preset == "avoided" and row.state_sequence[0] == 2
     summary, = summarise([row], skill)
     assert summary.weights is None and summary.path == skill.avoided.path.states
@@ -148,7 +155,7 @@ def test_trials_run_in_the_world_of_the_geometry_file_given(learned):
     from pbd_drake.task import load_task
 
     wide = Path(__file__).resolve().parents[1] / "benchmarks" / "geometries" / "wide.yaml"
-    run_trials(learned[0], ["time"], 1, model=PerturbationModel.none(), jobs=1, max_duration_s=0.05, geometry=wide)
+    run_trials(learned[0], ["time"], 1, trial_config(0.05, PerturbationModel.none()), jobs=1, geometry=wide)
     assert monte_carlo._WORKER["task"].geometry.sha256 == load_task(wide).geometry.sha256
-    run_trials(learned[0], ["time"], 1, model=PerturbationModel.none(), jobs=1, max_duration_s=0.05)
+    run_trials(learned[0], ["time"], 1, trial_config(0.05, PerturbationModel.none()), jobs=1)
     assert monte_carlo._WORKER["task"].geometry.sha256 == load_task().geometry.sha256

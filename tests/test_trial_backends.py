@@ -12,7 +12,7 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import fields
+from dataclasses import fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +21,7 @@ import pytest
 import ray
 
 from pbd_drake.evaluation.backends import Backend
-from pbd_drake.evaluation.monte_carlo import PerturbationModel, TrialRow, run_trials
+from pbd_drake.evaluation.monte_carlo import PerturbationModel, TrialRow, run_trials, trial_defaults
 
 #: Fields a trial measures on the machine that ran it (wall and compute time), not results.
 TIMINGS = {"wall_time_s", "computation_s"}
@@ -102,9 +102,9 @@ def test_a_scaled_model_draws_the_defaults_perturbation_scaled():
 # ---------------------------------------------------------------------------------------
 
 def test_ray_gives_the_process_pools_rows_seed_for_seed(learned, local_ray):
-    kwargs = {"model": PerturbationModel(), "first_seed": 3, "max_duration_s": 2.0}
-    pool = run_trials(learned[0], ["time"], 2, backend=Backend("process", jobs=2), **kwargs)
-    on_ray = run_trials(learned[0], ["time"], 2, backend=Backend("ray"), **kwargs)
+    config = replace(trial_defaults(), max_duration_s=2.0)
+    pool = run_trials(learned[0], ["time"], 2, config, backend=Backend("process", jobs=2), first_seed=3)
+    on_ray = run_trials(learned[0], ["time"], 2, config, backend=Backend("ray"), first_seed=3)
     assert [(r.preset, r.seed) for r in on_ray] == [("time", 3), ("time", 4)]
     assert results(on_ray) == results(pool)
     assert on_ray[0].perturbation != on_ray[1].perturbation and on_ray[0].monitor_samples > 0
@@ -113,7 +113,7 @@ def test_ray_gives_the_process_pools_rows_seed_for_seed(learned, local_ray):
 def test_a_killed_process_worker_leaves_every_row_once(learned, capfd):
     import multiprocessing
 
-    kwargs = {"model": PerturbationModel.none(), "max_duration_s": 3.0}
+    kwargs = {"config": replace(trial_defaults(), max_duration_s=3.0, perturbation=PerturbationModel.none())}
     reference = run_trials(learned[0], ["time"], 3, jobs=1, **kwargs)
     first_back = threading.Event()
     thread, box = in_thread(lambda: run_trials(learned[0], ["time"], 3, backend=Backend("process", jobs=2),
@@ -129,7 +129,7 @@ def test_a_killed_process_worker_leaves_every_row_once(learned, capfd):
 
 
 def test_a_killed_ray_worker_leaves_every_row_once(learned, local_ray):
-    kwargs = {"model": PerturbationModel.none(), "max_duration_s": 2.0}
+    kwargs = {"config": replace(trial_defaults(), max_duration_s=2.0, perturbation=PerturbationModel.none())}
     reference = run_trials(learned[0], ["time"], 3, jobs=1, **kwargs)
     thread, box = in_thread(lambda: run_trials(learned[0], ["time"], 3, backend=Backend("ray"), **kwargs))
     victim = kill_when(lambda: processes_named("ray::_ray_trial"))

@@ -107,19 +107,54 @@ def add_lift_off_option(parser) -> None:
                         help="beyond the thesis: when a command's event leaves contacts (e.g. the head lifted off an "
                              "edge) and has not happened at its end, go on up to MM millimetres off those contacts, "
                              "along the learned normals toward where the demonstrations were in the next state "
-                             "(default: 3; 0 holds the end, as the thesis's robot did; docs/chapter4-commands.md)")
+                             "(controller.overrun; default: 3; 0 holds the end, as the thesis's robot did; "
+                             "docs/chapter4-commands.md)")
 
 
-def lift_off_m(args) -> float | None:
-    """``--lift-off`` in metres (``None``: the execution's default, 3 mm)."""
-    return None if args.lift_off is None else args.lift_off * 1e-3
+def add_config_options(parser) -> None:
+    """``--config FILE`` and ``--config-text YAML``: the execution's settings (:mod:`..execution.config`)."""
+    parser.add_argument("--config", metavar="FILE", type=Path, default=None,
+                        help="a YAML document of execution settings (an ExecutionConfig: preset, monitor, "
+                             "max_duration_s, rig, arm, gains, contact, controller, registration, perturbation), "
+                             "merged into this command's defaults; it names only what it changes (docs/execution.md)")
+    parser.add_argument("--config-text", metavar="YAML", default=None,
+                        help="settings as --config takes them, merged after it, e.g. "
+                             "'{controller: {speed: 0.02}, registration: null}'. This command's own options "
+                             "(--monitor, --max-duration, --replan, --lift-off, --preset) are applied last")
+
+
+def resolve_config(args, defaults):
+    """The :class:`..execution.config.ExecutionConfig` of a command: its ``defaults``, then ``--config``,
+    then ``--config-text``, then the command's own options where given; checked."""
+    from dataclasses import replace
+
+    from ..configuration import load_config
+    from ..errors import InputError
+
+    config = load_config(defaults, file=args.config, text=args.config_text)
+    own = {"preset": getattr(args, "preset", None), "monitor": getattr(args, "monitor", None),
+           "max_duration_s": getattr(args, "max_duration", None)}
+    config = replace(config, **{k: v for k, v in own.items() if v is not None})
+    controller = {}
+    if getattr(args, "replan", False):
+        controller["replan"] = True
+    if getattr(args, "lift_off", None) is not None:
+        controller["overrun"] = args.lift_off * 1e-3
+    if controller:
+        config = replace(config, controller=replace(config.controller, **controller))
+    try:
+        config.check()
+    except InputError as exc:
+        source = "--config-text" if args.config_text is not None else args.config or "--config"
+        raise InputError(exc.message, source=source, field=exc.field) from None
+    return config
 
 
 def add_skill_options(parser, monitor_help: str) -> None:
     """``--skill FILE`` and ``--monitor learned|oracle``, shared by the commands that run a skill."""
     parser.add_argument("--skill", metavar="FILE", type=Path, default=Path("out/skill.json"),
                         help="skill file (default: out/skill.json, as `make run` writes it)")
-    parser.add_argument("--monitor", choices=("learned", "oracle"), default="learned", help=monitor_help)
+    parser.add_argument("--monitor", choices=("learned", "oracle"), default=None, help=monitor_help)
 
 
 def load_skill(args):

@@ -6,9 +6,9 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from . import (JSON_SCHEMA_VERSION, MAX_SEED, add_geometry_option, add_jobs_option, add_json_option,
-               add_lift_off_option, add_skill_options, backend_of, count_type, lift_off_m, load_skill, positive_type,
-               print_json, seed_type)
+from . import (JSON_SCHEMA_VERSION, MAX_SEED, add_config_options, add_geometry_option, add_jobs_option,
+               add_json_option, add_lift_off_option, add_skill_options, backend_of, count_type, load_skill,
+               positive_type, print_json, resolve_config, seed_type)
 
 #: ``format`` of the trial-rows file ``--out`` writes.
 TRIALS_FORMAT = "pbd_drake.trials"
@@ -37,18 +37,19 @@ def add_parser(sub) -> None:
                    help="comma-separated presets (default: every preset in the skill, and 'avoided')")
     p.add_argument("--perturbation", choices=("default", "none"), default=None,
                    help="'none' keeps the nominal world and arm (only the sensor noise differs by seed) "
-                        "(default: default)")
+                        "(default: default, the configuration's perturbation model)")
     p.add_argument("--perturbation-scale", type=scales_type, default=None, metavar="K[,K...]",
-                   help="a sweep of the world's uncertainty: run every preset under the default perturbation model "
+                   help="a sweep of the world's uncertainty: run every preset under the perturbation model "
                         "with each spread times K (0: none, 1: the default; e.g. 0,0.5,1,2); a seed draws the same "
                         "perturbation at every scale, scaled. Several scales need --out FILE.jsonl or .parquet")
     p.add_argument("--replan", action="store_true",
                    help="on an unexpected state, go on along the event path planner's least-cost path from it "
                         "when A_D has one and the skill holds its commands (the thesis's robot stopped there)")
     add_lift_off_option(p)
+    add_config_options(p)
     p.add_argument("--first-seed", type=seed_type, default=0, metavar="S", help="seed of the first trial (default: 0)")
     add_jobs_option(p)
-    p.add_argument("--max-duration", type=positive_type, default=60.0, metavar="S",
+    p.add_argument("--max-duration", type=positive_type, default=None, metavar="S",
                    help="longest simulated trial [s] (default: 60)")
     p.add_argument("--out", metavar="FILE", type=Path, default=None,
                    help="also write every trial's row: FILE.json, the summary and its rows when the run ends "
@@ -100,8 +101,10 @@ def run(args) -> int:
     if len(scales) > 1 and args.out is not None and not streamed:
         raise InputError("a sweep writes one record per trial: give --out FILE.jsonl or FILE.parquet",
                          source="--out")
+    from ..evaluation.monte_carlo import trial_defaults
+
+    config = resolve_config(args, trial_defaults())
     backend = backend_of(args)
-    lift_off = lift_off_m(args)
     task, skill = load_skill(args)
     presets = skill.routes if args.presets is None else [s.strip() for s in args.presets.split(",") if s.strip()]
     unknown = [s for s in presets if s not in skill.routes]
@@ -110,11 +113,9 @@ def run(args) -> int:
                          f"(it has {', '.join(skill.routes)})", source="--presets")
     sink = None
     if streamed:
-        sink = rows_sink(args.out, args.skill, task, monitor=args.monitor, max_duration_s=args.max_duration,
-                         replan=args.replan, lift_off_m=lift_off, resume=args.resume)
-    doc, rows = evaluate(args.skill, skill, presets, trials=args.trials, monitor=args.monitor, scales=scales,
-                         backend=backend, first_seed=args.first_seed, max_duration_s=args.max_duration,
-                         replan=args.replan, lift_off_m=lift_off, geometry=args.geometry, sink=sink)
+        sink = rows_sink(args.out, args.skill, task, config, resume=args.resume)
+    doc, rows = evaluate(args.skill, skill, presets, trials=args.trials, config=config, scales=scales,
+                         backend=backend, first_seed=args.first_seed, geometry=args.geometry, sink=sink)
     if args.out is not None and not streamed:
         write_json(args.out, trials_document(doc, rows), indent=1)
     if args.out is not None:
@@ -128,42 +129,43 @@ def run(args) -> int:
     return 0
 
 
-def rows_sink(path: Path, skill_path: Path, task, *, monitor: str, max_duration_s: float, replan: bool,
-              lift_off_m: float | None, resume: bool):
-    """The :class:`..evaluation.rows_file.RowsFile` an evaluation streams its rows to."""
+def rows_sink(path: Path, skill_path: Path, task, config, *, resume: bool):
+    """The :class:`..evaluation.rows_file.RowsFile` an evaluation streams its rows to; its settings
+    (what a resumed run must share) are the skill's and the geometry's hashes and the resolved
+    configuration ``config``."""
     import hashlib
 
+    from ..configuration import config_dict
     from ..evaluation.rows_file import RowsFile
-    from ..execution.diagram import ExecutionConfig
 
     settings = {"skill_sha256": hashlib.sha256(Path(skill_path).read_bytes()).hexdigest(),
-                "geometry_sha256": task.geometry.sha256, "monitor": monitor, "max_duration_s": float(max_duration_s),
-                "replan": bool(replan), "lift_off_m": ExecutionConfig().with_overrun(lift_off_m).overrun}
+                "geometry_sha256": task.geometry.sha256, "config": config_dict(config)}
     return RowsFile(path, settings, resume=resume)
 
 
-def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str = "learned",
-             perturbation: str = "default", scales: list[float] | None = None, jobs: int | None = None,
-             backend=None, first_seed: int = 0, max_duration_s: float = 60.0, replan: bool = False,
-             lift_off_m: float | None = None, geometry=None, sink=None) -> tuple[dict, list]:
+def evaluate(skill_path, skill, presets: list[str], *, trials: int, config=None, scales: list[float] | None = None,
+             jobs: int | None = None, backend=None, first_seed: int = 0, geometry=None,
+             sink=None) -> tuple[dict, list]:
     """Run the trials with a progress line on stderr; ``(summary document, rows)``.
 
-    ``scales``: perturbation scales (:meth:`..evaluation.monte_carlo.PerturbationModel.scaled`;
-    ``None``: 1 for ``perturbation`` ``"default"``, 0 for ``"none"``); with several, the document
-    holds a ``sweep``, one summary per scale. ``backend``: a :class:`..evaluation.backends.Backend`
-    (``None``: ``jobs`` local processes). ``sink``: a :class:`..evaluation.rows_file.RowsFile` the
-    rows stream to as runs finish; its records already there are not run again and are summarised
-    with the new ones. ``lift_off_m`` ``None``: the execution's default (``ExecutionConfig.overrun``);
-    ``geometry``: the task's geometry file (``None``: the bundled one)."""
+    ``config``: the trials' :class:`..execution.config.ExecutionConfig` (``None``:
+    :func:`..evaluation.monte_carlo.trial_defaults`). ``scales``: factors on its perturbation model
+    (:meth:`..execution.perturbation.PerturbationModel.times`; ``None``: ``[1]``, the model as it
+    is); with several, the document holds a ``sweep``, one summary per scale. ``backend``: a
+    :class:`..evaluation.backends.Backend` (``None``: ``jobs`` local processes). ``sink``: a
+    :class:`..evaluation.rows_file.RowsFile` the rows stream to as runs finish; its records
+    already there are not run again and are summarised with the new ones. ``geometry``: the
+    task's geometry file (``None``: the bundled one)."""
     import time
 
+    from ..configuration import config_dict
     from ..evaluation.backends import Backend
-    from ..evaluation.monte_carlo import PerturbationModel, run_trials
-    from ..execution.diagram import ExecutionConfig
+    from ..evaluation.monte_carlo import run_trials, trial_defaults
 
-    lift_off_m = ExecutionConfig().with_overrun(lift_off_m).overrun
-    scales = [0.0 if perturbation == "none" else 1.0] if scales is None else [float(k) for k in scales]
-    models = [PerturbationModel.scaled(k) for k in scales]
+    config = config or trial_defaults()
+    monitor, replan, lift_off_m = config.monitor, config.controller.replan, config.controller.overrun
+    scales = [1.0] if scales is None else [float(k) for k in scales]
+    models = [config.perturbation.times(k) for k in scales]
     backend = backend or Backend("process", jobs=jobs)
     wanted = {(k, p, first_seed + i) for k in scales for p in presets for i in range(trials)}
     stored = [] if sink is None else [row_of(r) for r in sink.records]
@@ -186,10 +188,8 @@ def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str
           + (f"; {len(stored)} row(s) already in {sink.path}" if stored else "") + " ...",
           file=sys.stderr, flush=True)
     start = time.perf_counter()
-    new = run_trials(skill_path, presets, trials, monitor=monitor, models=models, backend=backend,
-                     first_seed=first_seed, max_duration_s=max_duration_s, progress=progress, replan=replan,
-                     overrun=lift_off_m, geometry=geometry, skip=skip,
-                     on_run=None if sink is None else sink.append)
+    new = run_trials(skill_path, presets, trials, config, scales=scales, backend=backend, first_seed=first_seed,
+                     progress=progress, geometry=geometry, skip=skip, on_run=None if sink is None else sink.append)
     wall = time.perf_counter() - start
     runs_made = len({(r.perturbation_scale, tuple(skill.path(r.preset).states), r.seed) for r in new})
     order = {key: i for i, key in enumerate((k, p, first_seed + i) for k in scales for p in presets
@@ -200,7 +200,8 @@ def evaluate(skill_path, skill, presets: list[str], *, trials: int, monitor: str
            "runs": distinct * trials * len(scales), "runs_made": runs_made, "backend": backend.kind,
            "wall_time_s": wall, "trials_per_minute": 60.0 * runs_made / wall if runs_made else None,
            "skill_provenance": {"recordings": skill.provenance.recordings,
-                                "parameters": skill.provenance.parameters}}
+                                "parameters": skill.provenance.parameters},
+           "config": config_dict(config)}
     summaries = [{"perturbation_scale": k, **summary(skill, [r for r in rows if r.perturbation_scale == k], m)}
                  for k, m in zip(scales, models)]
     if len(scales) == 1:

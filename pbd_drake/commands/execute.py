@@ -8,8 +8,8 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..replay import DEFAULT_HOST, Replay, add_meshcat_host_option, check_host
-from . import (add_geometry_option, add_json_option, add_lift_off_option, add_skill_options, lift_off_m, load_skill,
-               positive_type, print_json, seed_type)
+from . import (add_config_options, add_geometry_option, add_json_option, add_lift_off_option, add_skill_options,
+               load_skill, positive_type, print_json, resolve_config, seed_type)
 
 
 def add_parser(sub) -> None:
@@ -25,17 +25,18 @@ def add_parser(sub) -> None:
                     "the visited states, why the run stopped, and the computation time per HDS system.")
     add_geometry_option(p)
     add_skill_options(p, "the process monitor: the skill's learned one (default) or the true geometry's oracle")
-    p.add_argument("--preset", default="even",
+    p.add_argument("--preset", default=None,
                    help="which preset's event path to follow: time, reliability, effort, demonstrations, even "
                         "(default), custom if the skill was learned with --weights, or avoided (the "
                         "demonstrated route no preset selected, run as a control)")
     p.add_argument("--seed", type=seed_type, default=0, help="seed of the sensor noise (default: 0)")
-    p.add_argument("--max-duration", type=positive_type, default=120.0, metavar="S",
+    p.add_argument("--max-duration", type=positive_type, default=None, metavar="S",
                    help="longest simulated run [s] (default: 120)")
     p.add_argument("--replan", action="store_true",
                    help="on an unexpected state, go on along the event path planner's least-cost path from it "
                         "when A_D has one (the thesis's robot stopped there)")
     add_lift_off_option(p)
+    add_config_options(p)
     p.add_argument("--html", metavar="FILE", type=Path, default=None,
                    help="write a self-contained Meshcat replay of the run (opens with no network)")
     add_meshcat_host_option(p)
@@ -48,18 +49,18 @@ def run(args) -> int:
 
     check_output_file(args.html, "--html")
     check_host(args.meshcat_host)
-    lift_off = lift_off_m(args)
+    from ..execution.config import ExecutionConfig
+
+    config = resolve_config(args, ExecutionConfig())
     task, skill = load_skill(args)
-    if args.preset not in skill.routes:
-        raise InputError(f"no preset {args.preset!r} in this skill (it has {', '.join(skill.routes)})",
+    if config.preset not in skill.routes:
+        raise InputError(f"no preset {config.preset!r} in this skill (it has {', '.join(skill.routes)})",
                          source="--preset")
-    doc, result = execute_once(skill, task, args.preset, monitor=args.monitor, seed=args.seed,
-                               max_duration_s=args.max_duration, html=args.html, replan=args.replan,
-                               lift_off_m=lift_off, meshcat_host=args.meshcat_host)
+    doc, result = execute_once(skill, task, config, seed=args.seed, html=args.html, meshcat_host=args.meshcat_host)
     if args.json:
         print_json(doc, indent=None)
         return 0
-    print(f"preset {args.preset}: path {'-'.join(map(str, result.path))}")
+    print(f"preset {config.preset}: path {'-'.join(map(str, result.path))}")
     print(f"  {'reached the goal' if result.success else 'did not reach the goal'} after {result.task_time_s:.1f} s "
           f"({result.stop_reason})")
     print(f"  states reported: {'-'.join(map(str, result.state_sequence))}")
@@ -72,27 +73,31 @@ def run(args) -> int:
     return 0
 
 
-def execute_once(skill, task, preset: str, *, monitor: str = "learned", seed: int = 0, max_duration_s: float = 120.0,
-                 html: Path | None = None, replan: bool = False, lift_off_m: float | None = None,
+def execute_once(skill, task, config=None, *, seed: int = 0, html: Path | None = None,
                  meshcat_host: str = DEFAULT_HOST):
-    """One execution, with a self-contained Meshcat replay written to ``html`` if given:
-    ``(result document, ExecutionResult)``. Progress goes to stderr.
+    """One execution as ``config`` says (an :class:`..execution.config.ExecutionConfig`; ``None``: its
+    defaults), with a self-contained Meshcat replay written to ``html`` if given:
+    ``(result document, ExecutionResult)``; the document records the resolved configuration and,
+    when the configuration perturbs the world, what the seed drew. Progress goes to stderr.
 
     The replay's Meshcat server listens on ``meshcat_host`` (loopback by default) and is dropped
     once the replay is written; pydrake keeps it up as long as the execution diagram, i.e. to the
     end of the process, so a long-lived caller runs this through :func:`..replay.isolated`."""
-    from ..execution.diagram import ExecutionConfig
+    from ..configuration import config_dict
+    from ..execution.config import ExecutionConfig
     from ..execution.run import simulate_execution
 
-    config = ExecutionConfig(monitor=monitor, max_duration_s=max_duration_s, replan=replan).with_overrun(lift_off_m)
+    config = config or ExecutionConfig()
     with Replay(meshcat_host) if html is not None else contextlib.nullcontext() as replay:
         if replay is not None:
             replay.meshcat.SetProperty("/Axes", "visible", False)
             replay.meshcat.SetCameraPose(camera_in_world=[-0.55, -0.35, 0.55], target_in_world=[0.0, 0.0, 0.0])
-        print(f"executing preset {preset} ({monitor} process monitor) ...", file=sys.stderr, flush=True)
-        result = simulate_execution(skill, task, preset=preset, seed=seed, config=config,
-                                    meshcat=None if replay is None else replay.meshcat)
-        doc = {"preset": preset, "monitor": monitor, "seed": seed, **result.to_dict()}
+        print(f"executing preset {config.preset} ({config.monitor} process monitor) ...", file=sys.stderr, flush=True)
+        result = simulate_execution(skill, task, config, seed=seed, meshcat=None if replay is None else replay.meshcat)
+        doc = {"preset": config.preset, "monitor": config.monitor, "seed": seed, **result.to_dict()}
+        if config.perturbation.scale or any(result.perturbation.left_support + result.perturbation.right_support):
+            doc["perturbation"] = result.perturbation.to_dict()
+        doc["config"] = config_dict(config)
         if replay is not None:
             doc["html"] = str(replay.write(html))
     return doc, result

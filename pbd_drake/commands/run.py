@@ -33,6 +33,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from ..demonstration.recording import load_recordings
+    from ..execution.config import ExecutionConfig
     from ..inputs import check_output_dir
     from ..jsonfile import write_json
     from ..task import load_task
@@ -54,7 +55,7 @@ def run(args) -> int:
                                                        "schema_version": JSON_SCHEMA_VERSION, **doc}, indent=1)
     first = next(iter(skill.presets))
     # in a child process, so that the replay's Meshcat server ends with it, before the trials
-    execution, _ = isolated(execute_once, skill, task, first, html=out / "execution.html",
+    execution, _ = isolated(execute_once, skill, task, ExecutionConfig(preset=first), html=out / "execution.html",
                             meshcat_host=args.meshcat_host)
     evaluations = run_evaluations(skill, task, out, trials=args.trials, backend=backend, geometry=args.geometry)
     report = write(out / "report", doc, evaluations, learning, task, command="pbd-drake " + " ".join(sys.argv[1:]))

@@ -10,12 +10,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import LeafSystem
+from ..configuration import yaml_schema
 
 #: Size of the hand command: target ``q = [y, z, θ]``, its rate ``[ẏ, ż, θ̇]``, grip gain.
 HAND_COMMAND_SIZE = 7
 
 
-@dataclass(frozen=True)
+@yaml_schema
+@dataclass
 class HandConfig:
     """A human hand holding the block: stiff enough to steer, soft enough to comply.
 
@@ -28,7 +30,7 @@ class HandConfig:
         Amplitudes [N, N m] of physiological tremor (8–12 Hz) on the grip.
     """
 
-    stiffness: tuple[float, float, float] = (400.0, 400.0, 4.0)
+    stiffness: list[float] = (400.0, 400.0, 4.0)
     damping_ratio: float = 0.9
     tremor_force: float = 0.08
     tremor_torque: float = 0.002

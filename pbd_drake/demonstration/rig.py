@@ -32,11 +32,13 @@ from .person import Demonstrator, DemonstratorConfig, Person
 from .recording import Recording, RecordingMetadata
 from .sensors import LiveContactMonitor, PoseSensor, SpindleWrench, SupportForceSensor
 from .strategies import start_configuration
+from ..configuration import yaml_schema
 
 GRAVITY = 9.81
 
 
-@dataclass(frozen=True)
+@yaml_schema
+@dataclass
 class RigConfig:
     """The apparatus.
 
@@ -63,8 +65,8 @@ class RigConfig:
 
     time_step: float = 1e-3
     sample_rate: float = 120.0
-    pose_sigma: tuple[float, float, float, float] = (2.5e-4, 2.5e-4, 2.6e-3, 2.5e-4)
-    wrench_sigma: tuple[float, float, float] = (0.05, 0.05, 0.002)
+    pose_sigma: list[float] = (2.5e-4, 2.5e-4, 2.6e-3, 2.5e-4)
+    wrench_sigma: list[float] = (0.05, 0.05, 0.002)
     board_friction: float = 0.3
     block_radius: float = 0.02
     pm_debounce: int = 3

@@ -43,11 +43,7 @@ class TrialSpec(NamedTuple):
     skill_path: str
     preset: str
     seed: int
-    monitor: str
-    model: object            # a PerturbationModel
-    max_duration_s: float
-    replan: bool
-    overrun: float | None
+    config: object           # an ExecutionConfig, its perturbation model at the trial's scale
     geometry: str | None
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..task.drake_models import bundled_models_root
+from ..configuration import yaml_schema
 
 ARM_JOINTS = ("base_yaw", "shoulder", "elbow", "wrist_pitch", "wrist_roll")
 #: The unactuated gear-play joint between each motor joint's carrier and its link.
@@ -31,7 +32,8 @@ PLAY_JOINTS = tuple(f"{name}_play" for name in ARM_JOINTS)
 ARM_SDF = bundled_models_root() / "scorbot" / "scorbot_er5.sdf"
 
 
-@dataclass(frozen=True)
+@yaml_schema
+@dataclass
 class ArmConfig:
     """Where the arm stands and how it holds the spindle.
 
@@ -54,14 +56,14 @@ class ArmConfig:
         assumption: the thesis gives no figure).
     """
 
-    base_position: tuple[float, float] = (-0.33, 0.0)
+    base_position: list[float] = (-0.33, 0.0)
     block_height: float = 0.02
-    grasp_force_stiffness: tuple[float, float, float] = (5000.0, 5000.0, 5000.0)
-    grasp_force_damping: tuple[float, float, float] = (30.0, 30.0, 30.0)
-    grasp_torque_stiffness: tuple[float, float, float] = (30.0, 30.0, 30.0)
-    grasp_torque_damping: tuple[float, float, float] = (0.05, 0.05, 0.05)
-    backlash: tuple[float, float, float, float, float] = (0.00175, 0.00175, 0.00175, 0.0035, 0.0035)
-    grasp_offset: tuple[float, float] = (0.0, 0.0)
+    grasp_force_stiffness: list[float] = (5000.0, 5000.0, 5000.0)
+    grasp_force_damping: list[float] = (30.0, 30.0, 30.0)
+    grasp_torque_stiffness: list[float] = (30.0, 30.0, 30.0)
+    grasp_torque_damping: list[float] = (0.05, 0.05, 0.05)
+    backlash: list[float] = (0.00175, 0.00175, 0.00175, 0.0035, 0.0035)
+    grasp_offset: list[float] = (0.0, 0.0)
 
 
 @dataclass

@@ -21,146 +21,19 @@ base-board with the rig's friction.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..demonstration.hand import BaseBoardFriction
-from ..demonstration.rig import GRAVITY, AddRigSensors, RigConfig
+from ..demonstration.rig import GRAVITY, AddRigSensors
 from ..systems.discrete_event_controller import DiscreteEventController
 from ..systems.event_path_planner import EventPathPlanner
-from ..systems.hybrid_controller import HybridForcePositionController, HybridGains
+from ..systems.hybrid_controller import HybridForcePositionController
 from ..systems.process_monitor import ProcessMonitor
-from ..systems.support_registration import RegistrationConfig, SupportRegistration
+from ..systems.support_registration import SupportRegistration
 from .arm import AddArm, ArmConfig, ArmModels, motor_state_selector
-
-
-@dataclass(frozen=True)
-class ExecutionConfig:
-    """The execution cell.
-
-    Attributes
-    ----------
-    preset : str
-        Which of the skill's presets gives the event path.
-    monitor : str
-        ``"learned"`` (the skill's process monitor) or ``"oracle"`` (true geometry, true pose).
-    speed : float [m/s]
-        Along each ``P(t)``, in the C-space metric.
-    timeout_s : float [s]
-        Longest time in one state.
-    unexpected_hold_s : float [s]
-        How long an off-path state must persist to end the run.
-    max_duration_s : float [s]
-        Longest run.
-    rig : RigConfig
-        Plant step, sensor rate and noise, base-board friction: the demonstration rig's, with
-        a 2 ms plant step (the arm's reflected inertia keeps it stable; 1 ms halves the speed).
-    arm : ArmConfig
-    gains : HybridGains
-    contact : str
-        ``"hydroelastic"`` (compliant spindle, rigid supports: pressure fields,
-        :func:`..task.drake_models.UseHydroelasticContact`) or ``"point"`` (the demonstration
-        rig's contact). Point contact between the convex pieces reports a wrong normal when a
-        spindle corner sits in a support's rebate just past a piece's corner (the penetration
-        solver's direction, not the geometry's), which holds the spindle back with tens of
-        newtons; the pressure fields do not.
-    hydroelastic_modulus : float [Pa]
-    replan : bool
-        On an unexpected state, continue on the event path planner's σ from it when A_D has
-        one (off by default: the thesis's robot counted an unexpected state as a failure).
-    contact_approximation : str
-        The plant's discrete contact approximation (:func:`..task.drake_models.plant_config`).
-        ``"similar"`` by default: with ``"sap"`` (the demonstration rig's) the contact solver
-        failed to converge in 3 to 6 of 30 unperturbed runs of the bundled skill, with the head
-        chattering on an edge; with ``"similar"`` in none of 60 (docs/execution.md).
-    overrun : float [m]
-        How far past a command's end the setpoint goes off the contacts its event leaves while
-        the event has not happened (:class:`..systems.timed_command.TimedCommand`;
-        0: held at the end, as the thesis's robot did).
-    event_hold_s : float [s]
-        How long the process monitor must report a state ahead on the path before the
-        discrete event controller takes the event (0: at once, as in the thesis).
-    approach : bool
-        On an event, go straight from the measured pose to the next command's nearest point
-        at the command speed, instead of jumping there.
-    guard : float [m]
-        How far past its end a command whose event only makes contacts goes on, slowly, along
-        its last direction until the contact is felt (the discrete event controller's
-        ``guard``; 0: held at the end, as the thesis's robot did).
-    contact_load : float [N]
-        The least measured force that shows the first contact made (the discrete event
-        controller's ``contact_load``; 0: the monitor's word alone, as in the thesis).
-    guard_slow : float
-        The speed factor past such a command's end (and over its last ``guard_zone``).
-    guard_zone : float [m]
-        How far before the end such a command slows down already (0 by default: slowing over
-        the last 2 mm gave 3 false goals in 6 unperturbed runs of the time path, the learned
-        monitor taking the goal's lip contact from the pose for longer near it).
-    confirm_load : float [N]
-        The least load each contact an event gains must carry by its support's own force sensor
-        before the discrete event controller takes the event (its ``confirm_load``; 0: the
-        monitor's word alone, as in the thesis).
-    alternates : bool
-        Let an off-path state for which the skill holds a command toward the path's next state
-        (from another demonstrated route) take the current or the next state's place (the
-        discrete event controller's ``alternates``; off: the thesis's fixed path).
-    made_shift : bool
-        A command whose event makes contacts moves, toward its end, with the registered
-        translation of the supports of the contacts it makes rather than of those its state
-        holds (the discrete event controller's ``made_shift``). Off by default: at 20 trials per
-        path under the default perturbation it changed no count, and with it an unperturbed run
-        of demonstrator seed 5's skill timed out at the true goal (docs/guarded-transitions.md).
-    felt_event_s : float [s]
-        An event that makes contacts (not the goal's) is taken once its contacts have been felt
-        for this long on their supports' own sensors along their learned normals, while the
-        monitor does not yet report them (the discrete event controller's ``felt_event_s``;
-        needs ``confirm_load`` > 0, which connects those sensors; 0: the monitor's word alone).
-        0.25 s outlasts the registration's settling and felt samples (0.1 s, then 6 samples at
-        60 Hz), so that the support is registered from the contact before the next command plays
-        (at 0.05 s the next command, still in the unregistered frame, lifted the body off the
-        contact just taken).
-    goal_lag : float [m]
-        The goal is taken only once the goal's guarded command's setpoint is this far ahead of the
-        measured pose (the spindle stopped by the goal's contact), by the monitor's report or, with
-        ``felt_event_s``, by its new contacts' load alone (the discrete event controller's
-        ``goal_lag``; 0: the monitor's report, load-confirmed).
-    registration : RegistrationConfig or None
-        The online registration of the supports
-        (:class:`..systems.support_registration.SupportRegistration`): its prior and gates
-        (``None``: none in the diagram).
-    """
-
-    preset: str = "even"
-    monitor: str = "learned"
-    speed: float = 0.01
-    timeout_s: float = 15.0
-    unexpected_hold_s: float = 0.1
-    max_duration_s: float = 120.0
-    rig: RigConfig = field(default_factory=lambda: RigConfig(time_step=2e-3))
-    arm: ArmConfig = field(default_factory=ArmConfig)
-    gains: HybridGains = field(default_factory=HybridGains)
-    contact: str = "hydroelastic"
-    hydroelastic_modulus: float = 3e8
-    replan: bool = False
-    contact_approximation: str = "similar"
-    overrun: float = 0.003
-    event_hold_s: float = 0.05
-    approach: bool = True
-    guard: float = 0.004
-    contact_load: float = 0.5
-    guard_slow: float = 0.25
-    guard_zone: float = 0.0
-    confirm_load: float = 0.3
-    alternates: bool = True
-    made_shift: bool = False
-    felt_event_s: float = 0.25
-    goal_lag: float = 0.001
-    registration: RegistrationConfig | None = field(default_factory=RegistrationConfig)
-
-    def with_overrun(self, overrun: float | None) -> ExecutionConfig:
-        """This config with ``overrun`` [m] (``None``: keep this one's, e.g. the 3 mm default)."""
-        return self if overrun is None else replace(self, overrun=float(overrun))
+from .config import ExecutionConfig
 
 
 @dataclass
@@ -262,19 +135,11 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     epp = add(EventPathPlanner(skill.automaton, weights, commanded=commanded) if weights is not None else
               EventPathPlanner.fixed(skill.automaton, skill.path(config.preset).states, commanded),
               "event_path_planner")
-    dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, speed=config.speed,
-                                      timeout_s=config.timeout_s, unexpected_hold_s=config.unexpected_hold_s,
+    dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, config.controller,
                                       rate=rig.sample_rate, constraint_sets=skill.cspace.states,
-                                      replan=config.replan, overrun=config.overrun,
-                                      event_hold_s=config.event_hold_s, approach=config.approach,
-                                      guard=config.guard, guard_slow=config.guard_slow,
-                                      guard_zone=config.guard_zone, contact_load=config.contact_load,
                                       contact_normals=DiscreteEventController.contact_normals_of(skill.cspace,
                                                                                                  skill.commands),
-                                      cspace=skill.cspace, confirm_load=config.confirm_load,
-                                      alternates=config.alternates,
-                                      made_shift=config.made_shift, felt_event_s=config.felt_event_s,
-                                      goal_lag=config.goal_lag),
+                                      cspace=skill.cspace),
              "discrete_event_controller")
     grasp_height = models.spindle_height + config.arm.block_height
     cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),
@@ -284,7 +149,7 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     builder.Connect(dec.GetOutputPort("replan_from"), epp.GetInputPort("from_state"))
     builder.Connect(pose.GetOutputPort("measured_pose"), dec.GetInputPort("measured_pose"))
     builder.Connect(wrench.GetOutputPort("measured_wrench"), dec.GetInputPort("measured_wrench"))
-    if config.confirm_load > 0:
+    if config.controller.confirm_load > 0:
         for side in ("left", "right"):
             builder.Connect(sensors.jr3[side].GetOutputPort("wrench"), dec.GetInputPort(f"{side}_wrench"))
     builder.Connect(dec.GetOutputPort("setpoint"), cc.GetInputPort("setpoint"))

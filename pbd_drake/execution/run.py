@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
 from .arm import solve_grasp
-from .diagram import ExecutionConfig, MakeExecutionDiagram
+from .config import ExecutionConfig
+from .diagram import MakeExecutionDiagram
+from .perturbation import Perturbation, perturbed_config, perturbed_task
 
 
 def in_goal_formation(oracle, true_state: int, goal: int) -> bool:
@@ -53,6 +55,10 @@ class ExecutionResult:
         its standard deviations.
     trace : ExecutionTrace or None
         The run sampled at the sensor rate (not part of :meth:`to_dict`).
+    perturbation : Perturbation or None
+        What the seed drew from ``ExecutionConfig.perturbation`` (ground truth: scoring only).
+    world : Task or None
+        The task the run met: the nominal one moved by ``perturbation`` (ground truth: scoring only).
     """
 
     success: bool
@@ -68,9 +74,12 @@ class ExecutionResult:
     support_displacement: list[float] | None = None
     displacement_sigma: list[float] | None = None
     trace: ExecutionTrace | None = field(default=None, repr=False, compare=False)
+    perturbation: Perturbation | None = field(default=None, repr=False, compare=False)
+    world: object = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
-        return {k: v for k, v in asdict(self).items() if k != "trace"}
+        """The result as JSON-ready data (without the trace and the world)."""
+        return {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("trace", "world", "perturbation")}
 
 
 @dataclass(frozen=True)
@@ -109,24 +118,34 @@ class ExecutionTrace:
                    measured_wrench=data["measured_wrench"], support_displacement=data.get("support_displacement"))
 
 
-def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0, config: ExecutionConfig | None = None,
-                       meshcat=None) -> ExecutionResult:
-    """Run one execution of ``skill`` along ``preset``'s event path, from the first command's start."""
+def simulate_execution(skill, task=None, config: ExecutionConfig | None = None, *, preset: str | None = None,
+                       seed: int = 0, meshcat=None) -> ExecutionResult:
+    """Run one execution of ``skill`` on ``task`` (``None``: the bundled one) as ``config`` says
+    (``None``: :class:`.config.ExecutionConfig`'s defaults), along the event path of ``preset``
+    (``None``: ``config.preset``), from the first command's start.
+
+    ``seed`` draws the sensors' noise and, from ``config.perturbation``, the world's perturbation
+    (:mod:`.perturbation`): the supports the run meets and the arm that meets them. The result
+    keeps the draw and the world it made, for scoring."""
     from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import Simulator
 
     from ..learning.position_commands import CommandError
     from ..task import load_task
 
-    task = task or load_task()
-    config = replace(config or ExecutionConfig(), preset=preset)
-    path = skill.path(preset).states
+    nominal = task or load_task()
+    config = config or ExecutionConfig()
+    if preset is not None:
+        config = replace(config, preset=preset)
+    drawn = config.perturbation.sample(seed)
+    task, config = perturbed_task(nominal, drawn), perturbed_config(config, drawn)
+    path = skill.path(config.preset).states
     try:
         first = skill.commands.get(path[0], None, path[1])
     except CommandError as exc:  # nowhere to start from: the run ends before it begins, reported, not raised
         return ExecutionResult(success=False, task_time_s=0.0, state_sequence=[path[0]],
                                stop_reason=str(exc).split(":")[0], path=list(path), true_state=path[0],
-                               wall_time_s=0.0, real_time_factor=0.0)
+                               wall_time_s=0.0, real_time_factor=0.0, perturbation=drawn, world=task)
     cell = MakeExecutionDiagram(task, skill, config, meshcat=meshcat)
     simulator = Simulator(cell.diagram)
     context = simulator.get_mutable_context()
@@ -173,4 +192,4 @@ def simulate_execution(skill, task=None, *, preset: str = "even", seed: int = 0,
         computation_s={name: float(getattr(s, "compute_s", 0.0)) for name, s in cell.systems.items()},
         replanned_path=list(progress.path) if progress.replans else None,
         support_displacement=displacement, displacement_sigma=displacement_sigma,
-        trace=ExecutionTrace.of(cell.loggers, context))
+        trace=ExecutionTrace.of(cell.loggers, context), perturbation=drawn, world=task)

@@ -109,6 +109,7 @@ from ..learning.command_set import CommandSet
 from ..learning.identification import label_type
 from ..task.contacts import phi_gradient, support_of_type
 from . import timed
+from .controller_config import ControllerConfig
 from .support_registration import carried_loads, pushes_along
 from .timed_command import TimedCommand
 
@@ -195,91 +196,32 @@ class DiscreteEventController(LeafSystem):
     commands : CommandSet
     characteristic_length : float [m]
         ``ρ`` of the C-space metric.
-    speed : float [m/s]
-        Along ``P(t)`` in the C-space metric.
-    timeout_s : float [s]
-        Longest time in one state.
-    unexpected_hold_s : float [s]
-        How long an off-path state must persist to end the run.
+    config : ControllerConfig, optional
+        The options (:class:`.controller_config.ControllerConfig`; ``None``: the thesis's
+        controller, :meth:`~.controller_config.ControllerConfig.thesis`).
     rate : float [Hz]
     constraint_sets : dict of int → collection of str, optional
         The learned constraint labels of each state (``CSpaceModel.states``), for accepting a
         state that contains the next one's contacts (module docstring).
-    fall_back : bool
-        Go back to an earlier state of the path when the process returns there for
-        ``unexpected_hold_s`` (module docstring), rather than end the run.
-    replan : bool
-        Ask the event path planner for a new path from an unexpected state (module docstring).
-    max_replans : int
-    overrun : float [m]
-        How far past a command's end the setpoint goes off the contacts its event leaves, while
-        the event has not happened (:class:`TimedCommand`); meanwhile ``surface_state`` is the
-        next state, so those contacts are no longer held by force.
-    event_hold_s : float [s]
-        How long a state ahead on the path must be reported before it is taken (module
-        docstring; 0: at once).
-    approach : bool
-        Go straight from the measured pose to the joined point instead of jumping (module
-        docstring).
-    guard : float [m]
-        How far past its end a command whose event only makes contacts goes on along its last
-        direction until the contact is felt (:class:`TimedCommand`; 0: held at the end, as the
-        thesis's robot did).
-    guard_slow : float
-        The speed factor of such a command over its last ``guard_zone`` [m] and past its end.
-    guard_zone : float [m]
     contact_normals : dict of key → ndarray (k, 3), optional
         Per command whose event only makes contacts, ``∇φ`` of those contacts at its end
         (:meth:`contact_normals_of`): a guarded command goes on along their normals.
-    contact_load : float [N]
-        With ``measured_wrench`` connected, the least force that shows a contact made: the
-        process leaves the free state only with it, and goes back there only without it (0: as
-        the monitor reports). The learned monitor recognises a contact from the pose; in a
-        world moved by a millimetre it reports one that far short of it, where nothing pushes
-        back yet, and the free state where the spindle is jammed against a support.
     cspace : CSpaceModel, optional
-        The learned C-space (its constraints' parameters), for ``confirm_load``.
-    confirm_load : float [N]
-        With ``cspace`` and the supports' sensors connected, the least load each contact an
-        event gains must carry by its support's own sensor before the event is taken
-        (:meth:`_confirmed`; 0: the monitor's word alone), and any other change to a state with
-        a contact not felt is not taken either (the process is held to be where it was).
-    alternates : bool
-        Let an off-path state for which the skill holds a command toward the path's next state
-        take the current or the next state's place on the path (:meth:`_alternate`; module
-        docstring). At most ``max_replans`` times.
-    made_shift : bool
-        With ``support_displacement`` connected: a command whose event makes contacts and breaks
-        none moves, from where it is joined to its end, from its state's supports' translation
-        to that of the supports of the contacts it makes (:meth:`_shift`; ``False``: with its
-        state's throughout).
-    felt_event_s : float [s]
-        With ``cspace`` and the supports' sensors connected: an event that makes contacts (not
-        the goal's) is taken once every contact it makes has been felt for this long on its
-        support's sensor, pushing along its learned normal (:meth:`_felt_next`), while the
-        monitor still reports the current state (0: the monitor's word alone).
-    felt_load : float [N]
-        The least push along a contact's normal, beyond what the held contacts with its support
-        explain, for ``felt_event_s``.
-    felt_angle : float [rad]
-        The largest angle between that push and the contact's normal (friction tilts it).
-    goal_lag : float [m]
-        The goal is taken only once the goal's guarded command's setpoint is this far (C-space
-        metric) ahead of the measured pose (:meth:`_stopped`: the spindle stopped by the goal's
-        contact, not sliding on toward it); with ``felt_event_s``, then also without the monitor's
-        report when the contacts it makes carry ``felt_load`` (:meth:`_blocked`; 0: the monitor's
-        report, load-confirmed, as before).
+        The learned C-space (its constraints' parameters), for ``confirm_load``,
+        ``felt_event_s`` and ``goal_lag``.
     """
 
-    def __init__(self, commands: CommandSet, characteristic_length: float, *, speed: float = 0.01,
-                 timeout_s: float = 20.0, unexpected_hold_s: float = 0.1, rate: float = 120.0,
-                 constraint_sets: dict | None = None, fall_back: bool = True, replan: bool = False,
-                 max_replans: int = 3, overrun: float = 0.0, event_hold_s: float = 0.0,
-                 approach: bool = False, guard: float = 0.0, guard_slow: float = 0.25,
-                 guard_zone: float = 0.002, contact_load: float = 0.0, contact_normals: dict | None = None,
-                 cspace=None, confirm_load: float = 0.0, alternates: bool = False,
-                 made_shift: bool = False, felt_event_s: float = 0.0, felt_load: float = 1.0,
-                 felt_angle: float = float(np.radians(35.0)), goal_lag: float = 0.0):
+    def __init__(self, commands: CommandSet, characteristic_length: float, config: ControllerConfig | None = None, *,
+                 rate: float = 120.0, constraint_sets: dict | None = None, contact_normals: dict | None = None,
+                 cspace=None):
+        c = ControllerConfig.thesis() if config is None else config
+        self.config = c
+        speed, timeout_s, unexpected_hold_s = c.speed, c.timeout_s, c.unexpected_hold_s
+        fall_back, replan, max_replans, overrun = c.fall_back, c.replan, c.max_replans, c.overrun
+        event_hold_s, approach, guard, guard_slow, guard_zone = (c.event_hold_s, c.approach, c.guard, c.guard_slow,
+                                                                 c.guard_zone)
+        contact_load, confirm_load, alternates, made_shift = c.contact_load, c.confirm_load, c.alternates, c.made_shift
+        felt_event_s, felt_load, felt_angle, goal_lag = c.felt_event_s, c.felt_load, c.felt_angle, c.goal_lag
         super().__init__()
         self._cspace, self._confirm_load = cspace, float(confirm_load)
         self._alternates = bool(alternates)

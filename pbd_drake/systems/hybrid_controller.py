@@ -40,9 +40,11 @@ from pydrake.systems.framework import LeafSystem
 
 from ..learning.cspace import CSpaceModel
 from ..learning.force_commands import span_basis
+from ..configuration import yaml_schema
 
 
-@dataclass(frozen=True)
+@yaml_schema
+@dataclass
 class HybridGains:
     """Gains of the hybrid controller (dual coordinates: ``θ`` scaled by ``ρ``).
 

@@ -61,6 +61,7 @@ from ..learning.cspace import CSpaceModel
 from ..task.contacts import CSurfaceParams, phi, phi_gradient
 from ..task.contacts import support_of_type as support_of
 from . import timed
+from ..configuration import yaml_schema
 
 #: The supports, in the order of the output ports.
 SUPPORTS = ("left_support", "right_support")
@@ -185,7 +186,8 @@ def support_centres(cspace: CSpaceModel) -> dict[str, np.ndarray]:
     return out
 
 
-@dataclass(frozen=True)
+@yaml_schema
+@dataclass
 class RegistrationConfig:
     """The filter's prior and gates.
 
@@ -231,8 +233,8 @@ class RegistrationConfig:
         (docs/guarded-transitions.md); ``False``: the residuals as if the estimate were exact.
     """
 
-    prior_sigma: tuple[float, float, float] = (1.5e-3, 1.5e-3, float(np.radians(0.75)))
-    pose_sigma: tuple[float, float, float, float] = (2.5e-4, 2.5e-4, 2.6e-3, 2.5e-4)
+    prior_sigma: list[float] = (1.5e-3, 1.5e-3, float(np.radians(0.75)))
+    pose_sigma: list[float] = (2.5e-4, 2.5e-4, 2.6e-3, 2.5e-4)
     model_sigma: float = 1e-4
     settle_s: float = 0.1
     gate: float = 4.0
