@@ -1,6 +1,7 @@
 """The execution cell: the arm, the hybrid controller alone, a closed-loop contact, whole executions, the CLI."""
 
 import json
+from dataclasses import replace
 import subprocess
 import sys
 
@@ -242,3 +243,40 @@ def test_execute_cli(learned, tmp_path):
     bad = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "execute", "--skill", str(learned[0]),
                           "--preset", "fastest"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--preset" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_two_contexts_simulated_alternately_give_what_each_gives_alone(learned, task):
+    """Nothing of a run lives in the systems' Python objects: two contexts of one execution cell,
+    advanced in turns, end where each ends when simulated alone (the planner's plans and the
+    hybrid controller's arm kinematics are cache entries of the context; the controller's
+    progress and the registration's filter are its state)."""
+    from pydrake.systems.analysis import Simulator
+
+    from pbd_drake.execution.run import initial_context
+
+    skill = Skill.load(learned[0])
+    fast = ExecutionConfig(preset="time", controller=replace(ExecutionConfig().controller, speed=0.04))
+    cell = MakeExecutionDiagram(task, skill, fast)      # 4x the speed: the first contact within seconds
+    path = skill.path("time").states
+    X = skill.commands.get(path[0], None, path[1]).position.X
+    x0 = X[0]
+    dec = cell.systems["discrete_event_controller"]
+
+    def final(context):
+        plant = cell.plant.GetMyContextFromRoot(context)
+        return (cell.plant.GetPositionsAndVelocities(plant).copy(), dec.progress(dec.GetMyContextFromRoot(context)))
+
+    alone = []
+    for seed in (1, 2):
+        simulator = Simulator(cell.diagram, initial_context(cell, x0, seed))
+        simulator.AdvanceTo(5.0)
+        alone.append(final(simulator.get_context()))
+    simulators = [Simulator(cell.diagram, initial_context(cell, x0, seed)) for seed in (1, 2)]
+    for k in range(1, 21):
+        for simulator in simulators:
+            simulator.AdvanceTo(0.25 * k)
+    for simulator, (x, progress) in zip(simulators, alone, strict=True):
+        y, other = final(simulator.get_context())
+        assert np.array_equal(x, y) and other == progress
+    assert not np.array_equal(alone[0][0], alone[1][0])       # the seeds' runs differ: the test can tell
+    assert len(alone[0][1].visited) >= 2                      # and each left the free state

@@ -118,6 +118,21 @@ class ExecutionTrace:
                    measured_wrench=data["measured_wrench"], support_displacement=data.get("support_displacement"))
 
 
+def initial_context(cell, x0, seed: int):
+    """A new context of the execution ``cell`` (an :class:`.diagram.ExecutionDiagram`): its noise
+    drawn from ``seed``, the spindle at ``x0`` ``[y, z, θ, δ]`` [m, m, rad, m] (the first command's
+    start) and the arm's joints holding it there."""
+    from pydrake.common import RandomGenerator
+
+    context = cell.diagram.CreateDefaultContext()
+    cell.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    plant_context = cell.plant.GetMyMutableContextFromRoot(context)
+    cell.models.set_configuration(cell.plant, plant_context, np.array(x0, dtype=float))
+    for joint, q in zip(cell.arm.joints, solve_grasp(cell.plant, plant_context, cell.arm), strict=True):
+        joint.set_angle(plant_context, float(q))
+    return context
+
+
 def simulate_execution(skill, task=None, config: ExecutionConfig | None = None, *, preset: str | None = None,
                        seed: int = 0, meshcat=None) -> ExecutionResult:
     """Run one execution of ``skill`` on ``task`` (``None``: the bundled one) as ``config`` says
@@ -127,7 +142,6 @@ def simulate_execution(skill, task=None, config: ExecutionConfig | None = None, 
     ``seed`` draws the sensors' noise and, from ``config.perturbation``, the world's perturbation
     (:mod:`.perturbation`): the supports the run meets and the arm that meets them. The result
     keeps the draw and the world it made, for scoring."""
-    from pydrake.common import RandomGenerator
     from pydrake.systems.analysis import Simulator
 
     from ..learning.position_commands import CommandError
@@ -147,14 +161,9 @@ def simulate_execution(skill, task=None, config: ExecutionConfig | None = None, 
                                stop_reason=str(exc).split(":")[0], path=list(path), true_state=path[0],
                                wall_time_s=0.0, real_time_factor=0.0, perturbation=drawn, world=task)
     cell = MakeExecutionDiagram(task, skill, config, meshcat=meshcat)
-    simulator = Simulator(cell.diagram)
-    context = simulator.get_mutable_context()
-    cell.diagram.SetRandomContext(context, RandomGenerator(int(seed)))
+    context = initial_context(cell, first.position.X[0], seed)
+    simulator = Simulator(cell.diagram, context)
     plant_context = cell.plant.GetMyMutableContextFromRoot(context)
-    x0 = np.array(first.position.X[0], dtype=float)
-    cell.models.set_configuration(cell.plant, plant_context, x0)
-    for joint, q in zip(cell.arm.joints, solve_grasp(cell.plant, plant_context, cell.arm)):
-        joint.set_angle(plant_context, float(q))
     if cell.visualizer is not None:
         cell.visualizer.StartRecording()
     start = time.perf_counter()

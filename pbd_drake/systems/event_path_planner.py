@@ -17,13 +17,18 @@ from such a state goes only through those events: the controller plays a command
 state toward the next, whatever the state it came from (beyond the thesis).
 Output port: ``desired_path`` (abstract ``tuple`` of state ids, to the goal; empty when A_D
 has no path from ``from_state``).
+
+The paths from every state of A_D are planned once per A_D and weights, into a cache entry of the
+context (``plans``): the controller's request changes with its state at every update, and each
+context (e.g. of two simulations run alternately) keeps its own plans.
 """
 
 from __future__ import annotations
 
 from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
 from . import timed
-from pydrake.systems.framework import LeafSystem
 
 from ..learning.strategy import Automaton, StrategyError, Weights, select_path
 
@@ -38,7 +43,6 @@ class EventPathPlanner(LeafSystem):
         self._automaton = self.DeclareAbstractParameter(AbstractValue.Make(automaton))
         self._weights = self.DeclareAbstractParameter(AbstractValue.Make(weights))
         self._route = None if route is None else tuple(int(s) for s in route)
-        self._planned: dict[tuple, tuple] = {}
         if self._route is None:
             select_path(automaton, weights)  # fail here, at construction, if there is no path
         else:
@@ -47,6 +51,10 @@ class EventPathPlanner(LeafSystem):
                 raise ValueError(f"route {self._route} is not a demonstrated path from state {automaton.start} "
                                  f"to state {automaton.goal}" + (f" (events {bad} never demonstrated)" if bad else ""))
         self._from_port = self.DeclareVectorInputPort(name="from_state", size=1)
+        self._plans = self.DeclareCacheEntry(
+            description="the least-cost path from each state of A_D",
+            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make({}), calc=self._calc_plans),
+            prerequisites_of_calc={self.all_parameters_ticket()})
         self.DeclareAbstractOutputPort("desired_path", lambda: AbstractValue.Make(()), self._calc,
                                        prerequisites_of_calc={self.all_parameters_ticket(),
                                                               self._from_port.ticket()})  # cached until they change
@@ -68,6 +76,20 @@ class EventPathPlanner(LeafSystem):
         """Use other weights in ``context``."""
         context.get_mutable_abstract_parameter(self._weights).set_value(weights)
 
+    def _calc_plans(self, context, value) -> None:
+        """``{state: path}`` for every state of A_D (0: the free state's, the plan without a request;
+        ``()`` where A_D has none), at the context's A_D and weights."""
+        automaton = context.get_abstract_parameter(self._automaton).get_value()
+        weights = context.get_abstract_parameter(self._weights).get_value()
+        plans = {}
+        for start in [0] + sorted({s for arc in automaton.arcs for s in arc}):
+            try:
+                arcs = self._commanded if start else None
+                plans[start] = tuple(select_path(automaton, weights, start=start or None, arcs=arcs).states)
+            except StrategyError:        # no demonstrated path from that state
+                plans[start] = ()
+        value.set_value(plans)
+
     @timed
     def _calc(self, context, output):
         start = int(round(self._from_port.Eval(context)[0])) if self._from_port.HasValue(context) else 0
@@ -75,16 +97,4 @@ class EventPathPlanner(LeafSystem):
         if route is not None and (not start or start in route or self._commanded is None):
             output.set_value(route[route.index(start):] if start in route else route if not start else ())
             return
-        automaton = context.get_abstract_parameter(self._automaton).get_value()
-        weights = context.get_abstract_parameter(self._weights).get_value()
-        # the controller's request changes with its state every update: plan each start once
-        key = (weights.as_tuple(), start)
-        cached = self._planned.get(key)
-        if cached is None or cached[0] is not automaton:
-            try:
-                arcs = self._commanded if start else None
-                path = tuple(select_path(automaton, weights, start=start or None, arcs=arcs).states)
-            except StrategyError:        # no demonstrated path from that state
-                path = ()
-            cached = self._planned[key] = (automaton, path)
-        output.set_value(cached[1])
+        output.set_value(self._plans.Eval(context).get(start, ()))

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.common.value import AbstractValue
 from . import timed
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from ..learning.cspace import CSpaceModel
 from ..learning.force_commands import span_basis
@@ -100,14 +100,12 @@ class HybridForcePositionController(LeafSystem):
         self._cspace = self.DeclareAbstractParameter(AbstractValue.Make(cspace))
         self._gains = gains
         self._plant = arm_plant
-        self._plant_context = arm_plant.CreateDefaultContext()
         self._tool = arm_plant.GetFrameByName(tool_frame_name)
         actuators = [arm_plant.get_joint_actuator(i) for i in arm_plant.GetJointActuatorIndices()]
         self._n = len(actuators)
         self._limit = np.array([a.effort_limit() for a in actuators])
         self._q_index = np.array([a.joint().position_start() for a in actuators])
         self._v_index = np.array([a.joint().velocity_start() for a in actuators])
-        self._q_full = np.zeros(arm_plant.num_positions())
         self._height = float(grasp_height)
         self._pose_port = self.DeclareVectorInputPort(name="measured_pose", size=4)
         self._wrench_port = self.DeclareVectorInputPort(name="measured_wrench", size=3)
@@ -115,6 +113,12 @@ class HybridForcePositionController(LeafSystem):
         self._surface_port = self.DeclareVectorInputPort(name="surface_state", size=1)
         self._arm_port = self.DeclareVectorInputPort(name="arm_state", size=2 * self._n)
         self._torques = self.DeclareDiscreteState(self._n)
+        # the arm plant's context at the measured joint angles: in the system's context, not in this object
+        self._arm_context = self.DeclareCacheEntry(
+            description="the arm plant at the measured joint angles",
+            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(arm_plant.CreateDefaultContext()),
+                                         calc=self._calc_arm_context),
+            prerequisites_of_calc={self._arm_port.ticket()})
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._update)
         self.DeclareStateOutputPort("joint_torques", self._torques)
@@ -171,13 +175,16 @@ class HybridForcePositionController(LeafSystem):
         V = J @ v                                       # [ω; v] in world
         return np.array([V[3], V[4], V[2]])
 
+    def _calc_arm_context(self, context, value) -> None:
+        q = np.zeros(self._plant.num_positions())
+        q[self._q_index] = self._arm_port.Eval(context)[:self._n]
+        self._plant.SetPositions(value.get_mutable_value(), q)
+
     def _jacobian(self, context) -> np.ndarray:
         from pydrake.multibody.tree import JacobianWrtVariable
 
-        self._q_full[self._q_index] = self._arm_port.Eval(context)[:self._n]
-        self._plant.SetPositions(self._plant_context, self._q_full)
         J = self._plant.CalcJacobianSpatialVelocity(
-            self._plant_context, JacobianWrtVariable.kV, self._tool, np.zeros(3),
+            self._arm_context.Eval(context), JacobianWrtVariable.kV, self._tool, np.zeros(3),
             self._plant.world_frame(), self._plant.world_frame())
         return J[:, self._v_index]
 
@@ -189,14 +196,15 @@ class HybridForcePositionController(LeafSystem):
         """The joint torques ``(5,)`` [N m] for the inputs in ``context`` (what the next update holds)."""
         g = self._gains
         u = self.planar_force(context)
-        J = self._jacobian(context)                     # sets the arm plant's positions too
+        J = self._jacobian(context)
         v = self._arm_port.Eval(context)[self._n:]
         V = J @ v
-        X_WG = self._tool.CalcPoseInWorld(self._plant_context)
+        arm_context = self._arm_context.Eval(context)
+        X_WG = self._tool.CalcPoseInWorld(arm_context)
         axis = X_WG.rotation().matrix()[:, 0]           # the tool axis, wanted along -Z
         tilt = np.cross(axis, [0.0, 0.0, -1.0])         # rotation taking it there (small angles)
         torque = np.array([g.tilt * tilt[0] - g.tilt_damping * V[0], g.tilt * tilt[1] - g.tilt_damping * V[1], u[2]])
         force = np.array([u[0], u[1], g.height * (self._height - X_WG.translation()[2]) - g.height_damping * V[5]])
-        gravity = self._plant.CalcGravityGeneralizedForces(self._plant_context)[self._v_index]
+        gravity = self._plant.CalcGravityGeneralizedForces(arm_context)[self._v_index]
         tau = J.T @ np.concatenate([torque, force]) - gravity
         return np.clip(tau, -self._limit, self._limit)
