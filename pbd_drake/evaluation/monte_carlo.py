@@ -140,7 +140,7 @@ def registration_score(nominal, world, skill, p: Perturbation, trace, estimate) 
     ``q`` (about the ``nominal`` polygon's centroid, as :func:`perturbed_task` moves it), and
     ``error`` [m], the distance from that of the shift the estimate gives at ``q``.
     """
-    from ..systems.support_registration import SUPPORTS, support_centres
+    from ..systems.support_contacts import SUPPORTS, rotation, support_centres
 
     if trace is None or estimate is None:
         return None
@@ -150,17 +150,12 @@ def registration_score(nominal, world, skill, p: Perturbation, trace, estimate) 
         if not len(points):
             continue
         q, cp = points.mean(axis=0), nominal.geometry.polygons[name].vertices.mean(axis=0)
-        truth = _turn(dth) @ (q - cp) + cp + np.array([dy, dz]) - q
+        truth = rotation(dth) @ (q - cp) + cp + np.array([dy, dz]) - q
         ey, ez, eth = estimate[3 * k:3 * k + 3]
-        est = _turn(eth) @ (q - centres[name]) + centres[name] + np.array([ey, ez]) - q
+        est = rotation(eth) @ (q - centres[name]) + centres[name] + np.array([ey, ez]) - q
         out[name] = {"at": [float(v) for v in q], "true_shift": float(np.linalg.norm(truth)),
                      "error": float(np.linalg.norm(est - truth))}
     return out or None
-
-
-def _turn(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s], [s, c]])
 
 
 def run_trials(skill_path: str | Path, presets: list[str], trials: int, config, *, scales: list[float] | None = None,

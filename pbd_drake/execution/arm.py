@@ -86,16 +86,36 @@ def block_pose_in_body(spindle_height: float, block_height: float, offset=(0.0, 
     return RigidTransform(R_BK, [float(offset[0]), float(offset[1]), spindle_height / 2 + block_height])
 
 
-def AddArm(plant, spindle_body, spindle_height: float, config: ArmConfig, *, parser=None) -> ArmModels:
-    """Add the arm, welded to the world at ``config.base_position``, and its grasp on ``spindle_body``."""
+def AddArmModel(plant, config: ArmConfig, *, parser=None):
+    """Add the arm's model (``models/scorbot``) to ``plant``, its base welded to the world at
+    ``config.base_position``; returns its model instance. The execution cell's plant and the
+    hybrid controller's arm-only plant (:func:`ArmOnlyPlant`) are both built by this."""
     from pydrake.math import RigidTransform
     from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.tree import FixedOffsetFrame, LinearBushingRollPitchYaw
 
     parser = parser or Parser(plant)
     (instance,) = parser.AddModels(str(ARM_SDF))
     y, z = config.base_position
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", instance), RigidTransform([y, z, 0.0]))
+    return instance
+
+
+def ArmOnlyPlant(config: ArmConfig):
+    """A finalized continuous plant of the arm alone, as the cell places it: the hybrid
+    controller's kinematics (its Jacobian, tool pose and gravity torques)."""
+    from pydrake.multibody.plant import MultibodyPlant
+
+    plant = MultibodyPlant(0.0)
+    AddArmModel(plant, config)
+    plant.Finalize()
+    return plant
+
+
+def AddArm(plant, spindle_body, spindle_height: float, config: ArmConfig, *, parser=None) -> ArmModels:
+    """Add the arm (:func:`AddArmModel`) and its grasp on ``spindle_body``."""
+    from pydrake.multibody.tree import FixedOffsetFrame, LinearBushingRollPitchYaw
+
+    instance = AddArmModel(plant, config, parser=parser)
     block = plant.AddFrame(FixedOffsetFrame("block", spindle_body.body_frame(),
                                             block_pose_in_body(spindle_height, config.block_height,
                                                                config.grasp_offset)))
@@ -107,7 +127,7 @@ def AddArm(plant, spindle_body, spindle_height: float, config: ArmConfig, *, par
     play = [plant.GetJointByName(n, instance) for n in PLAY_JOINTS]
     if len(config.backlash) != len(play) or min(config.backlash) < 0:
         raise ValueError(f"ArmConfig.backlash: {len(play)} plays >= 0 [rad] wanted, not {config.backlash!r}")
-    for joint, b in zip(play, config.backlash):
+    for joint, b in zip(play, config.backlash, strict=True):
         joint.set_position_limits([-b / 2], [b / 2])
     return ArmModels(instance, joints, tool, block, grasp, play)
 
@@ -143,7 +163,7 @@ def solve_grasp(plant, context, arm: ArmModels, q_guess=None) -> np.ndarray:
     plant.SetPositions(scratch, plant.GetPositions(context))
 
     def residual(q):
-        for joint, value in zip(arm.joints, q):
+        for joint, value in zip(arm.joints, q, strict=True):
             joint.set_angle(scratch, float(value))
         X_WG = arm.tool.CalcPoseInWorld(scratch)
         dR = (X_WG.rotation().inverse() @ X_WK.rotation()).ToAngleAxis()

@@ -1,4 +1,5 @@
-"""``MakeExecutionDiagram``: the execution cell of thesis Fig. 2.3 as one Drake diagram.
+"""The execution of thesis Fig. 2.3 as Drake diagrams: the cell (:func:`MakeExecutionCell`), the HDS
+controller around it (:func:`AddHdsController`), and both with loggers (:func:`MakeExecutionDiagram`).
 
 ::
 
@@ -12,11 +13,19 @@
 states at the measured pose (logged as ``support_displacement``); the process monitor and the
 discrete event controller take it (``RegistrationConfig.used_downstream``).
 
-The plant holds the supports, the spindle on the base-board (planar joint, sprung head),
-and the arm (``models/scorbot``) holding the spindle's block through a compliant grasp
-(:mod:`.arm`). The sensors are the rig's: the pose sensor and the two support force/torque
-sensors with their noise, combined into the spindle wrench. The spindle slides on the
-base-board with the rig's friction.
+The cell is the station, as Drake's ``hardware_sim`` and RussTedrake/manipulation's stations
+build one: a subdiagram of the plant and its sensors, with exported ports. The plant holds the
+supports, the spindle on the base-board (planar joint, sprung head), and the arm
+(``models/scorbot``) holding the spindle's block through a compliant grasp (:mod:`.arm`). The
+sensors are the rig's: the pose sensor and the two support force/torque sensors with their
+noise, combined into the spindle wrench. The spindle slides on the base-board with the rig's
+friction.
+
+The cell's ports: input ``joint_torques`` (5: the arm's motors [N m]); outputs
+``measured_pose`` (4), ``measured_wrench`` (3), ``left_wrench`` and ``right_wrench`` (3 each:
+the supports' own sensors), ``arm_state`` (10: the motor joints' encoders ``[q; v]``) and
+``configuration`` (4: the spindle's true ``[y, z, θ, δ]``, for the oracle monitor and the
+trace; nothing the learned system runs on reads it).
 """
 
 from __future__ import annotations
@@ -32,8 +41,19 @@ from ..systems.event_path_planner import EventPathPlanner
 from ..systems.hybrid_controller import HybridForcePositionController
 from ..systems.process_monitor import ProcessMonitor
 from ..systems.support_registration import SupportRegistration
-from .arm import AddArm, ArmConfig, ArmModels, motor_state_selector
+from .arm import AddArm, ArmModels, ArmOnlyPlant, motor_state_selector
 from .config import ExecutionConfig
+
+
+@dataclass
+class ExecutionCell:
+    """What :func:`MakeExecutionCell` returns: the cell's diagram and handles into it."""
+
+    diagram: object
+    plant: object
+    models: object       # SpindleTaskModels
+    arm: ArmModels
+    visualizer: object | None = None
 
 
 @dataclass
@@ -47,40 +67,25 @@ class ExecutionDiagram:
     systems: dict        # name → the HDS LeafSystem
     visualizer: object | None = None
     loggers: dict = field(default_factory=dict)   # name → VectorLogSink, at the sensor rate
+    cell: ExecutionCell | None = None
 
 
-def _arm_only_plant(config: ArmConfig):
-    """A plant of the arm alone (base welded as in the cell) for the controller's kinematics."""
-    from pydrake.math import RigidTransform
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import MultibodyPlant
-
-    from .arm import ARM_SDF
-
-    plant = MultibodyPlant(0.0)
-    (instance,) = Parser(plant).AddModels(str(ARM_SDF))
-    y, z = config.base_position
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", instance), RigidTransform([y, z, 0.0]))
-    plant.Finalize()
-    return plant
+def _arm_only_plant(config):
+    """The hybrid controller's plant of the arm alone (:func:`.arm.ArmOnlyPlant`)."""
+    return ArmOnlyPlant(config)
 
 
-def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(), meshcat=None) -> ExecutionDiagram:
-    """Build the execution cell for ``skill`` (a :class:`..learning.skill.Skill`) on ``task``."""
+def MakeExecutionCell(task, config: ExecutionConfig | None = None, meshcat=None) -> ExecutionCell:
+    """The execution cell on ``task`` (its true geometry: the world simulated) as one subdiagram
+    with the ports of the module docstring; drawn in ``meshcat`` if given."""
     from pydrake.multibody.plant import AddMultibodyPlant
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, MatrixGain
+    from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
-    from ..task.drake_models import (
-        AddIllustration,
-        AddSpindleTask,
-        UseHydroelasticContact,
-        plant_config,
-    )
+    from ..task.drake_models import AddIllustration, AddSpindleTask, UseHydroelasticContact, plant_config
 
+    config = config or ExecutionConfig()
     rig = config.rig
-    if config.contact not in ("point", "hydroelastic"):
-        raise ValueError(f"contact must be 'point' or 'hydroelastic', not {config.contact!r}")
     builder = DiagramBuilder()
     contact_model = "point" if config.contact == "point" else "hydroelastic_with_fallback"
     plant, scene_graph = AddMultibodyPlant(plant_config(rig.time_step, contact_model, config.contact_approximation),
@@ -111,25 +116,49 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
     builder.Connect(friction.GetOutputPort("generalized_force"), to_plant.get_input_port())
     builder.Connect(to_plant.get_output_port(), plant.get_applied_generalized_force_input_port())
 
-    # sensors, as on the demonstration rig
+    # sensors, as on the demonstration rig; the arm's encoders; the spindle's true configuration
     sensors = AddRigSensors(builder, plant, models, rig)
-    pose, wrench = sensors.pose, sensors.wrench
-
-    # the spindle's true configuration [y, z, θ, δ] (the oracle monitor's input, and the trace)
     configuration = add(Demultiplexer([4, 4]), "spindle_configuration")
     builder.Connect(spindle_state, configuration.get_input_port(0))
+    encoders = add(MatrixGain(motor_state_selector(plant, arm.instance)), "arm_encoders")
+    builder.Connect(plant.get_state_output_port(arm.instance), encoders.get_input_port())
 
-    # the four HDS systems
+    builder.ExportInput(plant.get_actuation_input_port(arm.instance), "joint_torques")
+    builder.ExportOutput(sensors.pose.GetOutputPort("measured_pose"), "measured_pose")
+    builder.ExportOutput(sensors.wrench.GetOutputPort("measured_wrench"), "measured_wrench")
+    for side in ("left", "right"):
+        builder.ExportOutput(sensors.jr3[side].GetOutputPort("wrench"), f"{side}_wrench")
+    builder.ExportOutput(encoders.get_output_port(), "arm_state")
+    builder.ExportOutput(configuration.get_output_port(0), "configuration")
+    visualizer = AddIllustration(builder, scene_graph, meshcat)
+    diagram = builder.Build()
+    diagram.set_name("execution_cell")
+    return ExecutionCell(diagram, plant, models, arm, visualizer)
+
+
+def AddHdsController(builder, cell, skill, config: ExecutionConfig, task) -> dict:
+    """Add the HDS around ``cell`` (the :func:`MakeExecutionCell` subdiagram, already in ``builder``):
+    the process monitor, the event path planner, the discrete event controller, the hybrid
+    force/position controller and (with ``config.registration``) the online registration, from
+    ``skill`` (a :class:`..learning.skill.Skill`) as ``config`` says. ``task`` serves only the
+    oracle monitor (``config.monitor == "oracle"``). Returns name → system."""
+    rig = config.rig
+
+    def add(system, name):
+        system.set_name(name)
+        return builder.AddSystem(system)
+
+    def out(name):
+        return cell.GetOutputPort(name)
+
     if config.monitor == "learned":
         pm = add(ProcessMonitor.learned(skill.cspace, skill.process_monitor, rate=rig.sample_rate), "process_monitor")
-        builder.Connect(pose.GetOutputPort("measured_pose"), pm.GetInputPort("pose"))
-    elif config.monitor == "oracle":
+        builder.Connect(out("measured_pose"), pm.GetInputPort("pose"))
+    else:
         pm = add(ProcessMonitor.oracle(task.oracle, skill.cspace.free_state, debounce=rig.pm_debounce,
                                        rate=rig.sample_rate), "process_monitor")
-        builder.Connect(configuration.get_output_port(0), pm.GetInputPort("pose"))
-    else:
-        raise ValueError(f"monitor must be 'learned' or 'oracle', not {config.monitor!r}")
-    builder.Connect(wrench.GetOutputPort("measured_wrench"), pm.GetInputPort("wrench"))
+        builder.Connect(out("configuration"), pm.GetInputPort("pose"))
+    builder.Connect(out("measured_wrench"), pm.GetInputPort("wrench"))
     weights = skill.weights_of(config.preset)
     commanded = EventPathPlanner.commanded_of(skill.commands)
     epp = add(EventPathPlanner(skill.automaton, weights, commanded=commanded) if weights is not None else
@@ -140,63 +169,76 @@ def MakeExecutionDiagram(task, skill, config: ExecutionConfig = ExecutionConfig(
                                       contact_normals=DiscreteEventController.contact_normals_of(skill.cspace,
                                                                                                  skill.commands),
                                       cspace=skill.cspace),
-             "discrete_event_controller")
-    grasp_height = models.spindle_height + config.arm.block_height
-    cc = add(HybridForcePositionController(skill.cspace, _arm_only_plant(config.arm), grasp_height, config.gains),
+              "discrete_event_controller")
+    grasp_height = task.geometry.drake.spindle_height + config.arm.block_height     # the gripper above the board
+    cc = add(HybridForcePositionController(skill.cspace, ArmOnlyPlant(config.arm), grasp_height, config.gains),
              "hybrid_controller")
     builder.Connect(pm.GetOutputPort("contact_state"), dec.GetInputPort("contact_state"))
     builder.Connect(epp.GetOutputPort("desired_path"), dec.GetInputPort("desired_path"))
     builder.Connect(dec.GetOutputPort("replan_from"), epp.GetInputPort("from_state"))
-    builder.Connect(pose.GetOutputPort("measured_pose"), dec.GetInputPort("measured_pose"))
-    builder.Connect(wrench.GetOutputPort("measured_wrench"), dec.GetInputPort("measured_wrench"))
+    for name in ("measured_pose", "measured_wrench"):
+        builder.Connect(out(name), dec.GetInputPort(name))
+        builder.Connect(out(name), cc.GetInputPort(name))
     if config.controller.confirm_load > 0:
         for side in ("left", "right"):
-            builder.Connect(sensors.jr3[side].GetOutputPort("wrench"), dec.GetInputPort(f"{side}_wrench"))
+            builder.Connect(out(f"{side}_wrench"), dec.GetInputPort(f"{side}_wrench"))
     builder.Connect(dec.GetOutputPort("setpoint"), cc.GetInputPort("setpoint"))
     builder.Connect(dec.GetOutputPort("surface_state"), cc.GetInputPort("surface_state"))
-    builder.Connect(pose.GetOutputPort("measured_pose"), cc.GetInputPort("measured_pose"))
-    builder.Connect(wrench.GetOutputPort("measured_wrench"), cc.GetInputPort("measured_wrench"))
-    encoders = add(MatrixGain(motor_state_selector(plant, arm.instance)), "arm_encoders")
-    builder.Connect(plant.get_state_output_port(arm.instance), encoders.get_input_port())
-    builder.Connect(encoders.get_output_port(), cc.GetInputPort("arm_state"))
-    builder.Connect(cc.GetOutputPort("joint_torques"), plant.get_actuation_input_port(arm.instance))
-
-    # where the supports really are, from contact (beyond the thesis)
-    registration = None
+    builder.Connect(out("arm_state"), cc.GetInputPort("arm_state"))
+    builder.Connect(cc.GetOutputPort("joint_torques"), cell.GetInputPort("joint_torques"))
+    systems = {"process_monitor": pm, "event_path_planner": epp, "discrete_event_controller": dec,
+               "hybrid_controller": cc}
     if config.registration is not None:
-        registration = add(SupportRegistration(skill.cspace, config.registration,
-                                               rate=rig.sample_rate / config.registration.every),
-                           "support_registration")
-        builder.Connect(pose.GetOutputPort("measured_pose"), registration.GetInputPort("pose"))
-        builder.Connect(pm.GetOutputPort("contact_state"), registration.GetInputPort("contact_state"))
-        builder.Connect(wrench.GetOutputPort("measured_wrench"), registration.GetInputPort("wrench"))
-        for side in ("left", "right"):
-            builder.Connect(sensors.jr3[side].GetOutputPort("wrench"), registration.GetInputPort(f"{side}_wrench"))
-        builder.Connect(dec.GetOutputPort("path_states"), registration.GetInputPort("path_states"))
-        if config.registration.used_downstream:
-            for user in (pm, dec):
-                builder.Connect(registration.GetOutputPort("support_displacement"),
-                                user.GetInputPort("support_displacement"))
-            if config.registration.uncertainty_downstream:
-                builder.Connect(registration.GetOutputPort("unregistered_sigma"),
-                                pm.GetInputPort("displacement_sigma"))
+        systems["support_registration"] = _add_registration(builder, cell, skill, config, pm, dec)
+    return systems
 
-    # the trace of the run: true spindle configuration, setpoint, contact state, measured wrench
-    period = 1.0 / rig.sample_rate
-    logged = [("configuration", configuration.get_output_port(0)), ("setpoint", dec.GetOutputPort("setpoint")),
+
+def _add_registration(builder, cell, skill, config: ExecutionConfig, pm, dec):
+    """The online registration of the supports, fed by the cell's sensors and the monitor, feeding
+    the monitor and the controller (``RegistrationConfig.used_downstream``)."""
+    registration = SupportRegistration(skill.cspace, config.registration,
+                                       rate=config.rig.sample_rate / config.registration.every)
+    registration.set_name("support_registration")
+    builder.AddSystem(registration)
+    builder.Connect(cell.GetOutputPort("measured_pose"), registration.GetInputPort("pose"))
+    builder.Connect(pm.GetOutputPort("contact_state"), registration.GetInputPort("contact_state"))
+    builder.Connect(cell.GetOutputPort("measured_wrench"), registration.GetInputPort("wrench"))
+    for side in ("left", "right"):
+        builder.Connect(cell.GetOutputPort(f"{side}_wrench"), registration.GetInputPort(f"{side}_wrench"))
+    builder.Connect(dec.GetOutputPort("path_states"), registration.GetInputPort("path_states"))
+    if config.registration.used_downstream:
+        for user in (pm, dec):
+            builder.Connect(registration.GetOutputPort("support_displacement"),
+                            user.GetInputPort("support_displacement"))
+        if config.registration.uncertainty_downstream:
+            builder.Connect(registration.GetOutputPort("unregistered_sigma"), pm.GetInputPort("displacement_sigma"))
+    return registration
+
+
+def MakeExecutionDiagram(task, skill, config: ExecutionConfig | None = None, meshcat=None) -> ExecutionDiagram:
+    """The execution for ``skill`` (a :class:`..learning.skill.Skill`) on ``task``: the cell
+    (:func:`MakeExecutionCell`), the HDS around it (:func:`AddHdsController`) and loggers of the
+    trace (true configuration, setpoint, contact state, measured wrench, the registration's
+    estimate) at the sensor rate."""
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import LogVectorOutput
+
+    config = config or ExecutionConfig()
+    config.check()
+    builder = DiagramBuilder()
+    cell = MakeExecutionCell(task, config, meshcat)
+    station = builder.AddSystem(cell.diagram)
+    systems = AddHdsController(builder, station, skill, config, task)
+    dec, pm = systems["discrete_event_controller"], systems["process_monitor"]
+    period = 1.0 / config.rig.sample_rate
+    logged = [("configuration", station.GetOutputPort("configuration")), ("setpoint", dec.GetOutputPort("setpoint")),
               ("contact_state", pm.GetOutputPort("contact_state")),
-              ("measured_wrench", wrench.GetOutputPort("measured_wrench"))]
-    if registration is not None:
-        logged.append(("support_displacement", registration.GetOutputPort("support_displacement")))
+              ("measured_wrench", station.GetOutputPort("measured_wrench"))]
+    if "support_registration" in systems:
+        logged.append(("support_displacement", systems["support_registration"].GetOutputPort("support_displacement")))
     loggers = {name: LogVectorOutput(port, builder, period) for name, port in logged}
     for name, logger in loggers.items():
         logger.set_name(f"log_{name}")
-
-    visualizer = AddIllustration(builder, scene_graph, meshcat)
     diagram = builder.Build()
-    diagram.set_name("execution_cell")
-    systems = {"process_monitor": pm, "event_path_planner": epp, "discrete_event_controller": dec,
-               "hybrid_controller": cc}
-    if registration is not None:
-        systems["support_registration"] = registration
-    return ExecutionDiagram(diagram, plant, models, arm, systems, visualizer, loggers)
+    diagram.set_name("execution")
+    return ExecutionDiagram(diagram, cell.plant, cell.models, cell.arm, systems, cell.visualizer, loggers, cell)

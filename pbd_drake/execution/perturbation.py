@@ -117,6 +117,7 @@ def perturbed_task(task, p: Perturbation):
     rebate wall within the nominal file's clearance check of the body's end."""
     import hashlib
 
+    from ..task.geometry import rotation
     from ..task.load import ContactOracle, Task
 
     g = task.geometry
@@ -126,9 +127,7 @@ def perturbed_task(task, p: Perturbation):
     for name, (dy, dz, dth) in (("left_support", p.left_support), ("right_support", p.right_support)):
         poly = polygons[name]
         centre = poly.vertices.mean(axis=0)
-        c, s = np.cos(dth), np.sin(dth)
-        R = np.array([[c, -s], [s, c]])
-        polygons[name] = replace(poly, vertices=(poly.vertices - centre) @ R.T + centre + [dy, dz])
+        polygons[name] = replace(poly, vertices=(poly.vertices - centre) @ rotation(dth).T + centre + [dy, dz])
     tag = hashlib.sha256(f"{g.sha256}:{p.left_support}:{p.right_support}".encode()).hexdigest()
     geometry = replace(g, polygons=polygons, sha256=tag, _vertex_index={}, _edge_index={})
     return Task(geometry=geometry, oracle=ContactOracle(geometry), goal=task.goal)

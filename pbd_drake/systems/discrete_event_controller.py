@@ -99,7 +99,7 @@ normals the force acts along), ``replan_from`` (1: the state the planner should 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -109,83 +109,10 @@ from ..learning.command_set import CommandSet
 from ..learning.identification import label_type
 from ..task.contacts import phi_gradient, support_of_type
 from . import timed
+from .contact_evidence import ContactEvidence
 from .controller_config import ControllerConfig
-from .support_registration import carried_loads, pushes_along
+from .controller_state import Mode, Progress, Step
 from .timed_command import TimedCommand
-
-
-@dataclass(frozen=True)
-class Progress:
-    """Where the run is on its path.
-
-    Attributes
-    ----------
-    index : int
-        ``w``: position of the current state in the desired path.
-    since : float [s]
-        When the current command started.
-    joined : float [m]
-        Arc length along the command where it was joined.
-    off_path_since : float or None [s]
-        When the process left the path (a state neither current nor next), if it has.
-    visited : tuple of int
-        States reported so far, in order.
-    outcome : str or None
-        Why the run ended (``"goal"``, ``"unexpected state …"``, ``"time-out …"``, ``"no command …"``).
-    fallbacks : int
-        How often the process fell back to an earlier state of the path.
-    path : tuple of int or None
-        The path in force once a new one was asked for (the states so far, then the planner's
-        σ from the unexpected state); ``None`` while the planner's first path holds.
-    replan_from : int
-        The unexpected state a new path is asked for (0: none asked).
-    replans : int
-        How often the path was replanned.
-    base : int
-        Index in ``path`` where the last replan's σ begins (falling back stays after it).
-    asked : float [s]
-        When the new path was asked for (the planner has ``unexpected_hold_s`` to answer).
-    pending : int
-        A state ahead on the path that the monitor reports but that has not yet lasted
-        ``event_hold_s`` (0: none).
-    pending_since : float [s]
-        Since when it has been reported.
-    entry : tuple of float or None
-        With ``approach``: the measured ``[y, z, θ]`` where the command was joined, from which
-        the setpoint goes straight to the joined point before it follows the command.
-    approach : float [m]
-        The metric length of that straight stretch (0: none).
-    alternates : int
-        How often an off-path state took the place of one on the path (``alternates``).
-    felt_since : float or None [s]
-        With ``felt_event_s``: since when the contacts the next event makes have been felt on their
-        supports' sensors while the monitor reports none of them (``None``: they are not).
-    """
-
-    index: int = 0
-    since: float = 0.0
-    joined: float = 0.0
-    off_path_since: float | None = None
-    visited: tuple = ()
-    outcome: str | None = None
-    fallbacks: int = 0
-    path: tuple | None = None
-    replan_from: int = 0
-    replans: int = 0
-    base: int = 0
-    asked: float = 0.0
-    pending: int = 0
-    pending_since: float = 0.0
-    entry: tuple | None = None
-    approach: float = 0.0
-    alternates: int = 0
-    felt_since: float | None = None
-
-    def __deepcopy__(self, memo) -> "Progress":
-        """Itself: every field is immutable (numbers, strings, tuples), and the controller replaces
-        a progress rather than changes it, so the copy Drake makes of the abstract state at each
-        update need not walk its tuples."""
-        return self
 
 
 class DiscreteEventController(LeafSystem):
@@ -214,20 +141,11 @@ class DiscreteEventController(LeafSystem):
     def __init__(self, commands: CommandSet, characteristic_length: float, config: ControllerConfig | None = None, *,
                  rate: float = 120.0, constraint_sets: dict | None = None, contact_normals: dict | None = None,
                  cspace=None):
-        c = ControllerConfig.thesis() if config is None else config
-        self.config = c
-        speed, timeout_s, unexpected_hold_s = c.speed, c.timeout_s, c.unexpected_hold_s
-        fall_back, replan, max_replans, overrun = c.fall_back, c.replan, c.max_replans, c.overrun
-        event_hold_s, approach, guard, guard_slow, guard_zone = (c.event_hold_s, c.approach, c.guard, c.guard_slow,
-                                                                 c.guard_zone)
-        contact_load, confirm_load, alternates, made_shift = c.contact_load, c.confirm_load, c.alternates, c.made_shift
-        felt_event_s, felt_load, felt_angle, goal_lag = c.felt_event_s, c.felt_load, c.felt_angle, c.goal_lag
         super().__init__()
-        self._cspace, self._confirm_load = cspace, float(confirm_load)
-        self._alternates = bool(alternates)
-        self._fall_back = bool(fall_back)
-        self._replan, self._max_replans = bool(replan), int(max_replans)
+        c = self.config = ControllerConfig.thesis() if config is None else config
+        self._cspace = cspace
         self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
+        self._evidence = ContactEvidence(self._sets, cspace, c)
         # per state with contacts: the share of its constraints on the left support (its commands
         # move with the supports' translations in that proportion)
         self._left_share = {k: float(np.mean([support_of_type(label_type(lab)) == "left_support" for lab in v]))
@@ -236,22 +154,13 @@ class DiscreteEventController(LeafSystem):
         # support (with made_shift, its end moves with their supports)
         self._made_share = {k: float(np.mean([support_of_type(label_type(lab)) == "left_support"
                                               for lab in self._sets[k[2]] - self._sets[k[0]]]))
-                            for k in commands.commands if made_shift and self._makes_contacts_only(k)}
+                            for k in commands.commands if c.made_shift and self._makes_contacts_only(k)}
         normals = contact_normals or {}
-        timed = {key: TimedCommand.of(c, characteristic_length, overrun,
-                                      guard=guard if self._makes_contacts_only(key) else 0.0,
-                                      slow=guard_slow, slow_zone=guard_zone, normals=normals.get(key))
-                 for key, c in commands.commands.items()}
+        timed = {key: TimedCommand.of(command, characteristic_length, c.overrun,
+                                      guard=c.guard if self._makes_contacts_only(key) else 0.0,
+                                      slow=c.guard_slow, slow_zone=c.guard_zone, normals=normals.get(key))
+                 for key, command in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
-        self._goal_lag = float(goal_lag)
-        self._support_index = {lab: 0 if support_of_type(label_type(lab)) == "left_support" else 1
-                               for v in self._sets.values() for lab in v}
-        self._felt_event_s, self._felt_load, self._felt_angle = float(felt_event_s), float(felt_load), float(felt_angle)
-        self._speed, self._timeout, self._hold = float(speed), float(timeout_s), float(unexpected_hold_s)
-        self._overrun = float(overrun)
-        self._event_hold = float(event_hold_s)
-        self._approach = bool(approach)
-        self._contact_load = float(contact_load)
         self._rho = float(characteristic_length)
         self._state_port = self.DeclareVectorInputPort(name="contact_state", size=1)
         self._path_port = self.DeclareAbstractInputPort("desired_path", AbstractValue.Make(()))
@@ -327,102 +236,143 @@ class DiscreteEventController(LeafSystem):
     def _initialise(self, context, state):
         path = self._path_port.Eval(context)
         state.get_mutable_abstract_state(self._progress).set_value(
-            Progress(index=0, since=context.get_time(), visited=(int(path[0]),) if path else ()))
+            Progress(mode=Mode.FOLLOWING, index=0, since=context.get_time(), visited=(int(path[0]),) if path else ()))
 
+    # ----- the discrete update: one transition of the mode per sensor sample --------------
     @timed
     def _update(self, context, state):
-        t = context.get_time()
         p = self.progress(context)
-        if p.outcome is not None:
+        if p.mode is Mode.ENDED:
             return EventStatus.ReachedTermination(self, p.outcome)
-        if p.replan_from:
+        t = context.get_time()
+        if p.mode is Mode.REPLANNING:
             p = self._adopt_new_path(context, p, t)
-            if p.outcome is not None:
+            if p.mode is Mode.ENDED:
                 state.get_mutable_abstract_state(self._progress).set_value(p)
                 return EventStatus.ReachedTermination(self, p.outcome)
+        step = self._observe(context, p, t)
+        p, now, ahead, slot = self._weigh(context, p, step)
+        if slot is not None:
+            p = self._take_alternate(context, p, step, now, slot)
+        elif not ahead and self._in_place(context, step, now):
+            p = replace(p, off_path_since=None, visited=step.visited, replan_from=0)
+        elif ahead:
+            p = self._advance(context, p, step, now)
+        else:
+            p = self._off_path(context, p, step, now)
+        p = self._limits(p, step)
+        state.get_mutable_abstract_state(self._progress).set_value(p)
+        return EventStatus.ReachedTermination(self, p.outcome) if p.outcome else EventStatus.Succeeded()
+
+    def _observe(self, context, p: Progress, t: float) -> Step:
+        """What this update reads: the path in force, the commands and the monitor's state."""
         path = self._path(context, p)
-        table = context.get_abstract_parameter(self._commands).get_value()
-        replanned = p.replans > 0
         now = int(round(self._state_port.Eval(context)[0]))
-        visited = p.visited if p.visited and p.visited[-1] == now else p.visited + (now,)
-        current, following = path[p.index], path[p.index + 1] if p.index + 1 < len(path) else None
-        previous = path[p.index - 1] if p.index > 0 else None
-        outcome = None
-        if (not self._felt(context, current, now) or not self._confirmed(context, current, now)
-                or (now == path[-1] and self._goal_lag > 0 and not self._stopped(context, p, t, True))):
+        return Step(t=t, path=path, table=context.get_abstract_parameter(self._commands).get_value(),
+                    replanned=p.replans > 0, now=now,
+                    visited=p.visited if p.visited and p.visited[-1] == now else p.visited + (now,),
+                    current=path[p.index], following=path[p.index + 1] if p.index + 1 < len(path) else None,
+                    previous=path[p.index - 1] if p.index > 0 else None)
+
+    def _weigh(self, context, p: Progress, step: Step):
+        """The monitor's report weighed against the forces and the holds: ``(p, now, ahead, slot)``,
+        the state the process is taken to be in, whether it is ahead on the path (an event) and the
+        path index an alternate takes (``None``: none). ``p`` carries the holds' timers."""
+        c, t, path, current = self.config, step.t, step.path, step.current
+        now = step.now
+        pose, loads = self._pose_port.Eval(context), self._loads(context)
+        wrench = self._wrench_port.Eval(context) if self._wrench_port.HasValue(context) else None
+        if (not self._evidence.felt(current, now, wrench) or not self._evidence.confirmed(current, now, pose, loads)
+                or (now == path[-1] and c.goal_lag > 0 and not self._stopped(context, p, t, True))):
             # a contact made, or all lost, that the wrench belies; or a contact gained that its
             # support's sensor does not feel: the process is held to be where it was (an event hold
             # starts again: a new contact must be felt for event_hold_s, as friction across a held
             # contact's normal can show for a sample as a load along the new one's)
             now = current
-        ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, following, path))
-        slot = None if ahead else self._alternate(table, path, p, now)
-        if (ahead or slot is not None) and self._event_hold > 0:
+        ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, step.following, path))
+        slot = None if ahead else self._alternate(step.table, path, p, now)
+        if (ahead or slot is not None) and c.event_hold_s > 0:
             # an event is taken once the monitor has reported it for event_hold_s
             if p.pending != now:
                 p = replace(p, pending=now, pending_since=t)
-            if t - p.pending_since < self._event_hold - 1e-12:
+            if t - p.pending_since < c.event_hold_s - 1e-12:
                 ahead, slot, now = False, None, current
         elif p.pending:
             p = replace(p, pending=0)
-        if self._felt_event_s > 0 and not ahead and slot is None:
-            if now in (current, previous) and self._felt_next(context, current, following, path, p, t):
+        if c.felt_event_s > 0 and not ahead and slot is None:
+            if now in (current, step.previous) and self._evidence.felt_next(
+                    current, step.following, path[-1], pose, loads, lambda: self._stopped(context, p, t, True)):
                 # the next event's contacts are felt on their supports though the monitor, its
                 # C-surfaces a fraction of a millimetre off the displaced supports, sees none yet
                 since = p.felt_since if p.felt_since is not None else t
                 p = replace(p, felt_since=since)
-                if t - since >= self._felt_event_s - 1e-12:
-                    ahead, now = True, following
+                if t - since >= c.felt_event_s - 1e-12:
+                    ahead, now = True, step.following
             elif p.felt_since is not None:
                 p = replace(p, felt_since=None)
-        if slot is not None:
-            # an alternate of the current or the next state: it takes that state's place on the
-            # path and its command, toward the same state after it, plays from where the process is
-            path = path[:slot] + (now,) + path[slot + 1:]
-            p = replace(p, path=path, index=slot, since=t, joined=0.0, off_path_since=None, visited=visited,
-                        replan_from=0, pending=0, entry=None, approach=0.0, alternates=p.alternates + 1)
-            p = self._join(p, self._lookup(table, self.command_key_of(path, slot), replanned), context)
-        elif not ahead and (now in (current, previous) or (now not in path and (self._contains(now, current, path)
-                                                                                 or self._partial(now, current, following)))
-                            or self._held_by_force(context, now, current)):
-            p = replace(p, off_path_since=None, visited=visited, replan_from=0)
-        elif ahead:
-            # the next state, a later one when the states between were passed within a sample,
-            # or the next one's contacts and one more
-            index = p.index + 1 + path[p.index + 1:].index(now) if now in path[p.index + 1:] else p.index + 1
-            p = replace(p, index=index, since=t, joined=0.0, off_path_since=None, visited=visited, replan_from=0,
-                        pending=0, entry=None, approach=0.0, felt_since=None)
-            if p.index == len(path) - 1:
-                outcome = "goal"
-            else:
-                timed = self._lookup(table, self.command_key_of(path, p.index), replanned)
-                if timed is not None:
-                    p = self._join(p, timed, context)
-        else:
-            since = p.off_path_since if p.off_path_since is not None else t
-            p = replace(p, off_path_since=since, visited=visited)
-            if t - since >= self._hold - 1e-12:
-                if self._fall_back and now in path[p.base:p.index]:
-                    # back in an earlier state of the path: the rest of the path from there is the
-                    # event path planner's σ from it, so its command plays out again
-                    index = p.base + path[p.base:].index(now)
-                    p = replace(p, index=index, since=t, off_path_since=None, fallbacks=p.fallbacks + 1)
-                    timed = self._lookup(table, self.command_key_of(path, index), replanned)
-                    p = self._join(p, timed, context)
-                elif self._replan and p.replans < self._max_replans and now != path[-1]:
-                    if p.replan_from != now:     # the planner answers by the next update; its port then
-                        p = replace(p, replan_from=now, asked=t, path=tuple(path))   # gives the new σ
-                else:
-                    outcome = f"unexpected state {now} in state {current} (expected {following})"
-        if outcome is None and t - p.since > self._timeout:
-            outcome = f"time-out: {self._timeout:.0f} s in state {path[p.index]}"
+        return p, now, ahead, slot
+
+    def _in_place(self, context, step: Step, now: int) -> bool:
+        """The process is where the run is: in the current state or the one before it, a state
+        that holds the current one's contacts and more (a brush) or part of the next event, or a
+        state the monitor reports with contacts missing that the sensors still feel."""
+        current, path = step.current, step.path
+        if now in (current, step.previous):
+            return True
+        if now not in path and (self._contains(now, current, path) or self._partial(now, current, step.following)):
+            return True
+        return self._evidence.held_by_force(now, current, self._pose_port.Eval(context), self._loads(context))
+
+    def _take_alternate(self, context, p: Progress, step: Step, now: int, slot: int) -> Progress:
+        """An alternate of the current or the next state takes that state's place on the path; its
+        command, toward the same state after it, plays from where the process is."""
+        path = step.path[:slot] + (now,) + step.path[slot + 1:]
+        p = replace(p, path=path, index=slot, since=step.t, joined=0.0, off_path_since=None, visited=step.visited,
+                    replan_from=0, pending=0, entry=None, approach=0.0, alternates=p.alternates + 1)
+        return self._join(p, self._lookup(step.table, self.command_key_of(path, slot), step.replanned), context)
+
+    def _advance(self, context, p: Progress, step: Step, now: int) -> Progress:
+        """The event: the next state, a later one when the states between were passed within a
+        sample, or the next one's contacts and one more. At the goal the run ends."""
+        path = step.path
+        index = p.index + 1 + path[p.index + 1:].index(now) if now in path[p.index + 1:] else p.index + 1
+        p = replace(p, index=index, since=step.t, joined=0.0, off_path_since=None, visited=step.visited,
+                    replan_from=0, pending=0, entry=None, approach=0.0, felt_since=None)
+        if p.index == len(path) - 1:
+            return replace(p, outcome="goal")
+        timed = self._lookup(step.table, self.command_key_of(path, p.index), step.replanned)
+        return self._join(p, timed, context) if timed is not None else p
+
+    def _off_path(self, context, p: Progress, step: Step, now: int) -> Progress:
+        """A state off the path: once it has lasted ``unexpected_hold_s``, fall back to it if it is
+        earlier on the path, else ask for a new path (``replan``), else end the run."""
+        c, t, path = self.config, step.t, step.path
+        since = p.off_path_since if p.off_path_since is not None else t
+        p = replace(p, off_path_since=since, visited=step.visited)
+        if t - since < c.unexpected_hold_s - 1e-12:
+            return p
+        if c.fall_back and now in path[p.base:p.index]:
+            # back in an earlier state of the path: the rest of the path from there is the event
+            # path planner's σ from it, so its command plays out again
+            index = p.base + path[p.base:].index(now)
+            p = replace(p, index=index, since=t, off_path_since=None, fallbacks=p.fallbacks + 1)
+            return self._join(p, self._lookup(step.table, self.command_key_of(path, index), step.replanned), context)
+        if c.replan and p.replans < c.max_replans and now != path[-1]:
+            if p.replan_from != now:     # the planner answers by the next update; its port then gives the new σ
+                p = replace(p, replan_from=now, asked=t, path=tuple(path))
+            return p
+        return replace(p, outcome=f"unexpected state {now} in state {step.current} (expected {step.following})")
+
+    def _limits(self, p: Progress, step: Step) -> Progress:
+        """The time-out per state and a state with no command end the run; the mode follows."""
+        outcome = p.outcome
+        if outcome is None and step.t - p.since > self.config.timeout_s:
+            outcome = f"time-out: {self.config.timeout_s:.0f} s in state {step.path[p.index]}"
         if outcome is None and not p.replan_from:
-            key = self.command_key_of(path, p.index)
-            if key is not None and self._lookup(table, key, replanned) is None:
+            key = self.command_key_of(step.path, p.index)
+            if key is not None and self._lookup(step.table, key, step.replanned) is None:
                 outcome = f"no command in state {key[0]} from {key[1]} to {key[2]}"
-        p = replace(p, outcome=outcome)
-        state.get_mutable_abstract_state(self._progress).set_value(p)
-        return EventStatus.ReachedTermination(self, outcome) if outcome else EventStatus.Succeeded()
+        return replace(p, outcome=outcome, mode=Mode.of(outcome, p))
 
     def _adopt_new_path(self, context, p: Progress, t: float) -> Progress:
         """Take the planner's σ from ``p.replan_from`` as the rest of the path (or end the run)."""
@@ -430,17 +380,23 @@ class DiscreteEventController(LeafSystem):
         new = tuple(self._path_port.Eval(context))
         current = old[p.index]
         following = old[p.index + 1] if p.index + 1 < len(old) else None
-        if new and new[0] != now and t - p.asked < self._hold:
+        if new and new[0] != now and t - p.asked < self.config.unexpected_hold_s:
             return p                                   # not answered yet
         if not new or new[0] != now:
-            return replace(p, replan_from=0, outcome=f"unexpected state {now} in state {current} (expected "
-                                                     f"{following}); no demonstrated path from it")
+            outcome = f"unexpected state {now} in state {current} (expected {following}); no demonstrated path from it"
+            return replace(p, replan_from=0, outcome=outcome, mode=Mode.ENDED)
         path = tuple(old[:p.index + 1]) + new          # entered from the current state
         p = replace(p, path=path, index=p.index + 1, since=t, off_path_since=None, replan_from=0,
-                    replans=p.replans + 1, base=p.index + 1)
+                    replans=p.replans + 1, base=p.index + 1, mode=Mode.FOLLOWING)
         table = context.get_abstract_parameter(self._commands).get_value()
         timed = self._lookup(table, self.command_key_of(path, p.index), True)
         return self._join(p, timed, context)
+
+    def _loads(self, context):
+        """The supports' own sensors ``(2, 3)``, or ``None`` when they are not connected."""
+        if not all(q.HasValue(context) for q in self._support_ports):
+            return None
+        return np.array([q.Eval(context) for q in self._support_ports])
 
     def _join(self, p: Progress, timed: TimedCommand | None, context) -> Progress:
         """Join ``timed`` at its point nearest the measured pose (and, with ``approach``, go
@@ -450,102 +406,14 @@ class DiscreteEventController(LeafSystem):
         pose = self._pose_port.Eval(context)[:3]
         d = timed.distances(pose, self._rho)
         k = int(np.argmin(d))
-        if not self._approach:
+        if not self.config.approach:
             return replace(p, joined=float(timed.s[k]), entry=None, approach=0.0)
         return replace(p, joined=float(timed.s[k]), entry=tuple(float(v) for v in pose), approach=float(d[k]))
 
     def _arc(self, p: Progress, t: float, timed: TimedCommand) -> float:
         """Arc length [m] along ``timed`` (the command played out) the setpoint has reached
         (after the approach; slowed near and past a guarded end)."""
-        return timed.arc(p.joined, max(0.0, self._speed * (t - p.since) - p.approach))
-
-    def _felt(self, context, current: int, now: int) -> bool:
-        """With ``contact_load`` and ``measured_wrench``: whether the measured force bears out a
-        change between the free state (no learned contacts) and a state with contacts. Out of
-        the free state, a load of at least ``contact_load`` must show; into it, none may. A
-        change it does not bear out is not taken (the process is held to be where it was:
-        neither an event nor an unexpected state); every other change is the monitor's word."""
-        if self._contact_load <= 0 or not self._wrench_port.HasValue(context):
-            return True
-        free_now, free_before = not self._sets.get(now), not self._sets.get(current)
-        if free_now == free_before or now not in self._sets or current not in self._sets:
-            return True
-        loaded = float(np.linalg.norm(self._wrench_port.Eval(context)[:2])) >= self._contact_load
-        return loaded if free_before else not loaded
-
-    def _confirmed(self, context, current: int, now: int) -> bool:
-        """With ``confirm_load``, ``cspace`` and the supports' own sensors (``left_wrench``,
-        ``right_wrench``): whether every learned constraint ``now`` gains over ``current``
-        carries at least ``confirm_load`` of its support's push, split along the normals of
-        ``now``'s constraints with that support (:func:`.support_registration.carried_loads`).
-        The learned monitor tells a contact from the pose; with a support a millimetre off its
-        demonstrated place it reports one that far short of it (e.g. the goal's lip contact with
-        the head still a millimetre from the lip), where nothing pushes. Not confirmed, the event
-        is not taken and the command plays on (a guarded one goes on toward the contact)."""
-        if self._confirm_load <= 0 or self._cspace is None or not all(q.HasValue(context) for q in self._support_ports):
-            return True
-        if now == current or now not in self._sets:
-            return True
-        gained = sorted(self._sets[now] - self._sets.get(current, frozenset()))
-        if not gained:
-            return True
-        loads = np.array([q.Eval(context) for q in self._support_ports])
-        carried = carried_loads(self._cspace, sorted(self._sets[now]), self._pose_port.Eval(context), loads)
-        return all(carried[lab] >= self._confirm_load for lab in gained)
-
-    def _held_by_force(self, context, now: int, current: int) -> bool:
-        """With ``felt_event_s``: ``now``'s learned constraints are some of ``current``'s (one at
-        least), and every one it lacks still pushes its support along its normal
-        (:func:`.support_registration.pushes_along`, beyond what ``now``'s contacts with that
-        support explain): the monitor misses a contact the sensors feel, e.g. one the controller
-        took by force (:meth:`_felt_next`) before the registration could move its C-surface."""
-        if (self._felt_event_s <= 0 or self._cspace is None or now not in self._sets or current not in self._sets
-                or not self._sets[now] or not self._sets[now] < self._sets[current]
-                or not all(q.HasValue(context) for q in self._support_ports)):
-            return False
-        loads = np.array([q.Eval(context) for q in self._support_ports])
-        return self._all_push(context, self._sets[now], sorted(self._sets[current] - self._sets[now]), loads)
-
-    def _all_push(self, context, held, labels, loads) -> bool:
-        """Every constraint of ``labels`` pushes its support along its normal beyond what the
-        ``held`` ones with that support explain (:func:`.support_registration.pushes_along`)."""
-        if not self._loaded(labels, loads):
-            return False
-        pose = self._pose_port.Eval(context)
-        return all(pushes_along(self._cspace, sorted(held), lab, pose, loads, self._felt_load, self._felt_angle)
-                   for lab in labels)
-
-    def _loaded(self, labels, loads) -> bool:
-        """Every support of ``labels`` reads at least ``felt_load`` (a cheap test before
-        :func:`.support_registration.pushes_along`, which asks at least that of part of it)."""
-        return all(float(np.hypot(*loads[self._support_index[lab]][:2])) >= self._felt_load for lab in labels)
-
-    def _felt_next(self, context, current: int, following: int | None, path, p: Progress, t: float) -> bool:
-        """With ``felt_event_s``: whether every contact the event ``current`` → ``following`` makes
-        pushes its support along its learned normal by at least ``felt_load``, within
-        ``felt_angle``, beyond what ``current``'s contacts with that support explain
-        (:func:`.support_registration.pushes_along`). Only for an event that makes contacts and
-        breaks none. The goal's (:meth:`_blocked`) only with ``goal_lag``."""
-        if (following is None or self._cspace is None
-                or current not in self._sets or following not in self._sets
-                or not self._sets[current] < self._sets[following]
-                or not all(q.HasValue(context) for q in self._support_ports)):
-            return False
-        loads = np.array([q.Eval(context) for q in self._support_ports])
-        gained = sorted(self._sets[following] - self._sets[current])
-        if following == path[-1]:
-            return self._loaded(gained, loads) and self._blocked(context, current, following, p, t,
-                                                                 self._pose_port.Eval(context), loads)
-        return self._all_push(context, self._sets[current], gained, loads)
-
-    def _blocked(self, context, current: int, goal: int, p: Progress, t: float, pose, loads) -> bool:
-        """With ``goal_lag``: the spindle is stopped on the goal's command (:meth:`_stopped`) and
-        each contact the goal makes carries at least ``felt_load`` of its support's push along
-        its normal (:func:`.support_registration.carried_loads`)."""
-        if self._goal_lag <= 0 or not self._stopped(context, p, t, True):
-            return False
-        carried = carried_loads(self._cspace, sorted(self._sets[goal]), pose, loads)
-        return all(carried[lab] >= self._felt_load for lab in sorted(self._sets[goal] - self._sets[current]))
+        return timed.arc(p.joined, max(0.0, self.config.speed * (t - p.since) - p.approach))
 
     def _stopped(self, context, p: Progress, t: float, unknown: bool) -> bool:
         """With ``goal_lag``: the current guarded command's setpoint is at least ``goal_lag`` (C-space
@@ -560,7 +428,7 @@ class DiscreteEventController(LeafSystem):
         w = np.array([1.0, 1.0, self._rho])
         setpoint = timed.at(self._arc(p, t, timed))[:3] + context.get_discrete_state(self._shift_state).get_value()[:3]
         lag = float(((setpoint - self._pose_port.Eval(context)[:3]) * w) @ (timed.advance * w))
-        return lag >= self._goal_lag
+        return lag >= self.config.goal_lag
 
     def _alternate(self, table: dict, path, p: Progress, now: int) -> int | None:
         """With ``alternates``: the index on ``path`` whose state the off-path state ``now`` can
@@ -571,7 +439,8 @@ class DiscreteEventController(LeafSystem):
         state when it holds one of ``now`` entered from the current state toward the state
         after the next. Its command then plays toward the same state as the one it replaces.
         A state the monitor reports with a contact not felt never gets here (``confirm_load``)."""
-        if not self._alternates or p.alternates >= self._max_replans or now in path or not self._sets.get(now):
+        c = self.config
+        if not c.alternates or p.alternates >= c.max_replans or now in path or not self._sets.get(now):
             return None
         w = p.index
         after = [(w, (now, path[w - 1] if w > 0 else None, path[w + 1]))] if w + 1 < len(path) else []
@@ -585,7 +454,7 @@ class DiscreteEventController(LeafSystem):
         the body's front corner on the right rebate's wall a moment before its back corner is
         seen still on the rebate bottom). The process counts as in ``current``, the command plays
         on; only with ``confirm_load`` (the new contact felt on its support's sensor)."""
-        if self._confirm_load <= 0 or following is None or now not in self._sets or following not in self._sets:
+        if self.config.confirm_load <= 0 or following is None or now not in self._sets or following not in self._sets:
             return False
         mine = self._sets[now]
         return bool(mine) and mine < self._sets[following] and not mine <= self._sets.get(current, frozenset())
@@ -655,7 +524,7 @@ class DiscreteEventController(LeafSystem):
             return
         p = self.progress(context)
         shift = context.get_discrete_state(self._shift_state).get_value()
-        travelled = self._speed * (context.get_time() - p.since)
+        travelled = self.config.speed * (context.get_time() - p.since)
         if p.entry is not None and travelled < p.approach:
             # on the straight stretch from where the command was joined to its nearest point
             u = travelled / p.approach
@@ -667,7 +536,7 @@ class DiscreteEventController(LeafSystem):
 
     def lifting(self, context) -> bool:
         """The command is played out and the setpoint goes on off the contacts its event leaves."""
-        if self._overrun <= 0:
+        if self.config.overrun <= 0:
             return False
         timed = self._timed(context)
         p = self.progress(context)

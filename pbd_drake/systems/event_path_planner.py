@@ -25,6 +25,8 @@ context (e.g. of two simulations run alternately) keeps its own plans.
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
@@ -46,7 +48,7 @@ class EventPathPlanner(LeafSystem):
         if self._route is None:
             select_path(automaton, weights)  # fail here, at construction, if there is no path
         else:
-            bad = [e for e in zip(self._route[:-1], self._route[1:]) if e not in automaton.arcs]
+            bad = [e for e in pairwise(self._route) if e not in automaton.arcs]
             if bad or not self._route or self._route[0] != automaton.start or self._route[-1] != automaton.goal:
                 raise ValueError(f"route {self._route} is not a demonstrated path from state {automaton.start} "
                                  f"to state {automaton.goal}" + (f" (events {bad} never demonstrated)" if bad else ""))

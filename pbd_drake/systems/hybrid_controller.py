@@ -94,11 +94,11 @@ class HybridForcePositionController(LeafSystem):
         Control rate.
     """
 
-    def __init__(self, cspace: CSpaceModel, arm_plant, grasp_height: float, gains: HybridGains = HybridGains(),
+    def __init__(self, cspace: CSpaceModel, arm_plant, grasp_height: float, gains: HybridGains | None = None,
                  tool_frame_name: str = "tool", rate: float = 250.0):
         super().__init__()
         self._cspace = self.DeclareAbstractParameter(AbstractValue.Make(cspace))
-        self._gains = gains
+        self._gains = HybridGains() if gains is None else gains
         self._plant = arm_plant
         self._tool = arm_plant.GetFrameByName(tool_frame_name)
         actuators = [arm_plant.get_joint_actuator(i) for i in arm_plant.GetJointActuatorIndices()]
