@@ -36,6 +36,7 @@ import numpy as np
 
 from ..demonstration.hand import BaseBoardFriction
 from ..demonstration.rig import GRAVITY, AddRigSensors
+from ..systems.command_supports import contact_normals_of
 from ..systems.discrete_event_controller import DiscreteEventController
 from ..systems.event_path_planner import EventPathPlanner
 from ..systems.hybrid_controller import HybridForcePositionController
@@ -166,8 +167,7 @@ def AddHdsController(builder, cell, skill, config: ExecutionConfig, task) -> dic
               "event_path_planner")
     dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, config.controller,
                                       rate=rig.sample_rate, constraint_sets=skill.cspace.states,
-                                      contact_normals=DiscreteEventController.contact_normals_of(skill.cspace,
-                                                                                                 skill.commands),
+                                      contact_normals=contact_normals_of(skill.cspace, skill.commands),
                                       cspace=skill.cspace),
               "discrete_event_controller")
     grasp_height = task.geometry.drake.spindle_height + config.arm.block_height     # the gripper above the board

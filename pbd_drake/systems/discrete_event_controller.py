@@ -24,54 +24,32 @@ the other), the controller goes back there: the rest of the path from that state
 event path planner's σ from it (thesis Fig. 2.3), so that state's command plays out again,
 joined at its point nearest the measured pose.
 
-With ``replan`` (off by default: the thesis's robot counted an unexpected state as a
-failure), a state off the path that persists for ``unexpected_hold_s`` is instead handed to
-the event path planner (output ``replan_from``), whose σ from that state, if A_D has one,
-becomes the rest of the path: the run goes on from there with that state's command toward
-the new next state (the one entered from the state just left, or else any command of that
-state toward it, joined at its point nearest the measured pose). At most ``max_replans``.
+Beyond the thesis, each off in the thesis's controller (:meth:`.controller_config.ControllerConfig.thesis`)
+and described field by field in :class:`.controller_config.ControllerConfig`:
 
-With ``alternates`` (off by default), a state off the path for which the skill holds a command
-toward the path's next state (from another demonstrated route) takes the current state's place
-once reported for ``event_hold_s`` with its new contacts felt: the body's vertex met on the
-right rebate's wall rather than on its bottom is the route through the wall's state, not a
-state to wait out. Likewise for the next state: one entered from the current state with a
-command toward the state after the next is taken as the event (:meth:`_alternate`).
+- ``replan``: a state off the path that persists is handed to the event path planner
+  (``replan_from``), whose σ from it, if A_D has one, becomes the rest of the path;
+- ``alternates``: an off-path state for which the skill holds a command toward the path's next
+  state (another demonstrated route) takes the current or the next state's place
+  (:meth:`_alternate`);
+- ``guard``: a command whose event only makes contacts goes on past its end, slowly, along its
+  last direction until the contact is felt (:class:`TimedCommand`); met early, the contact is
+  the event as ever;
+- ``overrun``: a command whose event leaves contacts goes on off them past its end, and
+  ``surface_state`` is already the next state, so the force no longer holds them;
+- ``event_hold_s``: a state ahead is taken only once reported for that long (a shorter report
+  is a flicker); ``approach``: on an event the setpoint goes straight from the measured pose to
+  the next command's nearest point instead of jumping there;
+- ``contact_load``, ``confirm_load``, ``felt_event_s``, ``goal_lag``: the forces weigh the
+  monitor's report (:mod:`.contact_evidence`): a change the sensors belie is not taken, an event
+  whose contacts the supports' sensors feel is taken before the monitor sees it, and the goal
+  only once the spindle has stopped on it. In a world a millimetre off, the monitor reads the
+  pose against C-surfaces not yet moved by the registration;
+- ``made_shift``: a command whose event makes contacts moves toward its end with the registered
+  supports of the contacts it makes (:meth:`_shift`).
 
-With ``guard`` (0 by default), a command whose event only makes contacts (e.g. the free
-approach to the first contact) is guarded: it slows down over its last ``guard_zone`` and
-goes on past its end along its last direction, slowly, for at most ``guard``, until the
-contact is felt (:class:`TimedCommand`; beyond the thesis). Met early, the contact is the
-event as ever: the next command is joined where the process is, instead of this one pushing on.
-
-With ``overrun`` (0 by default), a command whose event leaves contacts (its ``lift``) does
-not hold its end: past it the setpoint goes on up to ``overrun`` off those contacts, and
-``surface_state`` is already the next state, so that the force no longer holds them
-(:class:`TimedCommand`; beyond the thesis).
-
-With ``felt_event_s`` (0 by default), the supports' own force sensors can stand in for the
-monitor: an event that makes contacts (not the goal's) is taken once each contact it makes has
-pushed its support along its learned normal for that long (:meth:`_felt_next`), and a state the
-monitor reports with fewer of the current state's contacts is the current one while the
-contacts it lacks still push (:meth:`_held_by_force`). In a world a millimetre off, the monitor
-reads the pose against C-surfaces not yet moved by the registration and misses contacts the
-sensors plainly feel. With ``made_shift``, a command whose event makes contacts moves toward its
-end with the registered supports of the contacts it makes (:meth:`_shift`): the body's corner
-goes down the right rebate's wall where the right support is, while the head, held on the left
-support by force, takes that support's move up in its spring.
-
-Two more options go beyond the thesis, whose controller switched at once and joined the
-next command where it stood (both off by default here; the execution cell turns them on,
-:class:`..execution.diagram.ExecutionConfig`):
-
-- ``event_hold_s``: a state ahead on the path is taken as the event only once the monitor
-  has reported it for that long; a shorter report is a flicker and the command plays on.
-  (The learned monitor can report the next state for a few samples where a command crosses
-  that state's learned C-surface far from where its contact was ever seen.)
-- ``approach``: on an event, the setpoint goes from the measured pose to the next command's
-  nearest point in a straight line at the command speed (force: the command's at that
-  point), then along the command. Consecutive commands start and end at different
-  demonstrations' boundary points, millimetres apart; without it the setpoint jumps there.
+The controller's :class:`.controller_state.Mode` and :class:`.controller_state.Progress` are its
+abstract state; each update dispatches on the mode and takes one transition (:meth:`_update`).
 
 It ends the run (``EventStatus.ReachedTermination``) when the goal is reached, when the
 process stays for longer than ``unexpected_hold_s`` in a state that is not on the path (nor
@@ -79,16 +57,11 @@ the current one with a brush) and no new path is had, when a state has no comman
 time-out (per visit of a state). The reason is kept in its state (:meth:`outcome`).
 
 Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids),
-``measured_pose`` (4), and, optionally, ``measured_wrench`` (3: ``[Fy, Fz, T]`` [N, N, N m];
-with ``contact_load``, the process leaves the free state only when a load is felt, and
-returns there only when none is), ``left_wrench`` and ``right_wrench`` (3 each: each support's
-own force sensor, what the spindle applies on it; with ``confirm_load``, an event's new contacts
-must carry load by them), and ``support_displacement`` (6: the online
-registration's ``[Δy, Δz, Δθ]`` of the left support then the right,
-:mod:`.support_registration`): when connected, each command's position is moved with the
-supports its state touches (the mean of their translations over the state's constraints;
-the free state's commands with the next state's), so that it keeps its place relative to
-them; beyond the thesis.
+``measured_pose`` (4), and, optionally, ``measured_wrench`` (3: ``[Fy, Fz, T]`` [N, N, N m]),
+``left_wrench`` and ``right_wrench`` (3 each: each support's own force sensor, what the spindle
+applies on it) and ``support_displacement`` (6: the online registration's ``[Δy, Δz, Δθ]`` of
+the left support then the right; each command then moves with the supports its state touches,
+:mod:`.command_supports`).
 Output ports: ``setpoint`` (6: ``[y, z, θ]`` [m, m, rad] and ``[Fy, Fz, T]`` [N, N, N m]),
 ``path_states`` (2: the state the run is in on its path and the next one; 0 for none, e.g.
 once the run has ended),
@@ -106,11 +79,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from ..learning.command_set import CommandSet
-from ..learning.identification import label_type
-from ..task.contacts import phi_gradient, support_of_type
 from . import timed
 from .contact_evidence import ContactEvidence
 from .controller_config import ControllerConfig
+from .command_supports import SupportShares, makes_contacts_only
 from .controller_state import Mode, Progress, Step
 from .timed_command import TimedCommand
 
@@ -132,7 +104,7 @@ class DiscreteEventController(LeafSystem):
         state that contains the next one's contacts (module docstring).
     contact_normals : dict of key → ndarray (k, 3), optional
         Per command whose event only makes contacts, ``∇φ`` of those contacts at its end
-        (:meth:`contact_normals_of`): a guarded command goes on along their normals.
+        (:func:`.command_supports.contact_normals_of`): a guarded command goes on along their normals.
     cspace : CSpaceModel, optional
         The learned C-space (its constraints' parameters), for ``confirm_load``,
         ``felt_event_s`` and ``goal_lag``.
@@ -146,18 +118,10 @@ class DiscreteEventController(LeafSystem):
         self._cspace = cspace
         self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
         self._evidence = ContactEvidence(self._sets, cspace, c)
-        # per state with contacts: the share of its constraints on the left support (its commands
-        # move with the supports' translations in that proportion)
-        self._left_share = {k: float(np.mean([support_of_type(label_type(lab)) == "left_support" for lab in v]))
-                            for k, v in self._sets.items() if v}
-        # per command whose event makes contacts and breaks none: the share of those on the left
-        # support (with made_shift, its end moves with their supports)
-        self._made_share = {k: float(np.mean([support_of_type(label_type(lab)) == "left_support"
-                                              for lab in self._sets[k[2]] - self._sets[k[0]]]))
-                            for k in commands.commands if c.made_shift and self._makes_contacts_only(k)}
+        self._shares = SupportShares(self._sets, commands.commands, made=c.made_shift)
         normals = contact_normals or {}
         timed = {key: TimedCommand.of(command, characteristic_length, c.overrun,
-                                      guard=c.guard if self._makes_contacts_only(key) else 0.0,
+                                      guard=c.guard if makes_contacts_only(self._sets, key) else 0.0,
                                       slow=c.guard_slow, slow_zone=c.guard_zone, normals=normals.get(key))
                  for key, command in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
@@ -198,31 +162,6 @@ class DiscreteEventController(LeafSystem):
         """The path in force: the planner's, or the one a replan put together."""
         p = self.progress(context) if p is None else p
         return p.path if p.path is not None else self._path_port.Eval(context)
-
-    @staticmethod
-    def contact_normals_of(cspace, commands: CommandSet) -> dict:
-        """For each command of ``commands`` whose event makes contacts and breaks none (by
-        ``cspace``'s learned constraint sets), ``∇φ`` ``(k, 3)`` in ``(y, z, θ)`` of the learned
-        constraints it makes, at the command's last point."""
-        out = {}
-        for key, c in commands.commands.items():
-            state, outgoing = key[0], key[2]
-            if state not in cspace.states or outgoing not in cspace.states:
-                continue
-            new = sorted(set(cspace.states[outgoing]) - set(cspace.states[state]))
-            if not new or not set(cspace.states[state]) < set(cspace.states[outgoing]):
-                continue
-            x = np.atleast_2d(c.position.X[-1])
-            out[key] = np.array([phi_gradient(cspace.constraints[lab].params, x)[0][:3] for lab in new])
-        return out
-
-    def _makes_contacts_only(self, key: tuple) -> bool:
-        """The event of command ``key`` makes contacts and breaks none, by the learned constraint
-        sets (never for a state without one)."""
-        state, outgoing = key[0], key[2]
-        if state not in self._sets or outgoing not in self._sets:
-            return False
-        return self._sets[state] < self._sets[outgoing]
 
     def _lookup(self, table: dict, key: tuple | None, replanned: bool):
         """The command for ``key``; after a replan, else any command of that state toward the
@@ -491,24 +430,21 @@ class DiscreteEventController(LeafSystem):
         key = self.command_key_of(*self._path_and_index(context))
         if key is None:
             return out
-        left = self._left_share.get(key[0])
-        if left is None and key[2] is not None:
-            left = self._left_share.get(key[2])
+        left = self._shares.left(key, lambda: self._played(context))
         if left is None:
             return out
-        made = self._made_share.get(key)
-        if made is not None:
-            # toward its end, a command that makes contacts moves with their supports: its end is
-            # where they were made (e.g. the body's corner down the right rebate's wall while the
-            # head, on the left support, is held by force, its spring taking up that support's move)
-            p = self.progress(context)
-            timed = self._timed(context)
-            if timed is not None and timed.length > p.joined:
-                u = (self._arc(p, context.get_time(), timed) - p.joined) / (timed.length - p.joined)
-                left += float(np.clip(u, 0.0, 1.0)) * (made - left)
         v = self._shift_port.Eval(context)
         out[:2] = left * v[0:2] + (1.0 - left) * v[3:5]
         return out
+
+    def _played(self, context) -> float | None:
+        """How much of the current command is played out, from where it was joined (0 to 1;
+        ``None``: no command, or joined at its end)."""
+        p = self.progress(context)
+        timed = self._timed(context)
+        if timed is None or timed.length <= p.joined:
+            return None
+        return float(np.clip((self._arc(p, context.get_time(), timed) - p.joined) / (timed.length - p.joined), 0, 1))
 
     def _path_and_index(self, context) -> tuple[tuple, int]:
         p = self.progress(context)
