@@ -27,9 +27,11 @@ demonstrations: $(STAMP)
 	$(VENV)/bin/pbd-drake task --plot $(OUT)/task.png
 	$(VENV)/bin/pbd-drake demonstrate --out $(OUT)/demonstrations --html $(OUT)/replay.html
 
-## test: the whole test suite, one worker per core (pytest-xdist; work stealing keeps both busy
-## while the long tests run), with the ten slowest tests and the total time at the end
+## test: the linter (ruff, with pyproject.toml's settings), then the whole test suite, one worker
+## per core (pytest-xdist; work stealing keeps both busy while the long tests run), with the ten
+## slowest tests and the total time at the end
 test: $(STAMP)
+	$(VENV)/bin/ruff check .
 	$(VENV)/bin/python -m pytest -n auto --dist worksteal --durations=10
 
 ## models: regenerate models/ from models/spindle_task.yaml

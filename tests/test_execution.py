@@ -35,7 +35,7 @@ def start(cell, skill, preset, seed=0):
     cell.diagram.SetRandomContext(context, RandomGenerator(seed))
     pc = cell.plant.GetMyMutableContextFromRoot(context)
     cell.models.set_configuration(cell.plant, pc, first.position.X[0])
-    for joint, q in zip(cell.arm.joints, solve_grasp(cell.plant, pc, cell.arm)):
+    for joint, q in zip(cell.arm.joints, solve_grasp(cell.plant, pc, cell.arm), strict=True):
         joint.set_angle(pc, float(q))
     simulator.Initialize()
     return simulator, context, pc
@@ -51,7 +51,7 @@ def test_the_arm_reaches_the_task_with_the_tool_down(task, skill):
     for x in ([-0.12, 0.0, -0.25, 0.0], [0.04, 0.0, 0.0, 0.01], [-0.05, 0.04, 0.4, 0.0], [0.0, -0.05, -0.5, 0.0]):
         cell.models.set_configuration(plant, context, np.array(x))
         q = solve_grasp(plant, context, cell.arm)
-        for joint, value in zip(cell.arm.joints, q):
+        for joint, value in zip(cell.arm.joints, q, strict=True):
             assert joint.position_lower_limits()[0] <= value <= joint.position_upper_limits()[0]
             joint.set_angle(context, float(value))
         X_WG = cell.arm.tool.CalcPoseInWorld(context)
@@ -66,13 +66,13 @@ def test_backlash_is_a_play_joint_per_motor(task, skill):
     cell = MakeExecutionDiagram(task, skill, config)
     plant, arm = cell.plant, cell.arm
     assert [j.name() for j in arm.play] == list(PLAY_JOINTS)
-    for joint, b in zip(arm.play, config.arm.backlash):
+    for joint, b in zip(arm.play, config.arm.backlash, strict=True):
         assert joint.position_lower_limits()[0] == pytest.approx(-b / 2)
         assert joint.position_upper_limits()[0] == pytest.approx(b / 2)
         assert joint.num_positions() == 1 and plant.num_actuated_dofs(arm.instance) == 5
     # the encoders see the motor side only
     context = plant.CreateDefaultContext()
-    for k, (motor, play) in enumerate(zip(arm.joints, arm.play)):
+    for k, (motor, play) in enumerate(zip(arm.joints, arm.play, strict=True)):
         motor.set_angle(context, 0.1 * (k + 1))
         play.set_angle(context, -0.0004)
         motor.set_angular_rate(context, k + 1.0)
@@ -113,7 +113,7 @@ def test_controller_splits_force_and_position(task, skill):
     cc.GetInputPort("setpoint").FixValue(context, np.concatenate([x[:3], np.zeros(3)]))
     pc = arm_plant.CreateDefaultContext()
     motors = [arm_plant.GetJointByName(n) for n in ARM_JOINTS]
-    for joint, q in zip(motors, [0.0, 0.6, -1.3, -0.87, 0.0]):     # the gear play at 0
+    for joint, q in zip(motors, [0.0, 0.6, -1.3, -0.87, 0.0], strict=True):     # the gear play at 0
         joint.set_angle(pc, q)
     height = cc._tool.CalcPoseInWorld(pc).translation()[2]
     cc2 = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=height, gains=HybridGains())

@@ -43,7 +43,7 @@ def run_monitor(system, poses, wrenches):
     wrench_in.FixValue(context, wrenches[0])
     simulator.Initialize()
     states, triples = [], []
-    for i, (x, w) in enumerate(zip(poses, wrenches)):
+    for i, (x, w) in enumerate(zip(poses, wrenches, strict=True)):
         pose_in.FixValue(context, x)
         wrench_in.FixValue(context, w)
         simulator.AdvanceTo(i / RATE + 1e-9)    # fires the update at i / RATE

@@ -119,7 +119,8 @@ def test_evaluate_cli(learned, tmp_path):
     (tmp_path / "other.json").write_text(json.dumps(other))
     for skill, args, where in ((learned[0], ["--trials", "0"], "--trials"),
                                (learned[0], ["--presets", "fastest"], "--presets"),
-                               (tmp_path / "other.json", [], "provenance.geometry_sha256: learned for another geometry")):
+                               (tmp_path / "other.json", [],
+                                "provenance.geometry_sha256: learned for another geometry")):
         bad = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "evaluate", "--skill", str(skill), *args],
                              capture_output=True, text=True)
         assert bad.returncode == 2 and where in bad.stderr and "Traceback" not in bad.stderr

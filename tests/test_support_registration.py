@@ -99,7 +99,7 @@ def test_the_filter_recovers_a_support_displacement_from_contact(task, seed):
         t += 30.0
     assert memo.used > 0.97 * n * len(LABELS) and memo.rejected < 0.01 * n * len(LABELS)   # 0.1 s settles
     sigma = np.sqrt(np.diag(memo.cov))
-    for k, (support, angle) in enumerate(zip(SUPPORTS, (0.05, 0.1))):
+    for k, (support, angle) in enumerate(zip(SUPPORTS, (0.05, 0.1), strict=True)):
         truth = at_centre(task, support, moved[support], flt.centres[support])
         err = memo.mean[3 * k:3 * k + 3] - truth
         assert np.all(np.abs(err[:2]) < 1e-4), (support, err)

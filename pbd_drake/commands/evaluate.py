@@ -203,7 +203,7 @@ def evaluate(skill_path, skill, presets: list[str], *, trials: int, config=None,
                                 "parameters": skill.provenance.parameters},
            "config": config_dict(config)}
     summaries = [{"perturbation_scale": k, **summary(skill, [r for r in rows if r.perturbation_scale == k], m)}
-                 for k, m in zip(scales, models)]
+                 for k, m in zip(scales, models, strict=True)]
     if len(scales) == 1:
         doc.update(summaries[0])
     else:

@@ -12,6 +12,11 @@ from . import (add_config_options, add_geometry_option, add_json_option, add_lif
                load_skill, positive_type, print_json, resolve_config, seed_type)
 
 
+#: The replay's camera and where it looks [m]: on the task (the supports and the spindle between
+#: them), with the gripper and the forearm in view, not the whole arm.
+EXECUTION_CAMERA = ([0.22, -0.16, 0.20], [0.02, 0.0, 0.01])
+
+
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "execute", help="run the learned skill on the simulated arm (process monitor, event path planner, "
@@ -91,7 +96,7 @@ def execute_once(skill, task, config=None, *, seed: int = 0, html: Path | None =
     with Replay(meshcat_host) if html is not None else contextlib.nullcontext() as replay:
         if replay is not None:
             replay.meshcat.SetProperty("/Axes", "visible", False)
-            replay.meshcat.SetCameraPose(camera_in_world=[-0.55, -0.35, 0.55], target_in_world=[0.0, 0.0, 0.0])
+            replay.meshcat.SetCameraPose(camera_in_world=EXECUTION_CAMERA[0], target_in_world=EXECUTION_CAMERA[1])
         print(f"executing preset {config.preset} ({config.monitor} process monitor) ...", file=sys.stderr, flush=True)
         result = simulate_execution(skill, task, config, seed=seed, meshcat=None if replay is None else replay.meshcat)
         doc = {"preset": config.preset, "monitor": config.monitor, "seed": seed, **result.to_dict()}

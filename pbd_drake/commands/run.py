@@ -73,7 +73,8 @@ def run(args) -> int:
         print_json({"files": files, **headline})
         return 0
     print(f"pbd-drake run: done in {headline['wall_time_s'] / 60:.1f} min")
-    print(f"  {doc['distinct_paths']} distinct preset paths; process monitor {headline['process_monitor_accuracy']:.3f} "
+    print(f"  {doc['distinct_paths']} distinct preset paths; "
+          f"process monitor {headline['process_monitor_accuracy']:.3f} "
           f"of held-out samples; {headline['commands_obstacle_free'][0]}/{headline['commands_obstacle_free'][1]} "
           "commands obstacle-free by ground truth")
     print(f"  {first} preset executed once: {'goal' if execution['success'] else 'no goal'} after "

@@ -97,7 +97,7 @@ def _run_processes(work: list[TrialSpec], on_done: Callable, jobs: int | None) -
             on_done(spec, _trial(spec))
         return
     pending = list(work)
-    for attempt in range(RESTARTS + 1):
+    for _attempt in range(RESTARTS + 1):
         pool = ProcessPoolExecutor(max_workers=min(jobs, len(pending)), mp_context=multiprocessing.get_context("spawn"))
         try:
             futures = {pool.submit(_trial, spec): spec for spec in pending}

@@ -145,7 +145,7 @@ def registration_score(nominal, world, skill, p: Perturbation, trace, estimate) 
     if trace is None or estimate is None:
         return None
     centres, out = support_centres(skill.cspace), {}
-    for k, (name, (dy, dz, dth)) in enumerate(zip(SUPPORTS, (p.left_support, p.right_support))):
+    for k, (name, (dy, dz, dth)) in enumerate(zip(SUPPORTS, (p.left_support, p.right_support), strict=True)):
         points = _touched_points(world, trace, name)
         if not len(points):
             continue

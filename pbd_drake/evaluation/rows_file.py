@@ -13,9 +13,10 @@ trial, replanning, the lift-off). Resuming under other settings is refused, nami
 - JSON Lines: each record is appended and flushed as one line; a last line cut short by a
   crash is dropped on resume.
 - Parquet (``pyarrow``, the ``parquet`` extra; an empty object is written as null, which
-  Parquet cannot hold otherwise): the whole table is rewritten atomically after each run (a temporary renamed into place), so the file is always complete and readable; the
-  file's metadata holds ``format`` and ``schema_version`` too. Rewriting is linear in the rows
-  so far, which at thousands of rows costs milliseconds against the seconds a trial takes.
+  Parquet cannot hold otherwise): the whole table is rewritten atomically after each run (a
+  temporary renamed into place), so the file is always complete and readable; the file's
+  metadata holds ``format`` and ``schema_version`` too. Rewriting is linear in the rows so far,
+  which at thousands of rows costs milliseconds against the seconds a trial takes.
 """
 
 from __future__ import annotations
