@@ -48,3 +48,33 @@ def learned(tmp_path_factory):
                           "--weights", "1,1,0,0", "--json"], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     return folder / "skill", json.loads(out.stdout), out.stderr
+
+
+# the HDS systems' tests (test_hds_systems.py, test_dec_force_evidence.py; tests/hds_fixtures.py)
+@pytest.fixture(scope="session")
+def hds_learned():
+    """The bundled set's recordings, learned C-space, demonstration spans, and a monitor trained on D1-D5."""
+    from pbd_drake.demonstration.recording import load_recordings
+    from pbd_drake.learning import process_monitor as pm
+    from pbd_drake.learning.partial_cspace import learn_cspace
+    from pbd_drake.learning.paths import demonstration_spans
+
+    recordings = load_recordings()
+    cspace = learn_cspace(recordings)
+    spans = demonstration_spans(recordings, cspace.thesis.numbered.states)
+    monitor = pm.train(cspace.model, recordings[:5])
+    return recordings, cspace, spans, monitor
+
+
+@pytest.fixture(scope="session")
+def two_commands(hds_learned):
+    """Real learned commands for 916 (from 5, to 36634) and 36634 (from 916, to the goal)."""
+    from pbd_drake.learning.command_set import CommandSet, synthesise
+
+    _, cspace, spans, _ = hds_learned
+    cs = synthesise(cspace.model, spans, only={(916, 5, 36634), (36634, 916, 1)})
+    a, b = cs.commands[(916, 5, 36634)], cs.commands[(36634, 916, 1)]
+    # as if the path started in 916: (916, None, 36634)
+    rekeyed = CommandSet({(916, None, 36634): a, (36634, 916, 1): b}, {}, cs.position_parameters,
+                         cs.force_parameters, cs.seed)
+    return cspace.model, rekeyed, a, b

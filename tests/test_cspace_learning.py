@@ -82,7 +82,7 @@ def test_learn_command_json():
     assert g["constraints"] == len(d["constraints"]) and g["rmse_within_twice_noise"] == g["constraints"]
     for row in d["constraints"]:
         cov = row["coverage"]
-        assert 0 <= cov["u_span"] and 0 <= cov["theta_span"] <= 2 * 0.8
+        assert cov["u_span"] >= 0 and 0 <= cov["theta_span"] <= 2 * 0.8
         # every constraint falling short of the bounds says why in its note
         if not (row["normal_ok"] and row["vertex_offset_ok"]):
             assert row["note"], row["label"]

@@ -366,7 +366,7 @@ def test_bridging_joins_components_by_their_shortest_free_arc_within_the_radius(
     (u, v), = [e for e in G.edges if (e[0] < 20) != (e[1] < 20) and max(e) < 40]
     cross = np.linalg.norm(M[:20, None] - M[None, 20:40], axis=2)
     assert np.isclose(np.linalg.norm(M[u] - M[v]), cross.min())
-    assert not any(60 <= max(e) and min(e) < 60 for e in G.edges)   # the region-only cluster is not a terminal
+    assert not any(max(e) >= 60 and min(e) < 60 for e in G.edges)   # the region-only cluster is not a terminal
 
 
 def test_the_roadmap_graph_keeps_one_arc_per_pair_with_its_last_weight_as_networkx_does():
