@@ -35,12 +35,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from . import timed
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
+from ..configuration import yaml_schema
 from ..learning.cspace import CSpaceModel
 from ..learning.force_commands import span_basis
-from ..configuration import yaml_schema
+from ..task.coordinates import FORCE, POSE, Configuration, Setpoint
+from . import timed
 
 
 @yaml_schema
@@ -154,15 +155,15 @@ class HybridForcePositionController(LeafSystem):
         cspace = context.get_abstract_parameter(self._cspace).get_value()
         rho = cspace.characteristic_length
         scale = np.array([1.0, 1.0, rho])
-        x = self._pose_port.Eval(context)
-        sp = self._setpoint_port.Eval(context)
+        x = Configuration(self._pose_port.Eval(context))
+        sp = Setpoint(self._setpoint_port.Eval(context))
         state = int(round(self._surface_port.Eval(context)[0]))
         g = self._gains
-        if not np.all(np.isfinite(sp)):
-            sp = np.concatenate([x[:3], np.zeros(3)])     # no command: hold still
-        Pf, Pt = self.projectors(cspace, state, x)
-        p_err = (sp[:3] - x[:3]) * scale
-        f_d = sp[3:] / scale
+        if not np.all(np.isfinite(sp[:])):
+            sp = Setpoint(np.concatenate([x[POSE], np.zeros(3)]))     # no command: hold still
+        Pf, Pt = self.projectors(cspace, state, x[:])
+        p_err = (sp[POSE] - x[POSE]) * scale
+        f_d = sp[FORCE] / scale
         w = self._wrench_port.Eval(context) / scale
         v_g = self._gripper_velocity(context)[:3] * scale
         u = Pt @ (g.position * p_err + f_d) - g.damping * v_g + Pf @ (f_d + g.force * (f_d - w))
