@@ -62,7 +62,7 @@ def main() -> int:
                 if not new and compared == "registration":
                     config = replace(config, registration=None)
                 elif not new:
-                    config = replace(config, confirm_load=0.0, alternates=False)
+                    config = replace(config, controller=replace(config.controller, confirm_load=0.0, alternates=False))
                 r = simulate_execution(skill, task, preset=preset, seed=0, config=config)
                 c = r.computation_s
                 rtf[new] = r.real_time_factor
