@@ -747,7 +747,7 @@ def recording_csv(rec, samples: int = 300) -> bytes:
 
     rows = [",".join(CSV_COLUMNS)]
     triples: dict[int, list[str]] = {}
-    for s, state, gl, ct in zip(rec.triple_samples, rec.triple_states, rec.triple_gl, rec.triple_types):
+    for s, state, gl, ct in zip(rec.triple_samples, rec.triple_states, rec.triple_gl, rec.triple_types, strict=True):
         triples.setdefault(int(s), []).append(f"{int(state)},{int(gl)},{ct}")
     for i in range(samples):
         data = ",".join(repr(float(v)) for v in (rec.t[i], *rec.pose[i], *rec.wrench[i]))

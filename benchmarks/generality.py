@@ -146,8 +146,10 @@ def main() -> int:
                         help="leave out the reference row: the bundled demonstrations D1-D6 (seed 2001)")
     parser.add_argument("--trials", type=int, default=5, help="unperturbed trials of every distinct preset path")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
-    parser.add_argument("--work", type=Path, default=None, help="folder for every set's files (default: a temporary one)")
-    parser.add_argument("--reuse", action="store_true", help="keep demonstrations, skills and results already in --work")
+    parser.add_argument("--work", type=Path, default=None,
+                        help="folder for every set's files (default: a temporary one)")
+    parser.add_argument("--reuse", action="store_true",
+                        help="keep demonstrations, skills and results already in --work")
     parser.add_argument("--json", type=Path, default=None, help="also write the table as JSON here")
     args = parser.parse_args()
 
@@ -175,9 +177,10 @@ def main() -> int:
     paths = [p for r in ok for p in r.get("paths", [])]
     good = [p for p in paths if p["successes"] >= 0.9 * p["trials"]]
     others = [r for r in rows if r["set"] != "bundled"]
-    print(f"\nother than the bundled set: learn ok on {len(ok)}/{len(others)} sets; presets' commands planned {planned}/{needed}, "
-          f"obstacle-free {free}/{planned} ({100 * free / max(planned, 1):.0f} %; strictly {strict}); distinct paths reaching the goal "
-          f"in ≥ 90 % of trials: {len(good)}/{len(paths)}; work files in {work}")
+    print(f"\nother than the bundled set: learn ok on {len(ok)}/{len(others)} sets; presets' commands planned "
+          f"{planned}/{needed}, obstacle-free {free}/{planned} ({100 * free / max(planned, 1):.0f} %; strictly "
+          f"{strict}); distinct paths reaching the goal in ≥ 90 % of trials: {len(good)}/{len(paths)}; work files "
+          f"in {work}")
     if args.json:
         args.json.write_text(json.dumps({"format": FORMAT, "schema_version": SCHEMA_VERSION, "trials": args.trials,
                                          "sets": rows}, indent=1))

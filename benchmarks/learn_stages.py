@@ -53,7 +53,8 @@ def main() -> int:
         print(f"  {stage:<16} {seconds:7.2f} s")
     print(f"  {'writing':<16} {writing:7.2f} s   ({size / 1e3:.0f} kB skill file)")
     print(f"  {'total':<16} {total:7.2f} s   ({100 * total / BUDGET_S:.0f} % of the {BUDGET_S:.0f} s budget, "
-          f"{'within' if total <= TARGET_S else 'over'} the {TARGET_S:.0f} s target; the CLI adds the ground-truth report)")
+          f"{'within' if total <= TARGET_S else 'over'} the {TARGET_S:.0f} s target; "
+          "the CLI adds the ground-truth report)")
     if args.serial:
         t0 = time.perf_counter()
         serial = learn_skill(recordings, characteristic_length=task.geometry.characteristic_length,

@@ -8,6 +8,7 @@ fd 4, each message JSON ended by a NUL byte.
 from __future__ import annotations
 
 import base64
+import contextlib
 import json
 import os
 import shutil
@@ -91,10 +92,8 @@ class Browser:
             self.process.kill()
             self.process.wait(timeout=30)
         for fd in (self._to_browser, self._from_browser):
-            try:
+            with contextlib.suppress(OSError):
                 os.close(fd)
-            except OSError:
-                pass
 
     def __enter__(self) -> Browser:
         return self

@@ -86,7 +86,7 @@ def test_learn_commands_json(tmp_path):
     d = json.loads(out.stdout)
     assert d["commands"], "no commands"
     paths = [p["path"] for p in d["presets"].values()] + [d["avoided"]["path"]]
-    needed = {(s, a, b) for path in paths for s, a, b in zip(path[:-1], [None] + path[:-2], path[1:])}
+    needed = {(s, a, b) for path in paths for s, a, b in zip(path[:-1], [None] + path[:-2], path[1:], strict=True)}
     for row in d["commands"]:
         assert {"state", "incoming", "outgoing", "demonstrated", "length_ratio", "obstacle_free"} <= set(row)
         # every demonstrated pair, and the undemonstrated ones the presets' and the control's paths need
@@ -110,8 +110,8 @@ def test_visits_of_no_duration_hold_the_one_sample_where_they_happened():
     ids = [list(range(len(r.triple_samples) + 1)) for r in recordings]
     spans = demonstration_spans(recordings, ids)
     instants = 0
-    for rec, visits in zip(recordings, spans):
-        for (start, end), sp in zip(sample_spans(rec), visits):
+    for rec, visits in zip(recordings, spans, strict=True):
+        for (start, end), sp in zip(sample_spans(rec), visits, strict=True):
             assert sp.instant == (end == start)
             if sp.instant:
                 instants += 1

@@ -82,7 +82,7 @@ def test_learn_command_json():
     assert g["constraints"] == len(d["constraints"]) and g["rmse_within_twice_noise"] == g["constraints"]
     for row in d["constraints"]:
         cov = row["coverage"]
-        assert 0 <= cov["u_span"] and 0 <= cov["theta_span"] <= 2 * 0.8
+        assert cov["u_span"] >= 0 and 0 <= cov["theta_span"] <= 2 * 0.8
         # every constraint falling short of the bounds says why in its note
         if not (row["normal_ok"] and row["vertex_offset_ok"]):
             assert row["note"], row["label"]
@@ -102,7 +102,7 @@ def test_project_many_finds_each_nearest_point(learning):
         many = model.project_many(state, X)
         assert np.abs(model.phi(state, many)).max() < 1e-9
         W = np.array([1, 1, model.characteristic_length ** 2, 1])
-        for x, m in zip(X, many):  # optimality: the step is orthogonal to the surface
+        for x, m in zip(X, many, strict=True):  # optimality: the step is orthogonal to the surface
             J = model.gradient(state, m)
             null = np.linalg.svd(J)[2][J.shape[0]:]
             assert np.abs(null @ (W * (m - x))).max() < 1e-8

@@ -51,7 +51,7 @@ def _phase_routes(task, rec):
 
 
 def test_two_routes_through_each_phase(task, bundled):
-    heads, bodies = zip(*(_phase_routes(task, r) for r in bundled))
+    heads, bodies = zip(*(_phase_routes(task, r) for r in bundled), strict=True)
     assert len(set(heads)) >= 2 and len(set(bodies)) >= 2
 
 
@@ -104,7 +104,8 @@ def test_friction_shows_while_sliding(task, bundled):
             # velocity of the vertex relative to the edge, along the edge
             h = 1e-3
             xa, xb = rec.true_pose[i] - h * v[i], rec.true_pose[i] + h * v[i]
-            rel = (g.placed(vbody, xb)[vi] - g.placed(ebody, xb)[ei]) - (g.placed(vbody, xa)[vi] - g.placed(ebody, xa)[ei])
+            rel = ((g.placed(vbody, xb)[vi] - g.placed(ebody, xb)[ei])
+                   - (g.placed(vbody, xa)[vi] - g.placed(ebody, xa)[ei]))
             slide = rel @ tangent / (2 * h)
             f = rec.wrench[i, :2]
             fn = abs(f @ normal)

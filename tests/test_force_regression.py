@@ -40,7 +40,8 @@ def sliding_demonstration(seed: int, amplitude=4e-4, load=6.0):
     reaction = lam[:, None] * N - (MU * slide * lam)[:, None] * T         # dual coordinates
     W = -reaction * np.array([1.0, 1.0, RHO]) + rng.normal(0.0, WRENCH_SIGMA, reaction.shape)
     pose = X + rng.normal(0.0, POSE_SIGMA, X.shape)
-    rec = SimpleNamespace(t=t, pose=pose, metadata=SimpleNamespace(sample_rate_hz=RATE, wrench_noise=[WRENCH_SIGMA] * 3))
+    rec = SimpleNamespace(t=t, pose=pose,
+                          metadata=SimpleNamespace(sample_rate_hz=RATE, wrench_noise=[WRENCH_SIGMA] * 3))
     n = len(t)
     data = DataSet("bve-1", pose, W, np.zeros((0, 3, 4)), [("S", 1)], np.column_stack([np.zeros(n, int), np.arange(n)]),
                    [("bve-1",)], np.zeros(n, dtype=int))

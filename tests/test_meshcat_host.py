@@ -64,7 +64,7 @@ def test_host_option_is_honoured_and_closed_on_error():
     with pytest.raises(ZeroDivisionError), Replay("127.0.0.2") as replay:
         port = replay.port
         assert listening(port) == [ipaddress.ip_address("127.0.0.2")]
-        1 / 0
+        raise ZeroDivisionError("an error inside the block")
     assert listening(port) == []
 
 

@@ -83,7 +83,8 @@ def test_both_ends_in_rebates_need_compression(task):
     """With δ = 0 no configuration puts both ends past the inner faces without penetrating."""
     g, o = task.geometry, task.oracle
     rng = np.random.default_rng(0)
-    left_face, right_face = g.polygons["left_support"].vertices[:, 1].min(), g.polygons["right_support"].vertices[:, 1].max()
+    left_face = g.polygons["left_support"].vertices[:, 1].min()
+    right_face = g.polygons["right_support"].vertices[:, 1].max()
     feasible_at_zero = 0
     checked = 0
     for _ in range(4000):

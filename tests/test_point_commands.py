@@ -46,10 +46,12 @@ def wedge():
     point = [0.0, 0.0, 0.0, 0.0]
     demos = [
         # along the wall to the wedge, then off the wall and the second vertex onto the plane alone
-        [span("T0", 0, 11, None, 13, line([0, 0, -0.2, 0], point, 40)), span("T0", 1, 13, 11, 10, line(point, point, 30)),
+        [span("T0", 0, 11, None, 13, line([0, 0, -0.2, 0], point, 40)),
+         span("T0", 1, 13, 11, 10, line(point, point, 30)),
          span("T0", 2, 10, 13, None, line([0.003, 0, 0.05, 0], [0.03, 0, 0.05, 0], 40))],
         # into the wedge again, then across to the other wall, keeping the plane
-        [span("T1", 0, 11, None, 13, line([0, 0, -0.1, 0], point, 40)), span("T1", 1, 13, 11, 16, line(point, point, 20)),
+        [span("T1", 0, 11, None, 13, line([0, 0, -0.1, 0], point, 40)),
+         span("T1", 1, 13, 11, 16, line(point, point, 20)),
          span("T1", 2, 16, 13, None, line([0.002, 0, -0.05, 0], [0.002, 0, -0.15, 0], 40))],
     ]
     return model, demos

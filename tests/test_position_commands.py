@@ -329,7 +329,8 @@ def test_points_within_eps_of_a_boundary_count_on_its_free_side():
     cons = {"bve-2": _constraint("bve-2", 1.0, 0.0, 0.0)}
     model = CSpaceModel(cons, {2: [], 11: ["bve-2"]}, free_state=2, goal_state=11, characteristic_length=RHO)
     rng = np.random.default_rng(3)
-    X = np.column_stack([rng.uniform(-1.5 * NOISE, 1.5 * NOISE, 50), np.linspace(0, 0.02, 50), np.zeros(50), np.zeros(50)])
+    X = np.column_stack([rng.uniform(-1.5 * NOISE, 1.5 * NOISE, 50), np.linspace(0, 0.02, 50), np.zeros(50),
+                         np.zeros(50)])
     strict = br.bounded_region(model, 2, [11], [X], 3.0, clear_patterns_only=True)
     assert len(strict.patterns) == 0 and not strict.contains(np.array([[0.01, 0.0, 0.0, 0.0]])).any()
     region = br.bounded_region(model, 2, [11], [X], 3.0)
@@ -366,7 +367,7 @@ def test_bridging_joins_components_by_their_shortest_free_arc_within_the_radius(
     (u, v), = [e for e in G.edges if (e[0] < 20) != (e[1] < 20) and max(e) < 40]
     cross = np.linalg.norm(M[:20, None] - M[None, 20:40], axis=2)
     assert np.isclose(np.linalg.norm(M[u] - M[v]), cross.min())
-    assert not any(60 <= max(e) and min(e) < 60 for e in G.edges)   # the region-only cluster is not a terminal
+    assert not any(max(e) >= 60 and min(e) < 60 for e in G.edges)   # the region-only cluster is not a terminal
 
 
 def test_the_roadmap_graph_keeps_one_arc_per_pair_with_its_last_weight_as_networkx_does():

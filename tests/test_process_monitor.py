@@ -59,7 +59,7 @@ def test_step_is_track_one_sample_at_a_time(trained):
     X, W = pm.causal_average(r.pose[:200], monitor.window), pm.causal_average(r.wrench[:200], monitor.window)
     b = monitor.initial_belief(model.free_state)
     stepped = []
-    for x, w in zip(X, W):
+    for x, w in zip(X, W, strict=True):
         b = monitor.step(model, b, x, w)
         stepped.append(monitor.states[int(np.argmax(b))])
     assert stepped == monitor.track(model, r.pose[:200], r.wrench[:200]).tolist()

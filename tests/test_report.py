@@ -27,7 +27,8 @@ def test_the_thesis_figures_come_from_its_printed_values():
 def _evaluation(doc, perturbation, successes):
     """An evaluate document for the learned presets, with made-up counts (the report only formats them)."""
     presets = {name: {"path": p["path"], "weights": p["weights"], "trials": 4, "successes": successes,
-                      "success_ci95": list(wilson_interval(successes, 4)), "mean_task_time_s": 17.0 if successes else None,
+                      "success_ci95": list(wilson_interval(successes, 4)),
+                      "mean_task_time_s": 17.0 if successes else None,
                       "mean_computation_s": {"process_monitor": 1.0}, "failures":
                           {} if successes == 4 else {"unexpected state 55 in state 2 (expected 13)": 4 - successes}}
                for name, p in doc["presets"].items()}

@@ -24,7 +24,7 @@ def test_learn_json(learned):
     assert pm["protocol"] == "leave one demonstration out" and len(pm["per_demo"]) == 6
     assert set(d["timings_s"]) == {"cspace", "strategy", "commands", "process_monitor"}
     paths = [p["path"] for p in d["presets"].values()] + [d["avoided"]["path"]]    # and the control route
-    needed = {(s, a, b) for path in paths for s, a, b in zip(path[:-1], [None] + path[:-2], path[1:])}
+    needed = {(s, a, b) for path in paths for s, a, b in zip(path[:-1], [None] + path[:-2], path[1:], strict=True)}
     planned = {(c["state"], c["incoming"], c["outgoing"]) for c in d["commands"]}
     failed = {(f["state"], f["incoming"], f["outgoing"]) for f in d["command_failures"]}
     assert planned | failed == needed   # exactly the presets' and the control's commands were asked for

@@ -26,8 +26,8 @@ def bundled():
 def brute_force(automaton: Automaton, weights: Weights):
     g = automaton.graph(weights)
     best = min(nx.all_simple_paths(g, automaton.start, automaton.goal),
-               key=lambda p: sum(g.edges[e]["cost"] for e in zip(p[:-1], p[1:])))
-    return sum(g.edges[e]["cost"] for e in zip(best[:-1], best[1:]))
+               key=lambda p: sum(g.edges[e]["cost"] for e in zip(p[:-1], p[1:], strict=True)))
+    return sum(g.edges[e]["cost"] for e in zip(best[:-1], best[1:], strict=True))
 
 
 def test_presets_are_least_cost_paths_on_the_bundled_automaton(bundled):

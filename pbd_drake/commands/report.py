@@ -51,12 +51,12 @@ def run(args) -> int:
     backend = backend_of(args)
     trial_docs = [read_trials(path) for path in args.trials or []]
     recordings = load_recordings(args.demos)
-    for path, t in zip(args.trials or [], trial_docs):   # before the learning's minute and a half
+    for path, t in zip(args.trials or [], trial_docs, strict=True):   # before the learning's minute and a half
         check_trials_recordings(path, t, recordings)
         check_trials_presets(path, t)
     task = load_task(args.geometry)
     doc, learning = learn_for_report(recordings, task)
-    for path, t in zip(args.trials or [], trial_docs):
+    for path, t in zip(args.trials or [], trial_docs, strict=True):
         check_trials_parameters(path, t, learning.skill)
     evaluations = trial_docs
     if not trial_docs:

@@ -34,7 +34,7 @@ def describe(task) -> dict:
     for name, poly in g.polygons.items():
         bodies.append({"name": name, "frame": frames[name], "vertices": list(poly.vertex_labels),
                        "edges": list(poly.edge_labels)})
-        for label, (y, z) in zip(poly.vertex_labels, poly.vertices):
+        for label, (y, z) in zip(poly.vertex_labels, poly.vertices, strict=True):
             vertices.append({"label": label, "body": name, "frame": frames[name], "y": float(y), "z": float(z)})
         k = len(poly.vertices)
         normals = poly.outward_normals

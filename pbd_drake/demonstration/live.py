@@ -255,7 +255,8 @@ class LiveSession:
         plant = self.rig.plant
         plant_context = plant.GetMyMutableContextFromRoot(self.context)
         self.rig.models.set_configuration(plant, plant_context, x)
-        plant.SetVelocities(plant_context, self.rig.models.spindle, np.zeros(plant.num_velocities(self.rig.models.spindle)))
+        spindle = self.rig.models.spindle
+        plant.SetVelocities(plant_context, spindle, np.zeros(plant.num_velocities(spindle)))
 
     def true_configuration(self) -> np.ndarray:
         plant = self.rig.plant

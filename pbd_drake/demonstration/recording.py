@@ -184,7 +184,7 @@ class Recording:
     def sample_states(self) -> np.ndarray:
         """The PM state at every sample, shape ``(N,)`` (the last triple of a sample wins)."""
         states = np.full(len(self.t), self.metadata.free_state, dtype=np.int64)
-        for sample, state in zip(self.triple_samples, self.triple_states):
+        for sample, state in zip(self.triple_samples, self.triple_states, strict=True):
             states[sample:] = state
         return states
 
@@ -574,7 +574,7 @@ def import_csv(path: str | Path, *, name: str | None = None, strategy=(), incomp
                       f"extra field {_short(repr(row[len(header)]), 40)} beyond the header's {len(header)} columns")
             cells = [row[col[c]].strip() for c in CSV_COLUMNS]
             if any(cells[:8]):
-                values.extend(_csv_number(v, c, path, line) for c, v in zip(CSV_COLUMNS[:8], cells[:8]))
+                values.extend(_csv_number(v, c, path, line) for c, v in zip(CSV_COLUMNS[:8], cells[:8], strict=True))
                 sample_lines.append(line)
             elif any(cells[8:]) and not sample_lines:
                 _fail(path, f"line {line}", "an event row with no sample before it")
@@ -612,7 +612,7 @@ def _lines(text: str):
 
 
 #: Range of each CSV data column, ``|value| ≤ bound`` (module docstring).
-_CSV_BOUNDS = dict(zip(CSV_COLUMNS[:8], (T_BOUND, *POSE_BOUNDS, *WRENCH_BOUNDS)))
+_CSV_BOUNDS = dict(zip(CSV_COLUMNS[:8], (T_BOUND, *POSE_BOUNDS, *WRENCH_BOUNDS), strict=True))
 
 
 def _csv_number(cell: str, column: str, path, line: int) -> float:

@@ -122,7 +122,7 @@ def _force_figure(command_set, row, path: Path) -> Path:
     f = c.force
     s = np.arange(len(f.F))
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True)
-    for k, (ax, name) in enumerate(zip(axes, ("Fy [N]", "Fz [N]", "T [N m]"))):
+    for k, (ax, name) in enumerate(zip(axes, ("Fy [N]", "Fz [N]", "T [N m]"), strict=True)):
         ax.plot(s, f.demonstrated[:, k], ".", ms=3, color="0.6", label="measured")
         ax.plot(s, f.projected[:, k], "--", color="tab:red", lw=1, label="projected")
         ax.plot(s, f.F[:, k], color="tab:blue", lw=1.5, label="final F(t)")
@@ -147,8 +147,8 @@ def write_command_plots(task, command_set, report: dict, model, out_dir) -> list
     if dem is not None:
         written.append(_path_figure(task, command_set, dem, out_dir / "fig_4_8_demonstrated.png",
                                     f"Fig. 4.8 analog: command {dem['number']} in state {dem['state']} "
-                                    f"({_event(dem['incoming'])} → {dem['outgoing']}), {dem['length_ratio']:.0%} of the "
-                                    "demonstrated length"))
+                                    f"({_event(dem['incoming'])} → {dem['outgoing']}), {dem['length_ratio']:.0%} "
+                                    "of the demonstrated length"))
     forced = _pick_force(report, command_set, model)
     if forced is not None:
         written.append(_force_figure(command_set, forced, out_dir / "fig_4_11_force.png"))

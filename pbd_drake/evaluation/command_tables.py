@@ -150,7 +150,8 @@ def format_commands_report(report: dict) -> str:
     hf = s["smoothing_high_frequency_ratio_min"]
     out += ["", f"  {s['found']} commands ({s['demonstrated']} demonstrated, {s['undemonstrated']} undemonstrated), "
                 f"{s['failed']} pairs the roadmaps do not connect; obstacle-free by ground truth: {s['obstacle_free']} "
-                f"({s['obstacle_free_demonstrated']} demonstrated, {s['obstacle_free_undemonstrated']} undemonstrated).",
+                f"({s['obstacle_free_demonstrated']} demonstrated, {s['obstacle_free_undemonstrated']} "
+                "undemonstrated).",
             f"  States whose C-surface is a point (commanded by that point): {len(s['point_states'])}.",
             f"  Demonstrated commands at most 70% of their demonstrated length: "
             f"{s['demonstrated_at_most_70_percent']}; demonstrated paths with a loop, retreat or detour (at least "

@@ -118,7 +118,7 @@ def place_on_surface(g: TaskGeometry, pair: ContactPair, u, theta, delta) -> np.
         origin = P + U[:, None] * T - np.array([rotation(t) @ v for t in TH])
     else:  # the moving edge's point u at the support vertex
         w = g.polygons[vbody].vertices[vi]
-        origin = w - np.array([rotation(t) @ e for t, e in zip(TH, P + U[:, None] * T)])
+        origin = w - np.array([rotation(t) @ e for t, e in zip(TH, P + U[:, None] * T, strict=True)])
     return _origins(g, pair.moving_body, origin, TH, DL)
 
 

@@ -83,10 +83,10 @@ def cspace_report(learning: CSpaceLearning, recordings, task) -> dict:
             if not cov.known:
                 notes.append("its true surface has no extent on the sampling grid (a vertex meeting a corner)")
             elif not cov.comparable:
-                notes.append(f"data cover {cov.u_span * mm:.1f} of the {cov.u_extent * mm:.1f} mm the contact can travel "
-                             f"along its edge and {cov.theta_span:.2f} of its {cov.theta_extent:.2f} rad in θ (a "
-                             f"comparable range is {COMPARABLE:.0%} of both): too little range to fix the surface "
-                             "(thesis §3.5.3)")
+                notes.append(f"data cover {cov.u_span * mm:.1f} of the {cov.u_extent * mm:.1f} mm the contact can "
+                             f"travel along its edge and {cov.theta_span:.2f} of its {cov.theta_extent:.2f} rad "
+                             f"in θ (a comparable range is {COMPARABLE:.0%} of both): too little range to fix the "
+                             "surface (thesis §3.5.3)")
         elif not enough_range:
             notes.append("too little range in θ to separate vertex from offset (thesis §3.5.3)")
         if not row["rmse_ok"]:
@@ -177,7 +177,8 @@ def format_report(report: dict) -> str:
             if c.get("force_samples") and "normal_error" in c:
                 out.append(f"  {c['label']:<10} {c['normal_error_position_only']:.3f} -> {c['normal_error']:.3f}   "
                            f"vertex {c['vertex_error_position_only'] * mm:.1f} -> {c['vertex_error'] * mm:.1f} mm   "
-                           f"{c['force_samples']} samples" + ("; sign turned by the force" if c.get("sign_flipped_by_force") else ""))
+                           f"{c['force_samples']} samples"
+                           + ("; sign turned by the force" if c.get("sign_flipped_by_force") else ""))
         out.append(f"  |Δn| <= {g['normal_tolerance']}: {g['normal_within_tolerance_position_only']} without force, "
                    f"{g['normal_within_tolerance']} with; worse by more than 0.01 with force: "
                    f"{g['normals_worse_with_force']}; friction coefficient estimated from sliding samples: "

@@ -125,6 +125,15 @@ def normals_within(doc: dict, tolerance: float) -> tuple[int, int]:
     return n, len(rows)
 
 
+def _estimate_and_truth(params: dict, truth: dict | None, key: str, scale: float) -> str:
+    """One Table 3.3 cell: the estimated parameter ``key`` over its true value (when known), in mm
+    (``scale`` 1e3) or unitless (``scale`` 1)."""
+    def shown(v):
+        return f"{v * scale:.2f}" if scale != 1 else f"{v:.3f}"
+
+    return shown(params[key]) if truth is None else shown(params[key]) + "<br>" + shown(truth[key])
+
+
 def _chapter_3(doc: dict, figures: dict) -> list[str]:
     i = doc["identification"]
     t_cons, t_all = thesis.table_3_2_consistent()
@@ -169,15 +178,10 @@ def _chapter_3(doc: dict, figures: dict) -> list[str]:
     mm = 1e3
     for c in doc["constraints"]:
         p, t = c["params"], c.get("true_params")
-
-        def pair(k, scale):
-            est = f"{p[k] * scale:.2f}" if scale != 1 else f"{p[k]:.3f}"
-            if t is None:
-                return est
-            return est + "<br>" + (f"{t[k] * scale:.2f}" if scale != 1 else f"{t[k]:.3f}")
-
-        rows.append([c["label"], c.get("true_constraint", "-"), pair("b", mm), pair("c", mm), pair("d", mm),
-                     pair("e", 1), pair("f", 1), f"{c['rmse'] * mm:.3f} / {c['noise_rmse'] * mm:.3f}",
+        rows.append([c["label"], c.get("true_constraint", "-"),
+                     *(_estimate_and_truth(p, t, k, mm) for k in "bcd"),
+                     *(_estimate_and_truth(p, t, k, 1) for k in "ef"),
+                     f"{c['rmse'] * mm:.3f} / {c['noise_rmse'] * mm:.3f}",
                      f"{c['normal_error']:.3f}" if "normal_error" in c else "-",
                      f"{c['normal_error_position_only']:.3f}" if "normal_error_position_only" in c else "-",
                      str(c.get("force_samples", 0)), ", ".join(c["states"]), c.get("note", "")])
@@ -316,8 +320,8 @@ def _chapter_5(doc: dict, figures: dict) -> list[str]:
     if routes:
         out += ["", "Each demonstration's own route, loops cut out:", ""]
         out += _table(["demonstration", "events", *[f"{x} cost" for x in areas], "route"],
-                      [[_md(r["demonstration"]), r["events"], *[f"{r['costs'][k]:.1f}" for k in areas], _path(r["path"])]
-                       for r in routes])
+                      [[_md(r["demonstration"]), r["events"], *[f"{r['costs'][k]:.1f}" for k in areas],
+                        _path(r["path"])] for r in routes])
     pm = doc.get("process_monitor")
     if pm:
         out += ["", "### The process monitor (§5.4.2)", ""]

@@ -161,12 +161,12 @@ def sweep_figure(evaluations: list[dict], path: Path) -> Path:
         names = [n for e in evaluations for n, s in e["presets"].items() if tuple(s["path"]) == route]
         label = ", ".join(dict.fromkeys(names))
         xs, rates, lo, hi = [], [], [], []
-        for x, e in zip(scales, evaluations):
+        for x, e in zip(scales, evaluations, strict=True):
             s = e["presets"].get(name)
             if s is None:
                 continue
             xs.append(x)
-            for column, v in zip((rates, lo, hi), _rate(s)):
+            for column, v in zip((rates, lo, hi), _rate(s), strict=True):
                 column.append(v)
         ax.errorbar(np.array(xs) + 0.015 * (k - (len(shown) - 1) / 2), rates, yerr=[lo, hi], marker="o", capsize=3,
                     color=PATH_COLOURS[k % len(PATH_COLOURS)], label=label)
@@ -207,7 +207,7 @@ def success_figure(evaluations: list[dict], path: Path, *, thesis: dict) -> Path
             if s is None:
                 continue
             xs.append(i + (k - (len(evaluations) - 1) / 2) * width)
-            for column, v in zip((rates, lo, hi), _rate(s)):
+            for column, v in zip((rates, lo, hi), _rate(s), strict=True):
                 column.append(v)
         ax.bar(xs, rates, width * 0.9, yerr=[lo, hi], capsize=3, alpha=0.8,
                color=PATH_COLOURS[k % len(PATH_COLOURS)],

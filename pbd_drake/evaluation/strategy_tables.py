@@ -129,9 +129,11 @@ def format_strategy_report(doc: dict) -> str:
                 f"{1e3 * (pm['median_event_delay_s'] or 0):.0f} ms, longest "
                 + (f"{1e3 * delay:.0f} ms" if delay is not None else "-")]
         for name, b in pm.get("baselines", {}).items():
-            title = {"mlp": "the thesis's MLP (pose and the wrench's spectrum in, one output per state)"}.get(name, name)
+            title = {"mlp": "the thesis's MLP (pose and the wrench's spectrum in, one output per state)"}.get(name,
+                                                                                                              name)
             out.append(f"  baseline, {title}: samples right {b['sample_accuracy']:.3f}; events recognised "
-                       f"{b['recognised']}/{b['events']} ({b['event_recall']:.2f}), {b['events_within_50ms']} within 50 ms")
+                       f"{b['recognised']}/{b['events']} ({b['event_recall']:.2f}), {b['events_within_50ms']} "
+                       "within 50 ms")
         if "oracle_reference_accuracy" in pm:
             out.append(f"  reference (ground truth): the true geometry on the same averaged measured poses "
                        f"labels {pm['oracle_reference_accuracy']:.3f} of samples right")

@@ -21,7 +21,7 @@ def label_truth(identification: Identification, recordings) -> dict[str, set[str
         current: dict[str, str] = {}  # label -> true contact
         true_set: set[str] = set()
         renum = {(rn.step): rn for rn in numbered.renumberings if rn.demo == p}
-        for r, (gl, truth) in enumerate(zip(rec.triple_gl, rec.truth_contacts), start=1):
+        for r, (gl, truth) in enumerate(zip(rec.triple_gl, rec.truth_contacts, strict=True), start=1):
             truth = str(truth)
             if gl > 0:
                 true_set.add(truth)
@@ -35,7 +35,9 @@ def label_truth(identification: Identification, recordings) -> dict[str, set[str
                         current.pop(old, None)
                     remaining = sorted(t for t in true_set if t not in current.values()
                                        and _same_type(rec, t, rn.type))
-                    for label, t in zip(rn.new, remaining):
+                    # the fresh labels take the type's remaining true constraints in order; where the
+                    # truth holds more or fewer of them than the PM's counts, the surplus stays unpaired
+                    for label, t in zip(rn.new, remaining, strict=False):
                         current[label] = t
                 else:
                     for label, t in list(current.items()):
@@ -48,7 +50,7 @@ def label_truth(identification: Identification, recordings) -> dict[str, set[str
 
 def _same_type(rec, truth: str, ctype: str) -> bool:
     """Whether true contact ``truth`` has type ``ctype`` (from the recording's own triples)."""
-    for c, t in zip(rec.truth_contacts, rec.triple_types):
+    for c, t in zip(rec.truth_contacts, rec.triple_types, strict=True):
         if str(c) == truth:
             return str(t) == ctype
     return False

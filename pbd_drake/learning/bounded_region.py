@@ -130,8 +130,8 @@ class BoundedRegion:
                 if tree is None:
                     continue
                 r = self.seen_radius
-                cand = np.flatnonzero((sides[:, k] < 0) & np.all(M >= tree.mins - r, axis=1)
-                                      & np.all(M <= tree.maxes + r, axis=1))
+                cand = np.flatnonzero((sides[:, k] < 0) & np.all(tree.mins - r <= M, axis=1)
+                                      & np.all(tree.maxes + r >= M, axis=1))
                 if len(cand):
                     near = tree.query(M[cand], distance_upper_bound=r)[0] < r
                     behind[cand[near]] = True

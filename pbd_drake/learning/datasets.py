@@ -62,7 +62,7 @@ def spans(recording) -> list[tuple[int, int]]:
     """``[start, end)`` sample span of each state of a recording, free state first."""
     starts = [0] + [int(s) for s in recording.triple_samples]
     ends = starts[1:] + [len(recording.t)]
-    return list(zip(starts, ends))
+    return list(zip(starts, ends, strict=True))
 
 
 def build(identification: Identification, recordings, trim: int = DEFAULT_TRIM) -> dict[str, DataSet]:

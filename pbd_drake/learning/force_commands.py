@@ -105,7 +105,7 @@ def project_onto_force_space(model: CSpaceModel, state: int, X, W) -> np.ndarray
     """Each wrench ``W[i]`` projected onto the force-control space at ``X[i]`` (eq. 4.8)."""
     rho = model.characteristic_length
     out = np.zeros((len(X), 3))
-    for i, (x, w) in enumerate(zip(np.atleast_2d(X), _dual(np.atleast_2d(W), rho))):
+    for i, (x, w) in enumerate(zip(np.atleast_2d(X), _dual(np.atleast_2d(W), rho), strict=True)):
         S = force_basis(model, state, x)
         out[i] = S @ (S.T @ w)
     return _physical(out, rho)
@@ -131,7 +131,7 @@ def tangential_fraction(model: CSpaceModel, state: int, X, F) -> np.ndarray:
     """``|f − proj(f)| / |f|`` per point (0 for a zero force): the part along the surface."""
     rho = model.characteristic_length
     out = np.zeros(len(F))
-    for i, (x, f) in enumerate(zip(np.atleast_2d(X), _dual(np.atleast_2d(F), rho))):
+    for i, (x, f) in enumerate(zip(np.atleast_2d(X), _dual(np.atleast_2d(F), rho), strict=True)):
         n = np.linalg.norm(f)
         if n > 0:
             S = force_basis(model, state, x)

@@ -164,6 +164,11 @@ def contact_velocity(params: CSurfaceParams, X, V) -> np.ndarray:
     return v
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The planar cross product ``a × b`` of row vectors ``(N, 2)``, shape ``(N,)``."""
+    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+
+
 def normal_and_tangent(params: CSurfaceParams, X, rho: float):
     """``N`` and ``T`` ``(N, 3)`` of a contact at configurations ``X`` in dual coordinates
     ``[·, ·, ·/ρ]`` (module docstring), and its contact point ``(N, 2)``."""
@@ -172,9 +177,8 @@ def normal_and_tangent(params: CSurfaceParams, X, rho: float):
     nu = G[:, 0, :2]                                     # unit for every type
     tau = np.column_stack([-nu[:, 1], nu[:, 0]])
     r = contact_point(params, X)
-    cross = lambda a, b: a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    N = np.column_stack([nu, cross(r, nu) / rho])
-    T = np.column_stack([tau, cross(r, tau) / rho])
+    N = np.column_stack([nu, _cross(r, nu) / rho])
+    T = np.column_stack([tau, _cross(r, tau) / rho])
     return N, T, r
 
 

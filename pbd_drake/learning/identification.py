@@ -240,8 +240,8 @@ class Identification:
     def state_sets(self) -> dict[int, list[frozenset[str]]]:
         """State id → the distinct label sets it was given (one, once merging settled it)."""
         out: dict[int, list[frozenset[str]]] = {}
-        for sets, states in zip(self.sets(), self.numbered.states):
-            for s, state in zip(sets, states):
+        for sets, states in zip(self.sets(), self.numbered.states, strict=True):
+            for s, state in zip(sets, states, strict=True):
                 bucket = out.setdefault(state, [])
                 if s not in bucket:
                     bucket.append(s)
@@ -302,7 +302,7 @@ def demo_triples_from_recording(recording) -> DemoTriples:
     return DemoTriples(
         name=recording.metadata.name,
         triples=tuple(PMTriple(int(s), int(g), str(c)) for s, g, c in
-                      zip(recording.triple_states, recording.triple_gl, recording.triple_types)),
+                      zip(recording.triple_states, recording.triple_gl, recording.triple_types, strict=True)),
         free_state=int(recording.metadata.free_state),
         source=None if path is None else str(path),
     )

@@ -52,8 +52,8 @@ class CSpaceLearning:
     def state_labels(self) -> dict[int, list[str]]:
         """Every demonstrated state's refined labels, also of states the model leaves out."""
         out: dict[int, list[str]] = {}
-        for sets, ids in zip(self.refined.sets(), self.refined.numbered.states):
-            for labels, state in zip(sets, ids):
+        for sets, ids in zip(self.refined.sets(), self.refined.numbered.states, strict=True):
+            for labels, state in zip(sets, ids, strict=True):
                 out.setdefault(int(state), sorted(labels))
         return out
 
@@ -87,10 +87,11 @@ def learn_cspace(recordings, *, refine_with_poses: bool = True, trim: int = data
                      if len(d.X) >= MIN_FIT_SAMPLES}
     fits, force = position_fits, None
     if force_aided and position_fits:
-        fits, force = force_aided_fits(position_fits, data, recordings, pose_noise(recordings), rho=characteristic_length)
+        fits, force = force_aided_fits(position_fits, data, recordings, pose_noise(recordings),
+                                       rho=characteristic_length)
     states: dict[int, list[str]] = {}
-    for sets, ids in zip(refined.sets(), numbered.states):
-        for s, state in zip(sets, ids):
+    for sets, ids in zip(refined.sets(), numbered.states, strict=True):
+        for s, state in zip(sets, ids, strict=True):
             states.setdefault(state, sorted(s))
     constraints = {
         lab: LearnedConstraint(lab, f.params, f.rmse, f.samples, f.conditioning,

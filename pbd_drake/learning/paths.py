@@ -60,7 +60,7 @@ def demonstration_spans(recordings, state_ids) -> list[list[Span]]:
     identification's numbering, so that it matches the learned model's states).
     """
     out = []
-    for rec, ids in zip(recordings, state_ids):
+    for rec, ids in zip(recordings, state_ids, strict=True):
         visits = []
         bounds = datasets.spans(rec)
         for r, (start, end) in enumerate(bounds):

@@ -106,7 +106,8 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     """Learn the whole skill from ``recordings``.
 
     ``pairs``: ``"presets"`` plans the commands of the presets' paths (and of ``weights``'
-    path, and of the avoided route run as a control, :func:`.strategy.avoided_route`); ``"demonstrated"`` or ``"all"`` as :func:`.command_set.synthesise`.
+    path, and of the avoided route run as a control, :func:`.strategy.avoided_route`); ``"demonstrated"`` or
+    ``"all"`` as :func:`.command_set.synthesise`.
     ``progress(stage)`` is called as each stage starts. ``position``: the position commands'
     parameters (default: §4.3.7's rules with :data:`.position_commands.KEEP_CLEAR`, the commands
     kept clear of the contacts other than their own two states'; ``PositionParameters()`` is the
@@ -158,7 +159,8 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
 
         def select():
             presets = {name: Preset(w, select_path(automaton, w)) for name, w in chosen.items()}
-            return presets, avoided_route(automaton, routes, [p.path.states for p in presets.values()], feasible=plannable)
+            return presets, avoided_route(automaton, routes, [p.path.states for p in presets.values()],
+                                          feasible=plannable)
 
         presets, avoided = select()
         timings["strategy"] = time.perf_counter() - t0

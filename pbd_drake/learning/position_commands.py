@@ -350,7 +350,8 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
         interior = [trimmed_across(s, region, model, trees, params.trim_radius) for s in interior]
     bsegs = boundary_segments(model, state, spans_by_state, params.smoothing_window)
     mds = [params.md_factor * path_length(s.M) for s in bsegs]
-    regions = [likely_free_region(surface, region, s.X, md, params.points_per_region, rng) for s, md in zip(bsegs, mds)]
+    regions = [likely_free_region(surface, region, s.X, md, params.points_per_region, rng)
+               for s, md in zip(bsegs, mds, strict=True)]
     if params.corridor > 0:
         regions = within_corridor(surface, regions, spans_by_state, params.corridor)
     regions = [r for r in regions if len(r)]
@@ -391,7 +392,7 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
             d = _lengths(M, a, b)
             # within one segment only where its path went away and came back (a loop)
             keep = (segment_of[a] != segment_of[b]) | (np.abs(along[a] - along[b]) >= LOOP_FACTOR * d + mcd_d)
-            crossing = list(zip(a[keep].tolist(), b[keep].tolist(), d[keep].tolist()))
+            crossing = list(zip(a[keep].tolist(), b[keep].tolist(), d[keep].tolist(), strict=True))
             if params.line_check_step > 0:   # 0 keeps the thesis's unchecked crossings
                 crossing = free_crossings(surface, region, points, crossing, params)
             if crossing:

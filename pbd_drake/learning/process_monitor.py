@@ -471,7 +471,7 @@ def train(model: CSpaceModel, recordings, *, support: dict | None = None, l2: fl
 
     result = minimize(nll, np.zeros(len(FEATURES)), jac=True, method="L-BFGS-B")
     events = sorted({(int(a), int(b)) for r in recordings for a, b in zip(r.state_sequence()[:-1],
-                                                                             r.state_sequence()[1:])})
+                                                                             r.state_sequence()[1:], strict=True)})
     n_events = sum(len(r.triple_states) for r in recordings)
     switch_rate = float(np.clip(n_events / len(y), 1e-4, 0.5))
     return ProcessMonitorModel(states, result.x, events, switch_rate, wrench_noise, window, support)
@@ -520,12 +520,12 @@ class MonitorScore:
 def score_run(truth: np.ndarray, predicted: np.ndarray, t: np.ndarray):
     """``(correct samples, events, recognised, delays [s], confusion)`` of one run."""
     confusion: dict[tuple[int, int], int] = {}
-    for pair in zip(truth.tolist(), predicted.tolist()):
+    for pair in zip(truth.tolist(), predicted.tolist(), strict=True):
         confusion[pair] = confusion.get(pair, 0) + 1
     changes = np.flatnonzero(np.diff(truth)) + 1
     ends = np.append(changes[1:], len(truth))
     delays = []
-    for start, end in zip(changes, ends):
+    for start, end in zip(changes, ends, strict=True):
         hit = np.flatnonzero(predicted[start:end] == truth[start])
         if len(hit):
             delays.append(float(t[start + hit[0]] - t[start]))

@@ -368,5 +368,6 @@ def why_apart(ident: Identification, recordings, sigma, pairs, config: Refinemen
         elif ok:
             out[(a, b)] = why + ", compatible, but also compatible with a label known to be distinct: ambiguous"
         else:
-            out[(a, b)] = why + "; " + ("; ".join(missed) if missed else "the pooled fit is worse than the separate ones")
+            out[(a, b)] = why + "; " + ("; ".join(missed) if missed
+                                        else "the pooled fit is worse than the separate ones")
     return out

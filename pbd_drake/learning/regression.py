@@ -20,9 +20,10 @@ other three by least squares (their coefficients give the vertex and the offset)
 of all five columns (the thesis's normalisation) collapses when ``θ`` hardly varies, since
 ``cos θ``, ``sin θ`` and ``1`` are then nearly collinear; the partial form keeps the normal
 well determined and leaves only the vertex/offset split to the data's range, which
-:attr:`Fit.conditioning` reports. The physical parameters follow in closed form. The sign of ``(e, f, b)`` (which side of the surface is free) is not in the
-contact data; it comes from the motion across the constraint's gains and losses: making a
-contact decreases ``φ`` and breaking one increases it, so with the right sign
+:attr:`Fit.conditioning` reports. The physical parameters follow in closed form. The sign of
+``(e, f, b)`` (which side of the surface is free) is not in the contact data; it comes from the
+motion across the constraint's gains and losses: making a contact decreases ``φ`` and breaking
+one increases it, so with the right sign
 ``∇φ · Δx < 0`` at a gain and ``> 0`` at a loss (votes weighted by their size).
 """
 

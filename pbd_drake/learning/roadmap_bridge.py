@@ -106,4 +106,4 @@ def free_crossings(surface: StateSurface, region: BoundedRegion, points: np.ndar
     eps = float(region.eps.max()) if len(region.eps) else 0.0
     free = lines_are_free(surface, region, points[ab[:, 0]], points[ab[:, 1]], params.line_checks,
                           params.line_check_step, np.full(len(ab), eps), both_ends=True)
-    return [c for c, ok in zip(crossing, free) if ok]
+    return [c for c, ok in zip(crossing, free, strict=True) if ok]

@@ -249,7 +249,7 @@ def _event_path(d: dict, automaton: Automaton, source, field: str) -> EventPath:
     if (states[0], states[-1]) != (automaton.start, automaton.goal):
         raise InputError(f"must lead from the start {automaton.start} to the goal {automaton.goal}, "
                          f"not from {states[0]} to {states[-1]}", source=source, field=f"{field}.path")
-    missing = [e for e in zip(states[:-1], states[1:]) if e not in automaton.arcs]
+    missing = [e for e in zip(states[:-1], states[1:], strict=True) if e not in automaton.arcs]
     if missing:
         raise InputError(f"path uses events {missing} that are not in the automaton", source=source,
                          field=f"{field}.path")

@@ -68,7 +68,7 @@ class Weights:
         return (self.time, self.reliability, self.effort, self.demonstrations)
 
     def as_dict(self) -> dict[str, float]:
-        return dict(zip(AREAS, self.as_tuple()))
+        return dict(zip(AREAS, self.as_tuple(), strict=True))
 
     @classmethod
     def parse(cls, text: str, source: str = "--weights") -> "Weights":
@@ -192,7 +192,7 @@ class Automaton:
 
     def path_costs(self, states: list[int]) -> dict[str, float]:
         """Raw cost per area summed along a state sequence (its events must be arcs)."""
-        return {a: float(sum(self.arcs[(u, v)].costs[a] for u, v in zip(states[:-1], states[1:])))
+        return {a: float(sum(self.arcs[(u, v)].costs[a] for u, v in zip(states[:-1], states[1:], strict=True)))
                 for a in self.areas}
 
     # ----- files ----------------------------------------------------------------------
@@ -305,11 +305,11 @@ def build_automaton(sequences, *, lengths=None, dofs: dict | None = None, task_d
     start = _common_end(sequences, 0, "start") if start is None else _state_id(start, "start")
     goal = _common_end(sequences, -1, "goal") if goal is None else _state_id(goal, "goal")
     if lengths is not None and (len(lengths) != len(sequences)
-                                or any(len(lp) < len(sp) - 1 for lp, sp in zip(lengths, sequences))):
+                                or any(len(lp) < len(sp) - 1 for lp, sp in zip(lengths, sequences, strict=True))):
         raise InputError("lengths must give one value per visit of each sequence")
     arcs: dict[tuple[int, int], EventArc] = {}
     for p, seq in enumerate(sequences):
-        for r, (a, b) in enumerate(zip(seq[:-1], seq[1:])):
+        for r, (a, b) in enumerate(zip(seq[:-1], seq[1:], strict=True)):
             if a == b:
                 raise InputError(f"sequence {p} repeats state {a} at position {r}: an event changes the state")
             arc = arcs.setdefault((a, b), EventArc(a, b, 0))
@@ -409,7 +409,7 @@ class EventPath:
 
     @property
     def events(self) -> list[tuple[int, int]]:
-        return list(zip(self.states[:-1], self.states[1:]))
+        return list(zip(self.states[:-1], self.states[1:], strict=True))
 
 
 #: Simple paths :func:`select_path` tries, cheapest first, for one that makes no blocked pass.
@@ -452,7 +452,7 @@ def select_path(automaton: Automaton, weights: Weights, start: int | None = None
         if states is None:
             raise StrategyError(f"no demonstrated event path from state {start} to state {goal} that makes none "
                                 f"of the {len(automaton.blocked)} passes without a command")
-    total = float(sum(g.edges[e]["cost"] for e in zip(states[:-1], states[1:])))
+    total = float(sum(g.edges[e]["cost"] for e in zip(states[:-1], states[1:], strict=True)))
     return EventPath([int(s) for s in states], automaton.path_costs(states), total)
 
 
@@ -518,7 +518,8 @@ def avoided_route(automaton: Automaton, routes: dict[str, list[int]], selected,
             continue
         if feasible is not None and not feasible(route):
             continue
-        total = float(sum(automaton.overall_cost(automaton.arcs[e], even) for e in zip(route[:-1], route[1:])))
+        total = float(sum(automaton.overall_cost(automaton.arcs[e], even)
+                          for e in zip(route[:-1], route[1:], strict=True)))
         if best is None or total > best.path.total:
             best = AvoidedRoute(name, EventPath(route, automaton.path_costs(route), total))
     return best
@@ -590,7 +591,7 @@ def selectable_paths(automaton: Automaton, limit: int = 20000, margin_tol: float
     if not found:
         return Selectable([], 0, complete)
     arc_cost = {k: np.array([arc.costs[a] / automaton.scale[a] for a in areas]) for k, arc in automaton.arcs.items()}
-    C = np.array([np.sum([arc_cost[e] for e in zip(p[:-1], p[1:])], axis=0) for p in found])
+    C = np.array([np.sum([arc_cost[e] for e in zip(p[:-1], p[1:], strict=True)], axis=0) for p in found])
     # one representative per cost vector
     _, first = np.unique(np.round(C, 9), axis=0, return_index=True)
     candidates = sorted(int(i) for i in first)
@@ -598,8 +599,8 @@ def selectable_paths(automaton: Automaton, limit: int = 20000, margin_tol: float
     # then also by a non-dominated one, so each is checked against the front found so far
     front: list[int] = []
     for i in sorted(candidates, key=lambda k: (C[k].sum(), k)):
-        F = C[front] if front else np.zeros((0, len(areas)))
-        if not np.any(np.all(F <= C[i], axis=1) & np.any(F < C[i], axis=1)):
+        ahead = C[front] if front else np.zeros((0, len(areas)))
+        if not np.any(np.all(ahead <= C[i], axis=1) & np.any(ahead < C[i], axis=1)):
             front.append(i)
     out = []
     for i in front:
@@ -618,7 +619,7 @@ def selectable_paths(automaton: Automaton, limit: int = 20000, margin_tol: float
             w, margin = res.x[:len(areas)], float(res.x[-1])
         if margin > margin_tol:
             full = {a: 0.0 for a in AREAS}
-            full.update({a: max(0.0, float(round(x, 12))) for a, x in zip(areas, w)})
+            full.update({a: max(0.0, float(round(x, 12))) for a, x in zip(areas, w, strict=True)})
             out.append(SelectablePath([int(s) for s in found[i]], automaton.path_costs(found[i]),
                                       Weights(**full), margin))
     out.sort(key=lambda p: (len(p.states), p.states))

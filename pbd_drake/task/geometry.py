@@ -402,7 +402,8 @@ def read_geometry(path: str | Path) -> TaskGeometry:
     if not isinstance(version, int) or isinstance(version, bool):
         r.fail("schema_version", f"expected an integer, got {_short(repr(version))}")
     if version > SCHEMA_VERSION:
-        r.fail("schema_version", f"version {version} is newer than this pbd_drake reads ({SCHEMA_VERSION}); upgrade pbd_drake")
+        r.fail("schema_version",
+               f"version {version} is newer than this pbd_drake reads ({SCHEMA_VERSION}); upgrade pbd_drake")
     if version < 1:
         r.fail("schema_version", f"unknown version {version}")
     name = r.string(top["name"], "name")

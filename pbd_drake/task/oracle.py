@@ -138,7 +138,7 @@ class ContactOracle:
                 continue
             # Convex-corner rule: a vertex touching both edges at a convex corner keeps one.
             chosen = {}
-            for k, vi, ei, si in zip(ks[hit], vis[hit], eis[hit], s[hit]):
+            for k, vi, ei, si in zip(ks[hit], vis[hit], eis[hit], s[hit], strict=True):
                 chosen.setdefault(vi, []).append((ei, si, k))
             for rows in chosen.values():
                 keep = {k for _, _, k in rows}

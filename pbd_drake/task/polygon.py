@@ -107,7 +107,7 @@ def points_inside(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
     inside = np.zeros(len(pts), dtype=bool)
     a = poly
     b = np.roll(poly, -1, axis=0)
-    for (ua, va), (ub, vb) in zip(a, b):
+    for (ua, va), (ub, vb) in zip(a, b, strict=True):
         crosses = (va > pts[:, 1]) != (vb > pts[:, 1])
         with np.errstate(divide="ignore", invalid="ignore"):
             u_at = ua + (pts[:, 1] - va) * (ub - ua) / (vb - va)
