@@ -68,10 +68,10 @@ import numpy as np
 from .. import jsonfile
 from ..errors import InputError
 from ..inputs import finite_float, integer, read_text
+from ..task.contact_type import ContactType
 
 FORMAT = "pbd_drake.recording"
 VERSION = 1
-CONSTRAINT_TYPES = ("hev", "hve", "bev", "bve", "hev_right", "hve_right", "bev_left", "bve_left")
 
 #: The members a recording may have; any other member of the archive is never read.
 MEMBERS = ("format", "version", "metadata", "t", "pose", "wrench", "triple_sample", "triple_state", "triple_gl",
@@ -495,7 +495,7 @@ def _validate(rec: Recording, path, lines: tuple[list[int], list[int]] | None = 
         state, gl, ct = int(rec.triple_states[i]), int(rec.triple_gl[i]), str(rec.triple_types[i])
         if gl not in (-1, 1):
             bad("triple_gl", i, f"gl must be +1 or -1, got {gl}")
-        if ct not in CONSTRAINT_TYPES:
+        if not ContactType.known(ct):
             bad("triple_type", i, f"unknown constraint type {_short(repr(ct))}")
         if not 1 <= state <= STATE_MAX:
             bad("triple_state", i, f"state ids are in 1..{STATE_MAX}, got {state}")
@@ -636,9 +636,9 @@ def _csv_triple(cells: list[str], path, line: int, sample: int) -> tuple[int, in
     integer(state, source=path, field=f"line {line}, column state", lo=1, hi=STATE_MAX)
     if gl not in (-1, 1):
         _fail(path, f"line {line}, column gl", f"gl must be +1 or -1, got {gl}")
-    if cells[2] not in CONSTRAINT_TYPES:
-        _fail(path, f"line {line}, column ct",
-              f"unknown constraint type {_short(repr(cells[2]), 30)} (expected one of {', '.join(CONSTRAINT_TYPES)})")
+    if not ContactType.known(cells[2]):
+        _fail(path, f"line {line}, column ct", f"unknown constraint type {_short(repr(cells[2]), 30)} "
+                                               f"(expected one of {', '.join(t.value for t in ContactType)})")
     return sample, state, gl, cells[2]
 
 

@@ -20,7 +20,8 @@ import numpy as np
 from ..errors import InputError
 from ..inputs import Fields, finite_float, integer
 from ..jsonfile import check_format, read_json, write_json
-from ..task.contacts import THESIS_TYPES, CSurfaceParams, phi, phi_gradient
+from ..task.contact_type import ContactType
+from ..task.contacts import CSurfaceParams, phi, phi_gradient
 
 FORMAT = "pbd_drake.cspace"
 #: Singular value (of unit gradients in the metric's units) below which constraints count as
@@ -251,9 +252,9 @@ def _constraint(c: dict, source, at: str) -> tuple[str, LearnedConstraint]:
     label, ctype, p = c["label"], c["type"], c["params"]
     if not isinstance(label, str):
         fail(f"expected a string, got {type(label).__name__}", "label")
-    if not isinstance(ctype, str) or ctype.split("_")[0] not in THESIS_TYPES:
-        fail(f"unknown constraint type {ctype!r} (expected {', '.join(THESIS_TYPES)}, optionally with a "
-             f"_suffix)", "type")
+    if not ContactType.known(ctype, any_suffix=True):
+        thesis = ", ".join(t.value for t in ContactType.thesis())
+        fail(f"unknown constraint type {ctype!r} (expected {thesis}, optionally with a _suffix)", "type")
     if label.rsplit("-", 1)[0] != ctype:
         fail(f"a {ctype} constraint's label must be {ctype}-N, got {label!r}", "label")
     if not isinstance(p, dict):

@@ -62,6 +62,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import savgol_coeffs, savgol_filter
 
+from ..task.contact_type import ContactType
 from ..task.contacts import CSurfaceParams, phi
 from .process_monitor import phi_and_gradients
 from .regression import Fit, expected_noise
@@ -142,8 +143,9 @@ def contact_point(params: CSurfaceParams, X) -> np.ndarray:
     """
     X = np.atleast_2d(X)
     y, z, th, dl = X.T
-    if params.type[1:3] == "ve":
-        qz = params.d - (dl if params.type.startswith("h") else 0.0)
+    ctype = ContactType.parse(params.type, any_suffix=True)
+    if ctype.kind == "ve":
+        qz = params.d - (dl if ctype.head else 0.0)
         ct, st = np.cos(th), np.sin(th)
         return np.column_stack([ct * params.c - st * qz, st * params.c + ct * qz])
     return np.column_stack([params.c - y, params.d - z])
@@ -158,7 +160,7 @@ def contact_velocity(params: CSurfaceParams, X, V) -> np.ndarray:
     X, V = np.atleast_2d(X), np.atleast_2d(V)
     r = contact_point(params, X)
     v = V[:, :2] + V[:, 2:3] * np.column_stack([-r[:, 1], r[:, 0]])
-    if params.type.startswith("h"):
+    if ContactType.parse(params.type, any_suffix=True).head:
         th = X[:, 2]
         v = v + V[:, 3:4] * np.column_stack([np.sin(th), -np.cos(th)])
     return v
@@ -273,7 +275,7 @@ class ForceModel:
         vt = np.einsum("nj,nj->n", contact_velocity(p, X, V), T[:, :2])
         v = self.velocity_sigma
         noise = np.sqrt(v[0] ** 2 + (v[2] * np.linalg.norm(contact_point(p, X), axis=1)) ** 2
-                        + (v[3] if p.type.startswith("h") else 0.0) ** 2)
+                        + (v[3] if ContactType.parse(p.type, any_suffix=True).head else 0.0) ** 2)
         return np.where(np.abs(vt) > SLIDING_SIGMAS * noise, np.sign(vt), 0.0)
 
     def solve(self, p: CSurfaceParams, s: ForceSamples, holding_width: float | None = None,

@@ -27,8 +27,7 @@ from itertools import combinations
 from numbers import Integral
 
 from ..errors import InputError
-
-TYPES = ("bev", "bve", "hev", "hve")
+from ..task.contact_type import ContactType
 
 
 @dataclass(frozen=True)
@@ -136,7 +135,7 @@ def number(demos) -> Numbered:
     demos = list(demos)
     if not demos:
         raise InputError("no demonstrations: identification needs at least one")
-    counters = {t: 1 for t in TYPES}
+    counters: dict[str, int] = {}   # type → its next label number
     sets_all, states_all = [], []
     result = Numbered(demos=demos, sets=sets_all, states=states_all)
     types_of: dict[int, tuple[tuple[str, ...], str]] = {}
@@ -148,8 +147,10 @@ def number(demos) -> Numbered:
             where = demo.where(i)
             if isinstance(tr.gl, bool) or tr.gl not in (1, -1):
                 raise InputError(f"gl must be +1 or -1, got {tr.gl!r}", **where)
-            if not isinstance(tr.ct, str) or tr.ct.split("_")[0] not in TYPES:
-                raise InputError(f"unknown constraint type {tr.ct!r}", **where)
+            try:
+                ContactType.parse(tr.ct, any_suffix=True)
+            except ValueError:
+                raise InputError(f"unknown constraint type {tr.ct!r}", **where) from None
             if isinstance(tr.state, bool) or not isinstance(tr.state, Integral):
                 raise InputError(f"a state id is an integer, got {tr.state!r}", **where)
             if tr.state == states[-1]:

@@ -33,13 +33,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..task.contact_type import ContactType
 from ..task.contacts import CSurfaceParams, phi
 
 
 def model_of(ctype: str) -> tuple[str, str]:
     """``(moving body, kind)`` of a constraint type: ``("head" | "body", "ve" | "ev")``."""
-    base = ctype.split("_")[0]
-    return ("head" if base[0] == "h" else "body"), base[1:]
+    t = ContactType.parse(ctype, any_suffix=True)
+    return t.moving_body, t.kind
 
 
 def frame_origin(ctype: str, X: np.ndarray) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..task.contact_type import ContactType
 from .cspace import CSpaceModel
 
 
@@ -18,7 +19,7 @@ class StateSurface:
         self.rho = model.characteristic_length
         self.scale = np.array([1.0, 1.0, self.rho, 1.0])
         # without a head contact nothing compresses the spring: δ stays at rest
-        self.pin_delta = not any(lab.startswith("h") for lab in self.labels)
+        self.pin_delta = not any(ContactType.of_label(lab).head for lab in self.labels)
 
     @property
     def dimension(self) -> int:

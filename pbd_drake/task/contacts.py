@@ -1,7 +1,8 @@
 """Vertex–edge contacts, their thesis types, and true C-surface equations (thesis §3.3, §3.5.1).
 
 A contact pairs a vertex of one body with an edge of another, one of them a moving body
-(head or spindle body) and the other a support. The thesis's four constraint types are
+(head or spindle body) and the other a support. Its constraint type
+(:class:`.contact_type.ContactType`) is one of the thesis's four
 
 =======  =====================================  ==========================
 type     vertex / edge                          regression model (thesis)
@@ -12,8 +13,8 @@ type     vertex / edge                          regression model (thesis)
 ``bve``  body vertex on a right-support edge    eq. 3.3
 =======  =====================================  ==========================
 
-Head/right-support and body/left-support contacts, which the thesis's demonstrator never
-made, are typed ``hev_right``, ``hve_right``, ``bev_left`` and ``bve_left``.
+or, for the head/right-support and body/left-support contacts which the thesis's demonstrator
+never made, ``hev_right``, ``hve_right``, ``bev_left`` and ``bve_left``.
 
 C-surface parameters ``(b, c, d, e, f)`` (our reading of eqs. 3.3–3.8; the thesis's
 figures that fix the convention are not in its text). ``M`` is the moving body's frame
@@ -37,11 +38,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import polygon as pg
+from .contact_type import NOMINAL_SUPPORT, ContactType
 from .geometry import BODY_NAMES, MOVING_BODIES, SUPPORTS, TaskGeometry
-
-#: The thesis's four constraint types, in the order it lists them.
-THESIS_TYPES = ("hev", "hve", "bev", "bve")
-NOMINAL_SUPPORT = {"head": "left_support", "body": "right_support"}
 
 
 @dataclass(frozen=True)
@@ -78,19 +76,16 @@ class ContactPair:
 
     @property
     def type(self) -> str:
-        """``hev``, ``hve``, ``bev``, ``bve``, or one of those with ``_left``/``_right``."""
-        base = self.moving_body[0] + self.kind
-        return base if self.nominal else f"{base}_{self.support.split('_')[0]}"
+        """``hev``, ``hve``, ``bev``, ``bve``, or one of those with ``_left``/``_right``
+        (the value of its :class:`.contact_type.ContactType`)."""
+        return ContactType.of(self.moving_body, self.kind, self.support).value
 
 
 def support_of_type(ctype: str) -> str:
     """The support of a constraint type: ``hev``, ``hve`` → ``left_support``; ``bev``, ``bve`` →
-    ``right_support``; a ``_left``/``_right`` suffix says so (``bve_left`` → ``left_support``)."""
-    if ctype.endswith("_left"):
-        return "left_support"
-    if ctype.endswith("_right"):
-        return "right_support"
-    return NOMINAL_SUPPORT["head" if ctype.startswith("h") else "body"]
+    ``right_support``; a ``_left``/``_right`` suffix says so (``bve_left`` → ``left_support``).
+    (:attr:`.contact_type.ContactType.support` of the type, read as saved models may write it.)"""
+    return ContactType.parse(ctype, any_suffix=True).support
 
 
 @dataclass(frozen=True)
@@ -249,6 +244,6 @@ def signed_distance(g: TaskGeometry, pair: ContactPair, x) -> float:
 
 
 __all__ = [
-    "THESIS_TYPES", "ContactPair", "CSurfaceParams", "candidate_contacts", "pair_from_label",
+    "ContactType", "ContactPair", "CSurfaceParams", "candidate_contacts", "pair_from_label",
     "true_parameters", "phi", "phi_gradient", "signed_distance", "BODY_NAMES",
 ]
