@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from pbd_drake.task.contacts import pair_from_label, phi, phi_gradient, signed_distance, true_parameters
+from pbd_drake.task.contacts import (pair_from_label, phi, phi_and_gradients, phi_gradient, signed_distance,
+                                     true_parameters)
 
 
 def _random_configs(n, seed):
@@ -34,6 +35,30 @@ def test_gradient_matches_finite_differences(task):
             step[k] = h
             fd = (phi(params, X + step) - phi(params, X - step)) / (2 * h)
             np.testing.assert_allclose(grad[:, k], fd, atol=1e-6, err_msg=f"{label} d/dx{k}")
+
+
+def test_all_surfaces_at_once_are_each_one_to_the_bit(task):
+    """The batched φ and ∇φ are the single-surface formulas, element for element, every type mixed;
+    with supports shifted, each surface is the spindle evaluated that much back."""
+    g = task.geometry
+    params = [true_parameters(g, pair) for pair in task.oracle.pairs]
+    assert {p.type for p in params} == {"hev", "hve", "bev", "bve", "hev_right", "hve_right", "bev_left",
+                                        "bve_left"}
+    X = _random_configs(7, seed=4)
+    Z, G = phi_and_gradients(params, X)
+    assert Z.shape == (7, len(params)) and G.shape == (7, len(params), 4)
+    for k, p in enumerate(params):
+        np.testing.assert_array_equal(Z[:, k], phi(p, X))
+        np.testing.assert_array_equal(G[:, k], phi_gradient(p, X))
+    shift = np.random.default_rng(5).normal(0.0, 0.002, (len(params), 2))
+    Zs, Gs = phi_and_gradients(params, X, shift)
+    for k, p in enumerate(params):
+        back = X - np.r_[shift[k], 0.0, 0.0]
+        np.testing.assert_allclose(Zs[:, k], phi(p, back), atol=1e-15)
+        np.testing.assert_allclose(Gs[:, k], phi_gradient(p, back), atol=1e-15)
+    Z1, G1 = phi_and_gradients(params[:1], X)
+    np.testing.assert_array_equal(Z1[:, 0], Z[:, 0])
+    np.testing.assert_array_equal(G1[:, 0], G[:, 0])
 
 
 def test_types_and_parameter_meaning(task):

@@ -18,19 +18,6 @@ def trained():
     return recordings, learning.model, pm.train(learning.model, recordings[:5], support=support)
 
 
-def test_batched_phi_matches_the_contacts_module(trained):
-    from pbd_drake.task.contacts import phi, phi_gradient
-
-    recordings, model, _ = trained
-    params = [c.params for c in model.constraints.values()]
-    assert {p.type for p in params} >= {"hve", "hev", "bve", "bev"}
-    X = recordings[0].pose[::97]
-    Z, G = pm.phi_and_gradients(params, X)
-    for k, p in enumerate(params):
-        assert np.allclose(Z[:, k], phi(p, X), atol=1e-15)
-        assert np.allclose(G[:, k], phi_gradient(p, X)[:, :3], atol=1e-15)
-
-
 def test_causal_average_uses_only_the_past():
     A = np.arange(12.0).reshape(6, 2)
     out = pm.causal_average(A, 3)

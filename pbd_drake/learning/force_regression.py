@@ -63,8 +63,7 @@ from scipy.optimize import least_squares
 from scipy.signal import savgol_coeffs, savgol_filter
 
 from ..task.contact_type import ContactType
-from ..task.contacts import CSurfaceParams, phi
-from .process_monitor import phi_and_gradients
+from ..task.contacts import CSurfaceParams, phi, phi_and_gradients
 from .regression import Fit, expected_noise
 
 #: A sample counts as loaded when its force exceeds this many times the wrench noise.

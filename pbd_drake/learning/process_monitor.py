@@ -53,6 +53,7 @@ from scipy.spatial import cKDTree
 
 from ..errors import InputError
 from ..inputs import Fields, finite_array, finite_float, integer
+from ..task.contacts import phi_and_gradients
 from .cspace import CSpaceModel, state_id
 from .support_extent import nearest_support
 
@@ -230,34 +231,6 @@ class ProcessMonitorModel:
         return cls(states, theta, events, switch_rate, noise, window, support)
 
 
-def phi_and_gradients(params, X, shift=None) -> tuple[np.ndarray, np.ndarray]:
-    """``φ_k`` ``(N, K)`` [m] and ``∂φ_k/∂[y, z, θ]`` ``(N, K, 3)`` of many C-surfaces at once.
-
-    The formulas of :func:`..task.contacts.phi` and :func:`..task.contacts.phi_gradient`,
-    broadcast over the constraints (a test checks they agree). ``shift`` ``(K, 2)`` [m]: each
-    C-surface with its support moved by that much (the spindle evaluated that much back).
-    """
-    X = np.atleast_2d(np.asarray(X, dtype=float))
-    y, z, th, dl = (X[:, i:i + 1] for i in range(4))
-    if shift is not None:
-        y, z = y - shift[:, 0], z - shift[:, 1]
-    ve = np.array([p.type[1:3] == "ve" for p in params])
-    head = np.array([p.type.startswith("h") for p in params])
-    c, d, e, f, b = (np.array([getattr(p, k) for p in params], dtype=float) for k in "cdefb")
-    ct, st = np.cos(th), np.sin(th)
-    s_z = np.where(head, -dl, 0.0)
-    qz = d + s_z                                            # *ve: the moving vertex
-    phi_ve = e * (y + ct * c - st * qz) + f * (z + st * c + ct * qz) - b
-    ry, rz = c - y, d - z                                   # *ev: the support vertex in M
-    phi_ev = e * (ct * ry + st * rz) + f * (-st * ry + ct * rz - s_z) - b
-    G = np.empty((len(X), len(params), 3))
-    G[:, :, 0] = np.where(ve, e, -(e * ct - f * st))
-    G[:, :, 1] = np.where(ve, f, -(e * st + f * ct))
-    G[:, :, 2] = np.where(ve, e * (-st * c - ct * qz) + f * (ct * c - st * qz),
-                          e * (-st * ry + ct * rz) + f * (-ct * ry - st * rz))
-    return np.where(ve, phi_ve, phi_ev), G
-
-
 def causal_average(A, n: int) -> np.ndarray:
     """Mean of the last ``n`` rows at each row of ``A`` ``(N, m)`` (fewer at the start)."""
     A = np.atleast_2d(np.asarray(A, dtype=float))
@@ -346,7 +319,8 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
     rho = model.characteristic_length
     labels, index, sigma, params = _prepared(model)
     shifts = support_shifts(model, shift)
-    Z, G = phi_and_gradients(params, X, shifts)               # (N, K), (N, K, 3)
+    Z, G = phi_and_gradients(params, X, shifts)               # (N, K), (N, K, 4)
+    G = np.ascontiguousarray(G[:, :, :3])                     # ∂φ/∂[y, z, θ]: the wrench has no δ part
     spread = effective_sigma(sigma, G, support_shifts(model, shift_sigma))
     Z = Z / spread
     G[:, :, 2] /= rho

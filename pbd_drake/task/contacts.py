@@ -189,46 +189,96 @@ def _unpack(X):
     return X[:, 0], X[:, 1], X[:, 2], X[:, 3]
 
 
+# The C-surface formulas of the module docstring, once. Their arguments broadcast: one surface's
+# floats against a run of samples (:func:`phi`, :func:`phi_gradient`), or every surface's
+# parameters (K,) against the samples as columns (N, 1) (:func:`phi_and_gradients`). ``s_z`` is
+# the head's shift along z_B, ``−δ`` (``0`` for the body); ``qz = d + s_z``.
+
+def _phi_ve(y, z, ct, st, qz, c, e, f, b):
+    """``φ`` of a moving vertex ``(c, d)`` on a support edge."""
+    return e * (y + ct * c - st * qz) + f * (z + st * c + ct * qz) - b
+
+
+def _phi_ev(y, z, ct, st, s_z, c, d, e, f, b):
+    """``φ`` of a support vertex ``(c, d)`` on a moving edge."""
+    ry, rz = c - y, d - z
+    return e * (ct * ry + st * rz) + f * (-st * ry + ct * rz - s_z) - b
+
+
+def _gradient_ve(ct, st, qz, c, e, f):
+    """``∂φ/∂[y, z, θ]`` and ``∂φ/∂δ`` of a head vertex (a body vertex's is 0) on a support edge."""
+    return e, f, e * (-st * c - ct * qz) + f * (ct * c - st * qz), e * st - f * ct
+
+
+def _gradient_ev(y, z, ct, st, c, d, e, f):
+    """``∂φ/∂[y, z, θ]`` and ``∂φ/∂δ`` of a support vertex on a head edge (a body edge's is 0)."""
+    ry, rz = c - y, d - z
+    return -(e * ct - f * st), -(e * st + f * ct), e * (-st * ry + ct * rz) + f * (-ct * ry - st * rz), f
+
+
 def phi(params: CSurfaceParams, X) -> np.ndarray:
     """C-surface function ``φ(x)`` [m] at configurations ``X``, shape ``(N, 4)`` → ``(N,)``."""
     y, z, th, dl = _unpack(X)
-    head = params.type.startswith("h")
-    s_z = -dl if head else np.zeros_like(dl)
+    ctype = ContactType.parse(params.type, any_suffix=True)
+    s_z = -dl if ctype.head else np.zeros_like(dl)
     ct, st = np.cos(th), np.sin(th)
-    c, d, e, f, b = params.c, params.d, params.e, params.f, params.b
-    if params.type[1:3] == "ve":
-        qz = d + s_z
-        wy = y + ct * c - st * qz
-        wz = z + st * c + ct * qz
-        return e * wy + f * wz - b
-    ry, rz = c - y, d - z
-    my = ct * ry + st * rz
-    mz = -st * ry + ct * rz - s_z
-    return e * my + f * mz - b
+    if ctype.kind == "ve":
+        return _phi_ve(y, z, ct, st, params.d + s_z, params.c, params.e, params.f, params.b)
+    return _phi_ev(y, z, ct, st, s_z, params.c, params.d, params.e, params.f, params.b)
 
 
 def phi_gradient(params: CSurfaceParams, X) -> np.ndarray:
     """``∇φ = ∂φ/∂[y, z, θ, δ]`` at ``X``, shape ``(N, 4)`` → ``(N, 4)`` [1, 1, m, 1]."""
     y, z, th, dl = _unpack(X)
-    head = params.type.startswith("h")
+    ctype = ContactType.parse(params.type, any_suffix=True)
     ct, st = np.cos(th), np.sin(th)
-    c, d, e, f = params.c, params.d, params.e, params.f
     out = np.zeros((len(y), 4))
-    if params.type[1:3] == "ve":
-        qz = d - dl if head else d + 0 * dl
-        out[:, 0] = e
-        out[:, 1] = f
-        out[:, 2] = e * (-st * c - ct * qz) + f * (ct * c - st * qz)
-        if head:
-            out[:, 3] = e * st - f * ct
-        return out
-    ry, rz = c - y, d - z
-    out[:, 0] = -(e * ct - f * st)
-    out[:, 1] = -(e * st + f * ct)
-    out[:, 2] = e * (-st * ry + ct * rz) + f * (-ct * ry - st * rz)
-    if head:
-        out[:, 3] = f
+    if ctype.kind == "ve":
+        s_z = -dl if ctype.head else np.zeros_like(dl)
+        columns = _gradient_ve(ct, st, params.d + s_z, params.c, params.e, params.f)
+    else:
+        columns = _gradient_ev(y, z, ct, st, params.c, params.d, params.e, params.f)
+    for k in range(4 if ctype.head else 3):
+        out[:, k] = columns[k]
     return out
+
+
+def phi_and_gradients(params, X, shift=None) -> tuple[np.ndarray, np.ndarray]:
+    """``φ_k`` ``(N, K)`` [m] and ``∇φ_k = ∂φ_k/∂[y, z, θ, δ]`` ``(N, K, 4)`` [1, 1, m, 1] of the
+    C-surfaces ``params`` (K of them) at configurations ``X`` ``(N, 4)``, all at once: the
+    formulas of :func:`phi` and :func:`phi_gradient`, element for element.
+
+    ``shift`` ``(K, 2)`` [m]: each C-surface with its support moved by that much (the spindle
+    evaluated that much back).
+    """
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    n, k = len(X), len(params)
+    y, z, th, dl = (X[:, i:i + 1] for i in range(4))
+    if shift is not None:
+        y, z = y - shift[:, 0], z - shift[:, 1]
+    y, z = np.broadcast_to(y, (n, k)), np.broadcast_to(z, (n, k))
+    types = [ContactType.parse(p.type, any_suffix=True) for p in params]
+    ve = np.array([t.kind == "ve" for t in types], dtype=bool)
+    head = np.array([t.head for t in types], dtype=bool)
+    c, d, e, f, b = (np.array([getattr(p, key) for p in params], dtype=float) for key in "cdefb")
+    ct, st = np.cos(th), np.sin(th)
+    s_z = np.where(head, -dl, 0.0)                         # (N, K)
+    Z = np.empty((n, k))
+    G = np.zeros((n, k, 4))
+    for kind, m in (("ve", ve), ("ev", ~ve)):
+        if not m.any():
+            continue
+        if kind == "ve":
+            qz = d[m] + s_z[:, m]
+            Z[:, m] = _phi_ve(y[:, m], z[:, m], ct, st, qz, c[m], e[m], f[m], b[m])
+            columns = _gradient_ve(ct, st, qz, c[m], e[m], f[m])
+        else:
+            Z[:, m] = _phi_ev(y[:, m], z[:, m], ct, st, s_z[:, m], c[m], d[m], e[m], f[m], b[m])
+            columns = _gradient_ev(y[:, m], z[:, m], ct, st, c[m], d[m], e[m], f[m])
+        for j in range(3):
+            G[:, m, j] = columns[j]
+        G[:, m, 3] = np.where(head[m], columns[3], 0.0)
+    return Z, G
 
 
 def signed_distance(g: TaskGeometry, pair: ContactPair, x) -> float:
@@ -245,5 +295,5 @@ def signed_distance(g: TaskGeometry, pair: ContactPair, x) -> float:
 
 __all__ = [
     "ContactType", "ContactPair", "CSurfaceParams", "candidate_contacts", "pair_from_label",
-    "true_parameters", "phi", "phi_gradient", "signed_distance", "BODY_NAMES",
+    "true_parameters", "phi", "phi_gradient", "phi_and_gradients", "signed_distance", "BODY_NAMES",
 ]
