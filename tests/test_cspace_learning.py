@@ -11,6 +11,7 @@ from pbd_drake.demonstration.recording import load_recordings
 from pbd_drake.errors import InputError
 from pbd_drake.learning.cspace import CSpaceModel
 from pbd_drake.learning.partial_cspace import learn_cspace
+from pbd_drake.task.metric import weights
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +50,7 @@ def test_model_round_trip_and_projection(tmp_path, learning):
     on = model.project(state, x)
     assert np.abs(model.phi(state, on)).max() < 1e-9
     # nothing nearer on the surface: the step is orthogonal to it (in the metric)
-    W = np.array([1, 1, model.characteristic_length ** 2, 1])
+    W = weights(model.characteristic_length) ** 2
     J = model.gradient(state, on)
     residual = W * (on - x)
     null = np.linalg.svd(J)[2][J.shape[0]:]
@@ -101,7 +102,7 @@ def test_project_many_finds_each_nearest_point(learning):
         X = np.array([0.02, -0.01, 0.05, 0.01]) + rng.normal(0, [0.003, 0.003, 0.05, 0.003], (20, 4))
         many = model.project_many(state, X)
         assert np.abs(model.phi(state, many)).max() < 1e-9
-        W = np.array([1, 1, model.characteristic_length ** 2, 1])
+        W = weights(model.characteristic_length) ** 2
         for x, m in zip(X, many, strict=True):  # optimality: the step is orthogonal to the surface
             J = model.gradient(state, m)
             null = np.linalg.svd(J)[2][J.shape[0]:]

@@ -5,6 +5,7 @@ from scipy.signal import welch
 
 from pbd_drake.learning import force_commands as fc
 from pbd_drake.learning import position_commands as pc
+from pbd_drake.task.metric import weights
 from test_position_commands import RHO, toy  # noqa: F401  (fixture)
 
 
@@ -62,7 +63,7 @@ def test_force_basis_is_orthonormal_and_spans_the_gradients(toy):  # noqa: F811
     S = fc.force_basis(model, 11, x)
     assert S.shape == (3, 2)
     np.testing.assert_allclose(S.T @ S, np.eye(2), atol=1e-12)
-    G = model.gradient(11, x)[:, :3] / [1, 1, RHO]
+    G = model.gradient(11, x)[:, :3] / weights(RHO)[:3]
     np.testing.assert_allclose(S @ (S.T @ G.T), G.T, atol=1e-12)
     assert fc.force_basis(model, 2, x).shape == (3, 0)
 

@@ -9,6 +9,7 @@ from pbd_drake.learning import force_regression as fr
 from pbd_drake.learning.datasets import DataSet
 from pbd_drake.learning.regression import tls_fit
 from pbd_drake.task.contacts import CSurfaceParams, phi
+from pbd_drake.task.metric import weights
 
 RHO = 0.09
 RATE = 120.0
@@ -38,7 +39,7 @@ def sliding_demonstration(seed: int, amplitude=4e-4, load=6.0):
     slide = np.sign(np.einsum("nj,nj->n", fr.contact_velocity(TRUTH, X, V), T[:, :2]))
     lam = load * (1.0 + 0.2 * np.sin(2 * np.pi * 0.3 * t))
     reaction = lam[:, None] * N - (MU * slide * lam)[:, None] * T         # dual coordinates
-    W = -reaction * np.array([1.0, 1.0, RHO]) + rng.normal(0.0, WRENCH_SIGMA, reaction.shape)
+    W = -reaction * weights(RHO)[:3] + rng.normal(0.0, WRENCH_SIGMA, reaction.shape)
     pose = X + rng.normal(0.0, POSE_SIGMA, X.shape)
     rec = SimpleNamespace(t=t, pose=pose,
                           metadata=SimpleNamespace(sample_rate_hz=RATE, wrench_noise=[WRENCH_SIGMA] * 3))

@@ -11,6 +11,7 @@ from pbd_drake.learning.point_commands import plan_point_command
 from pbd_drake.learning.position_commands import CommandError, spans_by_state
 from pbd_drake.learning.state_surface import StateSurface
 from pbd_drake.task.contacts import CSurfaceParams, phi, phi_gradient
+from pbd_drake.task.metric import weights
 
 RHO = 0.09
 NOISE = 2e-4
@@ -81,7 +82,7 @@ def test_an_event_that_also_makes_a_contact_goes_where_the_demonstrations_went(w
     assert p.lift[0] > 0 and p.lift[2] < 0
     g = phi_gradient(model.constraints["bve-1"].params, p.X)[0]
     assert abs(g[:3] @ p.lift) < 1e-9
-    metric = np.linalg.norm(p.lift * [1, 1, RHO])
+    metric = np.linalg.norm(p.lift * weights(RHO)[:3])
     assert metric == pytest.approx(1.0)
 
 

@@ -11,6 +11,7 @@ from pbd_drake.learning.lift_off import lift_direction
 from pbd_drake.learning.cspace import CSpaceModel, LearnedConstraint
 from pbd_drake.learning.paths import Span
 from pbd_drake.task.contacts import CSurfaceParams
+from pbd_drake.task.metric import weights
 
 RHO = 0.09
 Z0, Y_LO, Y_HI = 0.0, 0.0, 0.04  # the plane z = Z0 between the walls y = Y_LO and y = Y_HI
@@ -74,8 +75,7 @@ def test_planar_surface_path_is_on_it_inside_and_near_the_straight_line(toy):
     inner = X[1:-1]
     assert np.all(inner[:, 0] > Y_LO) and np.all(inner[:, 0] < Y_HI)  # inside the walls
     np.testing.assert_allclose([X[0, 0], X[-1, 0]], [Y_LO, Y_HI], atol=1e-12)  # ends on them
-    w = np.array([1, 1, RHO, 1])
-    straight = np.linalg.norm((X[-1] - X[0]) * w)
+    straight = np.linalg.norm((X[-1] - X[0]) * weights(RHO))
     assert cmd.length <= 1.15 * straight
     assert cmd.length < 0.8 * cmd.demonstrated_length             # the detour is gone
     assert len(roadmap.regions) >= 2 and len(roadmap.region.patterns) == 1
@@ -134,8 +134,7 @@ def test_the_search_keeps_clear_of_where_other_contacts_were_met(toy):
     demos = demos + [[bump]]
 
     def nearest(points):
-        w = np.array([1, 1, RHO, 1])
-        return float(np.min(np.linalg.norm((points[:, None, :] - touched[None]) * w, axis=2)))
+        return float(np.min(np.linalg.norm((points[:, None, :] - touched[None]) * weights(RHO), axis=2)))
 
     _, plain = _plan(model, demos, 10, 11, 12)                        # the default: the thesis's rule
     _, clear = _plan(model, demos, 10, 11, 12, clearance_penalty=10.0)
@@ -200,7 +199,7 @@ def _wall_region(seen_points=None):
     eps = np.array([3 * NOISE])
     # demonstrated free points on both sides of the infinite learned line: both sides are "valid"
     patterns = np.array([[1], [-1]])
-    seen = {} if seen_points is None else {"bve-2": cKDTree(np.asarray(seen_points) * [1, 1, RHO, 1])}
+    seen = {} if seen_points is None else {"bve-2": cKDTree(np.asarray(seen_points) * weights(RHO))}
     return model, br.BoundedRegion(model, ["bve-2"], eps, patterns, seen, seen_radius=0.01)
 
 

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..task import metric
 from ..task import polygon as pg
 from ..task.contacts import phi, phi_gradient, true_parameters
 
@@ -74,7 +75,7 @@ def onto_true_surface(task, labels, X: np.ndarray, iterations: int = 8) -> np.nd
     Y = np.array(X, dtype=float)
     if not labels:
         return Y
-    w2 = np.array([1.0, 1.0, task.geometry.characteristic_length, 1.0]) ** -2  # inverse metric
+    w2 = metric.weights(task.geometry.characteristic_length) ** -2  # inverse metric
     for _ in range(iterations):
         F, J = true_surface_phi(task, labels, Y)
         JW = J * w2[None, None, :]

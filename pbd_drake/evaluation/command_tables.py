@@ -15,6 +15,7 @@ from scipy.signal import welch
 from ..learning.command_set import CommandSet, sort_key
 from ..learning.cspace import CSpaceModel
 from ..learning.force_commands import clean_segment_force, tangential_fraction
+from ..task import metric
 from .command_check import check_command
 
 #: A demonstrated path at least this many times longer than the straight line between its ends
@@ -48,8 +49,8 @@ def smoothing_ratios(model: CSpaceModel, command_set: CommandSet, rate_hz: float
             seen.add(key)
             projected, smoothed = clean_segment_force(model, c.position.state, seg.X, seg.span.W,
                                                       command_set.force_parameters)
-            m0 = np.linalg.norm(projected / [1, 1, rho], axis=1)
-            m1 = np.linalg.norm(smoothed / [1, 1, rho], axis=1)
+            m0 = np.linalg.norm(projected / metric.weights(rho)[:3], axis=1)
+            m1 = np.linalg.norm(smoothed / metric.weights(rho)[:3], axis=1)
             f, p0 = welch(m0, fs=rate_hz, nperseg=64)
             _, p1 = welch(m1, fs=rate_hz, nperseg=64)
             hi = f > HIGH_FREQUENCY_HZ
@@ -64,12 +65,12 @@ def commands_report(command_set: CommandSet, model: CSpaceModel, task, rate_hz: 
     for n, (_, c) in enumerate(sorted(command_set.commands.items(), key=lambda kv: sort_key(kv[0])), start=1):
         p, f = c.position, c.force
         check = check_command(task, p.X, p.state, p.incoming, p.outgoing)
-        mags = np.linalg.norm(f.F / [1, 1, model.characteristic_length], axis=1)
-        w = np.array([1, 1, model.characteristic_length, 1])
+        w = metric.weights(model.characteristic_length)
+        mags = np.linalg.norm(f.F / w[:3], axis=1)
         chord = float(np.linalg.norm((p.X[-1] - p.X[0]) * w))
         detour = bool(p.demonstrated and p.demonstrated_length is not None
                       and p.demonstrated_length >= DETOUR_FACTOR * max(chord, 1e-9))
-        steps = np.linalg.norm(np.diff(f.F / [1, 1, model.characteristic_length], axis=0), axis=1)
+        steps = np.linalg.norm(np.diff(f.F / w[:3], axis=0), axis=1)
         rows.append({
             "number": n, "state": p.state, "incoming": p.incoming, "outgoing": p.outgoing,
             "demonstrated": p.demonstrated, "length": p.length, "demonstrated_length": p.demonstrated_length,

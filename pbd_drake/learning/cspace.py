@@ -22,6 +22,7 @@ from ..inputs import Fields, finite_float, integer
 from ..jsonfile import check_format, read_json, write_json
 from ..task.contact_type import ContactType
 from ..task.contacts import CSurfaceParams, phi, phi_gradient
+from ..task.metric import weights
 
 FORMAT = "pbd_drake.cspace"
 #: Singular value (of unit gradients in the metric's units) below which constraints count as
@@ -110,7 +111,7 @@ class CSpaceModel:
         if X is None or len(np.atleast_2d(X)) == 0:
             return max(0, n - len(labels))
         x = np.median(np.atleast_2d(np.asarray(X, dtype=float)), axis=0)
-        J = self.gradient(state, x) * np.array([1.0, 1.0, 1.0 / self.characteristic_length, 1.0])
+        J = self.gradient(state, x) * (1.0 / weights(self.characteristic_length))
         J = J / np.maximum(np.linalg.norm(J, axis=1, keepdims=True), 1e-300)
         s = np.linalg.svd(J, compute_uv=False)
         return n - int(np.sum(s > RANK_TOLERANCE))
@@ -137,7 +138,7 @@ class CSpaceModel:
         X0 = np.atleast_2d(np.asarray(X, dtype=float))
         if not self.states[state] or len(X0) == 0:
             return X0.copy()
-        Winv = 1.0 / np.array([1.0, 1.0, self.characteristic_length ** 2, 1.0])
+        Winv = 1.0 / weights(self.characteristic_length ** 2)     # W = diag(1, 1, ρ², 1)
         Xk = X0.copy()
         active = np.ones(len(X0), dtype=bool)
         for _ in range(max_iter):

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import uniform_filter1d
 
+from ..task.metric import weights
 from .cspace import CSpaceModel
 from .position_commands import PositionCommand, Roadmap
 
@@ -78,7 +79,7 @@ def force_basis(model: CSpaceModel, state: int, x, only=None) -> np.ndarray:
     if not model.states[state] or (only is not None and not np.any(only)):
         return np.zeros((3, 0))
     rho = model.characteristic_length
-    G = model.gradient(state, x)[:, :3] / np.array([1.0, 1.0, rho])
+    G = model.gradient(state, x)[:, :3] / weights(rho)[:3]
     if only is not None:
         G = G[np.asarray(only, dtype=bool)]
     return span_basis(G)
@@ -94,11 +95,11 @@ def span_basis(G: np.ndarray) -> np.ndarray:
 
 
 def _dual(W, rho) -> np.ndarray:
-    return np.asarray(W, dtype=float) / np.array([1.0, 1.0, rho])
+    return np.asarray(W, dtype=float) / weights(rho)[:3]
 
 
 def _physical(Fd, rho) -> np.ndarray:
-    return np.asarray(Fd, dtype=float) * np.array([1.0, 1.0, rho])
+    return np.asarray(Fd, dtype=float) * weights(rho)[:3]
 
 
 def project_onto_force_space(model: CSpaceModel, state: int, X, W) -> np.ndarray:

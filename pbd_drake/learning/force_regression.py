@@ -64,6 +64,7 @@ from scipy.signal import savgol_coeffs, savgol_filter
 
 from ..task.contact_type import ContactType
 from ..task.contacts import CSurfaceParams, phi, phi_and_gradients
+from ..task.metric import weights
 from .regression import Fit, expected_noise
 
 #: A sample counts as loaded when its force exceeds this many times the wrench noise.
@@ -225,7 +226,7 @@ class ForceSamples:
     @classmethod
     def of(cls, data, velocities, wrench_sigma: float, rho: float) -> ForceSamples:
         """From a :class:`.datasets.DataSet` and :func:`pose_velocities` of its recordings."""
-        Wd = -np.asarray(data.W, dtype=float) * np.array([1.0, 1.0, 1.0 / rho])
+        Wd = -np.asarray(data.W, dtype=float) * (1.0 / weights(rho)[:3])
         alone = np.array([len(data.contacts[s]) == 1 for s in data.span], dtype=bool)
         idx = np.flatnonzero(alone & (np.linalg.norm(Wd[:, :2], axis=1) > LOADED_SIGMAS * wrench_sigma))
         if len(idx) > MAX_FORCE_SAMPLES:

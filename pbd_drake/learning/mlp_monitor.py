@@ -29,6 +29,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from ..task.metric import weights
 from .process_monitor import WINDOW, MonitorScore, causal_average, leave_one_out
 
 #: Wrench samples in the short-time spectrum (133 ms at 120 Hz): 9 frequency bins per channel.
@@ -54,8 +55,8 @@ def mlp_inputs(pose, wrench, characteristic_length: float, window: int = SPECTRU
     if len(pose) != len(wrench):
         raise ValueError(f"{len(pose)} poses but {len(wrench)} wrenches")
     rho = float(characteristic_length)
-    P = causal_average(pose, WINDOW) * np.array([1.0, 1.0, rho, 1.0])
-    Wd = wrench * np.array([1.0, 1.0, 1.0 / rho])
+    P = causal_average(pose, WINDOW) * weights(rho)
+    Wd = wrench * (1.0 / weights(rho)[:3])
     padded = np.vstack([np.repeat(Wd[:1], window - 1, axis=0), Wd])
     frames = np.lib.stride_tricks.sliding_window_view(padded, window, axis=0)   # (N, 3, window)
     spectrum = np.abs(np.fft.rfft(frames, axis=2)) / window                     # (N, 3, bins)

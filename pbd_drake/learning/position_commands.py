@@ -53,7 +53,8 @@ from .paths import Span
 from .roadmap_bridge import bridge_components, free_crossings
 from .roadmap_graph import ArcGraph
 from .segments import Segment, boundary_segments, interior_segments, trimmed_across
-from .state_surface import StateSurface, path_length
+from ..task.metric import path_length
+from .state_surface import StateSurface
 
 #: Two points of one interior segment are joined when the path between them is at least this
 #: many times their distance (plus ``mcd_d``) long: the segment looped back.
@@ -349,7 +350,7 @@ def build_roadmap(model: CSpaceModel, state: int, spans_by_state: dict[int, list
         trees = seen_trees(model, state, spans_by_state)
         interior = [trimmed_across(s, region, model, trees, params.trim_radius) for s in interior]
     bsegs = boundary_segments(model, state, spans_by_state, params.smoothing_window)
-    mds = [params.md_factor * path_length(s.M) for s in bsegs]
+    mds = [params.md_factor * path_length(s.M, None) for s in bsegs]
     regions = [likely_free_region(surface, region, s.X, md, params.points_per_region, rng)
                for s, md in zip(bsegs, mds, strict=True)]
     if params.corridor > 0:
@@ -576,12 +577,12 @@ def plan_position_command(roadmap: Roadmap, incoming: int | None, outgoing: int,
     surface = roadmap.surface
     demonstrated = bool(demonstrating)
     # the demonstrated path it replaces: its own, or (clear ends from other demonstrations) the shortest
-    replaced = a if a in demonstrating else min(demonstrating, key=lambda i: path_length(roadmap.interior[i].M),
+    replaced = a if a in demonstrating else min(demonstrating, key=lambda i: path_length(roadmap.interior[i].M, None),
                                                  default=a)
     return PositionCommand(
         state=state, incoming=incoming, outgoing=outgoing, demonstrated=demonstrated, X=X, origin=origin,
-        via=roadmap.points[nodes], length=path_length(surface.metric(X)),
-        demonstrated_length=path_length(roadmap.interior[replaced].M) if demonstrated else None,
+        via=roadmap.points[nodes], length=path_length(surface.metric(X), None),
+        demonstrated_length=path_length(roadmap.interior[replaced].M, None) if demonstrated else None,
         sources=sorted({roadmap.interior[a].span.demo, roadmap.interior[b].span.demo}),
         graph_size=(G.number_of_nodes(), G.number_of_edges()))
 

@@ -54,6 +54,7 @@ from scipy.spatial import cKDTree
 from ..errors import InputError
 from ..inputs import Fields, finite_array, finite_float, integer
 from ..task.contacts import phi_and_gradients
+from ..task.metric import weights
 from .cspace import CSpaceModel, state_id
 from .support_extent import nearest_support
 
@@ -126,7 +127,7 @@ class ProcessMonitorModel:
     def trees(self, model: CSpaceModel) -> dict:
         """KD-trees of the support points (metric-scaled), built once."""
         if self._trees is None:
-            w = np.array([1.0, 1.0, model.characteristic_length, 1.0])
+            w = weights(model.characteristic_length)
             self._trees = {lab: cKDTree(P * w) for lab, P in self.support.items() if len(P)}
         return self._trees
 
@@ -324,7 +325,7 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
     spread = effective_sigma(sigma, G, support_shifts(model, shift_sigma))
     Z = Z / spread
     G[:, :, 2] /= rho
-    Wd = -W * np.array([1.0, 1.0, 1.0 / rho])   # the supports' reaction: the recordings hold the push
+    Wd = -W * (1.0 / weights(rho)[:3])   # the supports' reaction: the recordings hold the push
     sw = float(np.mean(np.asarray(wrench_noise, dtype=float)[:2]))
     scale2 = (Wd ** 2).sum(axis=1) + (3.0 * sw) ** 2           # |w̃|² + (3σ_w)², per sample
     load0 = np.maximum(0.1 * np.sqrt(scale2), 3.0 * sw)        # a contact carries ≳ 10 % of the load, above the noise
@@ -332,7 +333,7 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
     sq = np.minimum(Z ** 2, CAP)
     far = np.zeros_like(Z)
     if trees:
-        Xw = X * np.array([1.0, 1.0, rho, 1.0])
+        Xw = X * weights(rho)
         used = {lab for s in states for lab in model.states[s]}   # the candidates' own constraints,
         close = {labels[k] for k in np.flatnonzero((near > 1e-3).any(axis=0))}  # and those near enough to count
         wanted = sorted((used | close) & set(trees))
@@ -419,7 +420,7 @@ def train(model: CSpaceModel, recordings, *, support: dict | None = None, l2: fl
     (:func:`support_points`); without it the extent feature is zero.
     """
     support = {lab: P for lab, P in (support or {}).items() if lab in model.constraints}
-    w = np.array([1.0, 1.0, model.characteristic_length, 1.0])
+    w = weights(model.characteristic_length)
     trees = {lab: cKDTree(P * w) for lab, P in support.items() if len(P)}
     states = sorted(model.states)
     pos = {s: i for i, s in enumerate(states)}

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..task.contact_type import ContactType
+from ..task.metric import weights
 from .cspace import CSpaceModel
 
 
@@ -17,7 +18,7 @@ class StateSurface:
         self.state = state
         self.labels = list(model.states[state])
         self.rho = model.characteristic_length
-        self.scale = np.array([1.0, 1.0, self.rho, 1.0])
+        self.scale = weights(self.rho)
         # without a head contact nothing compresses the spring: δ stays at rest
         self.pin_delta = not any(ContactType.of_label(lab).head for lab in self.labels)
 
@@ -60,7 +61,3 @@ class StateSurface:
         rank = np.sum(s > 1e-12 * np.maximum(s.max(axis=1, keepdims=True), 1e-300), axis=1)
         return [vt[i, r:].T for i, r in enumerate(rank)]
 
-
-def path_length(M: np.ndarray) -> float:
-    """Length of a polyline in metric coordinates."""
-    return float(np.sum(np.linalg.norm(np.diff(M, axis=0), axis=1))) if len(M) > 1 else 0.0

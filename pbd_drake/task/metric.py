@@ -27,9 +27,14 @@ def distance(x1, x2, characteristic_length: float) -> np.ndarray:
     return np.linalg.norm(d, axis=-1)
 
 
-def path_length(X, characteristic_length: float) -> float:
-    """Length [m] of the polyline through configurations ``X``, shape ``(N, 4)``."""
+def path_length(X, characteristic_length: float | None) -> float:
+    """Length [m] of the polyline through configurations ``X``, shape ``(N, 4)``; with
+    ``characteristic_length`` ``None``, ``X`` is already in the metric's coordinates
+    ``(y, z, ρθ, δ)`` (as :meth:`pbd_drake.learning.state_surface.StateSurface.metric` gives them)."""
     X = np.atleast_2d(np.asarray(X, dtype=float))
     if len(X) < 2:
         return 0.0
-    return float(distance(X[:-1], X[1:], characteristic_length).sum())
+    steps = X[1:] - X[:-1]
+    if characteristic_length is not None:
+        steps = steps * weights(characteristic_length)
+    return float(np.linalg.norm(steps, axis=-1).sum())
