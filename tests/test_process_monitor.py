@@ -94,7 +94,8 @@ def test_score_run_counts_events_and_delays():
 def test_support_points_leave_out_a_recording():
     learning = learn_cspace(load_recordings())
     full, without = pm.support_points(learning.data), pm.support_points(learning.data, exclude=4)
-    assert all(len(P) <= pm.SUPPORT_POINTS for P in full.values())
+    assert all(len(P) <= pm.MonitorConfig().support_points for P in full.values())
+    assert all(len(P) <= 50 for P in pm.support_points(learning.data, most=50).values())
     only_d5 = [lab for lab, d in learning.data.items() if set(d.source[:, 0]) == {4}]
     assert only_d5 and all(lab in full and lab not in without for lab in only_d5)
 
@@ -111,3 +112,51 @@ def test_round_trip_and_bad_files(trained):
     bad["theta"] = [1.0]
     with pytest.raises(InputError, match="process_monitor.theta: theta has the wrong length"):
         pm.ProcessMonitorModel.from_dict(bad)
+
+
+def test_the_tunables_are_saved_with_the_monitor_and_read_back(trained):
+    _, _, monitor = trained
+    d = monitor.to_dict()
+    assert d["config"] == pm.MonitorConfig().to_dict()
+    changed = pm.ProcessMonitorModel.from_dict({**d, "config": {**d["config"], "beam": 6.0, "support_points": 9}})
+    assert changed.config == pm.MonitorConfig(beam=6.0, support_points=9)
+    assert changed != monitor and changed.to_dict()["config"]["beam"] == 6.0
+
+
+def test_a_monitor_saved_without_tunables_runs_with_the_defaults(trained):
+    _, _, monitor = trained
+    d = monitor.to_dict()
+    del d["config"]                      # as skill files were written before the tunables were saved
+    again = pm.ProcessMonitorModel.from_dict(d)
+    assert again.config == pm.MonitorConfig() and again == monitor
+    partial = pm.ProcessMonitorModel.from_dict({**d, "config": {"cap": 50.0}})
+    assert partial.config == pm.MonitorConfig(cap=50.0)
+
+
+@pytest.mark.parametrize("config, field", [([], "process_monitor.config"),
+                                           ({"bream": 1.0}, "process_monitor.config.bream"),
+                                           ({"beam": 0.0}, "process_monitor.config.beam"),
+                                           ({"cap": "x"}, "process_monitor.config.cap"),
+                                           ({"support_points": 2.5}, "process_monitor.config.support_points"),
+                                           ({"other_fraction": 1.5}, "process_monitor.config.other_fraction")])
+def test_bad_tunables_are_refused_by_name(trained, config, field):
+    _, _, monitor = trained
+    with pytest.raises(InputError, match=field.replace(".", r"\.")):
+        pm.ProcessMonitorModel.from_dict({**monitor.to_dict(), "config": config})
+
+
+def test_the_monitor_runs_with_its_own_tunables(trained):
+    recordings, model, monitor = trained
+    r = recordings[5]
+    X, W = r.pose[:40], r.wrench[:40]
+    tight = pm.ProcessMonitorModel.from_dict({**monitor.to_dict(), "config": {"extent_scale": 0.001, "cap": 5.0}})
+    assert not np.array_equal(tight.features(model, X, W), monitor.features(model, X, W))
+    np.testing.assert_array_equal(monitor.features(model, X, W),
+                                  pm.features(model, monitor.states, monitor.wrench_noise, X, W, monitor.trees(model)))
+
+
+def test_the_tunables_load_from_yaml_as_drake_reads_them():
+    from pydrake.common.yaml import yaml_load_typed
+
+    config = yaml_load_typed(schema=pm.MonitorConfig, data="beam: 10.0\nsupport_points: 200\n")
+    assert config == pm.MonitorConfig(beam=10.0, support_points=200)
