@@ -10,6 +10,9 @@ from pbd_drake.learning import position_commands as pc
 from pbd_drake.learning.lift_off import lift_direction
 from pbd_drake.learning.cspace import CSpaceModel, LearnedConstraint
 from pbd_drake.learning.paths import Span
+from pbd_drake.learning.roadmap import _near_pairs as near_pairs
+from pbd_drake.learning.segments import Segment, trimmed_across
+from pbd_drake.learning.state_surface import StateSurface
 from pbd_drake.task.contacts import CSurfaceParams
 from pbd_drake.task.metric import weights
 
@@ -214,7 +217,7 @@ def test_a_boundary_is_one_sided_near_where_its_contact_was_felt():
 
 def test_lines_are_checked_densely_enough_not_to_jump_a_thin_obstacle():
     model, region = _wall_region(seen_points=[[0.0, z, 0.0, 0.0] for z in np.linspace(-0.01, 0.01, 21)])
-    surface = pc.StateSurface(model, 2)
+    surface = StateSurface(model, 2)
     # a 40 mm line across the felt wall: 4 points miss the 2 mm band behind it, 1 mm spacing does not
     A, B = np.array([[0.012, -0.01, 0.0, 0.0]]), np.array([[-0.0005, 0.03, 0.0, 0.0]])
     region.patterns = np.array([[1], [-1]])
@@ -224,7 +227,7 @@ def test_lines_are_checked_densely_enough_not_to_jump_a_thin_obstacle():
 
 def test_a_demonstrated_end_near_a_boundary_may_leave_it():
     model, region = _wall_region(seen_points=[[0.0, 0.0, 0.0, 0.0]])
-    surface = pc.StateSurface(model, 2)
+    surface = StateSurface(model, 2)
     A = np.array([[0.0003, 0.0, 0.0, 0.0]])          # demonstrated, within eps of the wall (just left it)
     B = np.array([[0.0006, 0.01, 0.0, 0.0]])         # and on along it, leaving it slowly
     assert br.lines_are_free(surface, region, A, B, checks=4, step=0.001).tolist() == [False]
@@ -235,7 +238,7 @@ def test_a_demonstrated_end_near_a_boundary_may_leave_it():
 def test_a_line_between_two_demonstrated_points_may_leave_a_boundary_at_either_end():
     model, region = _wall_region()
     region.patterns = np.array([[1]])               # only the free side, y > 0
-    surface = pc.StateSurface(model, 2)
+    surface = StateSurface(model, 2)
     A = np.array([[0.002, 0.0, 0.0, 0.0]])          # demonstrated, clear of the wall
     B = np.array([[0.0003, 0.01, 0.0, 0.0]])        # demonstrated, within eps of it (about to touch)
     skip = np.array([3 * NOISE])
@@ -281,8 +284,8 @@ def test_the_roadmap_joins_each_node_to_its_nearest_region_points():
     rng = np.random.default_rng(1)
     M = rng.uniform(0, 1, (60, 4))
     region = np.arange(60) >= 20                     # 20 interior points, 40 region points
-    every = pc._near_pairs(cKDTree(M), M, region, 0.5, 0)
-    near = pc._near_pairs(cKDTree(M), M, region, 0.5, 3)
+    every = near_pairs(cKDTree(M), M, region, 0.5, 0)
+    near = near_pairs(cKDTree(M), M, region, 0.5, 3)
     assert len(near) < len(every)
     assert all(region[a] or region[b] for a, b in near)                 # never interior-interior
     assert {tuple(p) for p in near} <= {tuple(p) for p in every}        # within the radius
@@ -344,7 +347,7 @@ def test_bridging_joins_components_by_their_shortest_free_arc_within_the_radius(
     from pbd_drake.learning.roadmap_graph import ArcGraph
 
     model = CSpaceModel({}, {2: []}, free_state=2, goal_state=2, characteristic_length=RHO)
-    surface = pc.StateSurface(model, 2)
+    surface = StateSurface(model, 2)
     region = br.bounded_region(model, 2, [], [], 3.0)       # no boundaries: every line is free
     rng = np.random.default_rng(2)
     a = rng.uniform(0, 0.01, (20, 4)) * [1, 1, 0, 0]        # two clusters 30 mm apart along y ...
@@ -400,7 +403,7 @@ def test_segment_ends_across_a_boundary_the_next_state_does_not_hold_are_cut(toy
     free state: its last points lie across a known boundary (the high wall's) that neither state
     holds, and are cut, with the span's samples alike. Toward the high wall itself they stay."""
     model, demos = toy
-    surface = pc.StateSurface(model, 10)
+    surface = StateSurface(model, 10)
     X = np.column_stack([np.linspace(0.002, Y_HI + 0.002, 60), np.full(60, Z0), np.zeros(60), np.zeros(60)])
     W = np.arange(180.0).reshape(60, 3)
     spans = pc.spans_by_state(demos)
@@ -415,8 +418,8 @@ def test_segment_ends_across_a_boundary_the_next_state_does_not_hold_are_cut(toy
         span = Span("T", 1, 10, 11, nxt, X, W, np.arange(60) / 120.0)
         if nxt == 2:  # the start is never cut: reversed, the same points are kept whole
             back = Span("T", 1, 10, 2, 11, X[::-1], W[::-1], span.t)
-            assert len(pc.trimmed_across(pc.Segment(back, X[::-1], surface.metric(X[::-1])), region, model).X) == 60
-        seg = pc.trimmed_across(pc.Segment(span, X, surface.metric(X)), region, model)
+            assert len(trimmed_across(Segment(back, X[::-1], surface.metric(X[::-1])), region, model).X) == 60
+        seg = trimmed_across(Segment(span, X, surface.metric(X)), region, model)
         assert len(seg.X) == len(seg.M) == len(seg.span.X) == len(seg.span.W) == kept
         np.testing.assert_array_equal(seg.span.W, W[:kept])
         assert (seg.X[-1, 0] <= Y_HI) == (nxt == 2)
@@ -428,7 +431,7 @@ def test_the_path_between_via_points_never_swings_past_them(toy):
     import networkx as nx
 
     model, _ = toy
-    surface = pc.StateSurface(model, 10)
+    surface = StateSurface(model, 10)
     V = np.array([[0.000, Z0, 0.0, 0.0], [0.0005, Z0, 0.01, 0.0], [0.001, Z0, 0.0, 0.0],
                   [0.020, Z0, 0.02, 0.0], [0.0205, Z0, 0.0, 0.0]])
     roadmap = pc.Roadmap(surface, None, [], [], nx.Graph(), V, np.full(len(V), -1), [], 0.0, 0.0)
@@ -446,14 +449,14 @@ def test_an_end_that_makes_a_contact_is_never_cut(toy):
     """Toward the high wall (12, a contact made) the end is the approach to it and stays, even
     where it lies across the low wall's line; toward the free state the same end is cut."""
     model, demos = toy
-    surface = pc.StateSurface(model, 10)
+    surface = StateSurface(model, 10)
     spans = pc.spans_by_state(demos)
     region = br.bounded_region(model, 10, br.boundary_states(model, 10), [s.X for s in spans[10]], 3.0)
     X = np.column_stack([np.linspace(0.02, Y_LO - 0.002, 40), np.full(40, Z0), np.zeros(40), np.zeros(40)])
     assert region.across(X[-1:])[0]
     for nxt, kept in ((12, 40), (2, int(np.sum(X[:, 0] >= Y_LO)))):
         span = Span("T", 1, 10, 12, nxt, X, np.zeros((40, 3)), np.arange(40) / 120.0)
-        assert len(pc.trimmed_across(pc.Segment(span, X, surface.metric(X)), region, model).X) == kept
+        assert len(trimmed_across(Segment(span, X, surface.metric(X)), region, model).X) == kept
 
 
 def test_roadmap_shortest_paths_match_networkx_with_and_without_a_clearance_penalty():
