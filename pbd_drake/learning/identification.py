@@ -145,55 +145,77 @@ def number(demos) -> Numbered:
         types_of.setdefault(demo.free_state, ((), f"the start of {demo.source or demo.name}"))
         for i, tr in enumerate(demo.triples):
             where = demo.where(i)
-            if isinstance(tr.gl, bool) or tr.gl not in (1, -1):
-                raise InputError(f"gl must be +1 or -1, got {tr.gl!r}", **where)
-            try:
-                ContactType.parse(tr.ct, any_suffix=True)
-            except ValueError:
-                raise InputError(f"unknown constraint type {tr.ct!r}", **where) from None
-            if isinstance(tr.state, bool) or not isinstance(tr.state, Integral):
-                raise InputError(f"a state id is an integer, got {tr.state!r}", **where)
-            if tr.state == states[-1]:
-                raise InputError(f"state {tr.state} repeats the previous state", **where)
-            ct = tr.ct
+            _check_triple(tr, states[-1], where)
             if tr.gl > 0:
-                label = f"{ct}-{counters.get(ct, 1)}"
-                counters[ct] = counters.get(ct, 1) + 1
+                label = _new_labels(counters, tr.ct, 1)[0]
                 current = current | {label}
                 result.gained[(p, i + 1)] = label
             else:
-                same = sorted((lab for lab in current if label_type(lab) == ct), key=label_index)
-                if not same:
-                    raise InputError(f"loses a {ct} constraint but state {states[-1]} holds none "
-                                     f"(it holds {sorted(current) or 'nothing'})", **where)
-                current = current - set(same)
-                if len(same) == 1:
-                    result.lost[(p, i + 1)] = same[0]
-                if len(same) > 1:  # undecidable: the remaining ones get fresh labels
-                    new = []
-                    for _ in range(len(same) - 1):
-                        new.append(f"{ct}-{counters.get(ct, 1)}")
-                        counters[ct] = counters.get(ct, 1) + 1
-                    current = current | set(new)
-                    result.renumberings.append(Renumbering(p, i + 1, ct, tuple(same), tuple(new)))
-            size = len(current)
-            types = tuple(sorted(label_type(lab) for lab in current))
-            known, at = types_of.setdefault(tr.state, (types, demo.describe(i)))
-            if len(known) != size:
-                raise InputError(f"state {tr.state} would hold {size} constraints here but {len(known)} at "
-                                 f"{at}; the triple does not match the state's size", **where)
-            if known != types:
-                raise InputError(f"state {tr.state} would hold constraints of types {', '.join(types)} here but "
-                                 f"{', '.join(known)} at {at}; the triple does not match the state's types",
-                                 **where)
-            if (tr.state == demo.free_state) != (size == 0):
-                raise InputError(f"state {tr.state} with {size} constraints contradicts the free state "
-                                 f"{demo.free_state}", **where)
+                current = _lose(current, tr.ct, p, i + 1, counters, result, states[-1], where)
+            _check_state(tr, current, types_of, demo, i, where)
             sets.append(current)
             states.append(tr.state)
         sets_all.append(sets)
         states_all.append(states)
     return result
+
+
+def _check_triple(tr: PMTriple, previous: int, where: dict) -> None:
+    """That a triple is well formed: ``gl`` ±1, a constraint type, an integer state other than ``previous``."""
+    if isinstance(tr.gl, bool) or tr.gl not in (1, -1):
+        raise InputError(f"gl must be +1 or -1, got {tr.gl!r}", **where)
+    if not ContactType.known(tr.ct, any_suffix=True):
+        raise InputError(f"unknown constraint type {tr.ct!r}", **where)
+    if isinstance(tr.state, bool) or not isinstance(tr.state, Integral):
+        raise InputError(f"a state id is an integer, got {tr.state!r}", **where)
+    if tr.state == previous:
+        raise InputError(f"state {tr.state} repeats the previous state", **where)
+
+
+def _new_labels(counters: dict[str, int], ct: str, n: int) -> list[str]:
+    """``n`` fresh labels ``ct-k`` from the type's counter (which continues across demonstrations)."""
+    out = []
+    for _ in range(n):
+        out.append(f"{ct}-{counters.get(ct, 1)}")
+        counters[ct] = counters.get(ct, 1) + 1
+    return out
+
+
+def _lose(current: frozenset[str], ct: str, p: int, r: int, counters: dict[str, int], result: Numbered,
+          state: int, where: dict) -> frozenset[str]:
+    """The labels after a loss of type ``ct`` at step ``r`` of demonstration ``p``: the one label of
+    that type goes, or, undecidably, all of them and the rest come back with fresh labels."""
+    same = sorted((lab for lab in current if label_type(lab) == ct), key=label_index)
+    if not same:
+        raise InputError(f"loses a {ct} constraint but state {state} holds none "
+                         f"(it holds {sorted(current) or 'nothing'})", **where)
+    current = current - set(same)
+    if len(same) == 1:
+        result.lost[(p, r)] = same[0]
+        return current
+    new = _new_labels(counters, ct, len(same) - 1)   # undecidable: the remaining ones get fresh labels
+    result.renumberings.append(Renumbering(p, r, ct, tuple(same), tuple(new)))
+    return current | set(new)
+
+
+def _check_state(tr: PMTriple, current: frozenset[str], types_of: dict, demo: DemoTriples, i: int,
+                 where: dict) -> None:
+    """That the state a triple enters holds as many constraints, of the same types, as at its other
+    occurrences (``types_of``: state → its types and where they were first seen), and is the free
+    state exactly when it holds none."""
+    size = len(current)
+    types = tuple(sorted(label_type(lab) for lab in current))
+    known, at = types_of.setdefault(tr.state, (types, demo.describe(i)))
+    if len(known) != size:
+        raise InputError(f"state {tr.state} would hold {size} constraints here but {len(known)} at "
+                         f"{at}; the triple does not match the state's size", **where)
+    if known != types:
+        raise InputError(f"state {tr.state} would hold constraints of types {', '.join(types)} here but "
+                         f"{', '.join(known)} at {at}; the triple does not match the state's types",
+                         **where)
+    if (tr.state == demo.free_state) != (size == 0):
+        raise InputError(f"state {tr.state} with {size} constraints contradicts the free state "
+                         f"{demo.free_state}", **where)
 
 
 class _UnionFind:

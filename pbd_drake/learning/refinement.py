@@ -277,41 +277,48 @@ def refine(numbered: Numbered, recordings, sigma, config: RefinementConfig | Non
     while True:
         ident = merge(numbered, extra)
         ev = _Evidence(ident, recordings, sigma, config, trim)
-        step = None
-        for left, right in _open_pairings(ident):
-            sure = _one_sure_pair(ev, left, right)
-            if sure:
-                a, b, evidence = sure
-                step = [Decision(a, b, "pairing", **evidence)]
-                break
-        if step is None:
-            apart = ident.co_occurring()
-            labels = sorted(ev.fits)
-            compatible: dict[str, dict[str, tuple[float, dict]]] = {lab: {} for lab in labels}
-            for i, a in enumerate(labels):
-                for b in labels[i + 1:]:
-                    if label_type(a) != label_type(b) or frozenset((a, b)) in apart:
-                        continue
-                    if not {a, b} <= ev.reliable:  # an open merge needs both surfaces well determined
-                        continue
-                    ok, score, evidence = ev.test(a, b)
-                    if ok:
-                        compatible[a][b] = compatible[b][a] = (score, evidence)
-
-            best = None
-            for a in labels:
-                for b, (score, evidence) in compatible[a].items():
-                    if (a < b and not _ambiguous(a, compatible, apart) and not _ambiguous(b, compatible, apart)
-                            and (best is None or score < best[0])):
-                        best = (score, Decision(a, b, "repeat", **evidence))
-            if best is None and config.one_sided:
-                best = _one_sided_repeat(ev, apart)
-            if best is not None:
-                step = [best[1]]
-        if step is None:
+        decision = _sure_pairing(ev, ident) or _best_repeat(ev, ident, config)
+        if decision is None:
             return ident, decisions
-        decisions.extend(step)
-        extra.extend((d.a, d.b) for d in step)
+        decisions.append(decision)
+        extra.append((decision.a, decision.b))
+
+
+def _sure_pairing(ev: _Evidence, ident: Identification) -> Decision | None:
+    """The first open pairing of the sequences that the pose data settle (:func:`_one_sure_pair`)."""
+    for left, right in _open_pairings(ident):
+        sure = _one_sure_pair(ev, left, right)
+        if sure:
+            a, b, evidence = sure
+            return Decision(a, b, "pairing", **evidence)
+    return None
+
+
+def _best_repeat(ev: _Evidence, ident: Identification, config: RefinementConfig) -> Decision | None:
+    """The most compatible pair of same-type labels, never present together, both fits determined
+    and neither compatible with two labels known to be distinct; failing that (with
+    ``config.one_sided``) the best one-sided repeat."""
+    apart = ident.co_occurring()
+    labels = sorted(ev.fits)
+    compatible: dict[str, dict[str, tuple[float, dict]]] = {lab: {} for lab in labels}
+    for i, a in enumerate(labels):
+        for b in labels[i + 1:]:
+            if label_type(a) != label_type(b) or frozenset((a, b)) in apart:
+                continue
+            if not {a, b} <= ev.reliable:  # an open merge needs both surfaces well determined
+                continue
+            ok, score, evidence = ev.test(a, b)
+            if ok:
+                compatible[a][b] = compatible[b][a] = (score, evidence)
+    best = None
+    for a in labels:
+        for b, (score, evidence) in compatible[a].items():
+            if (a < b and not _ambiguous(a, compatible, apart) and not _ambiguous(b, compatible, apart)
+                    and (best is None or score < best[0])):
+                best = (score, Decision(a, b, "repeat", **evidence))
+    if best is None and config.one_sided:
+        best = _one_sided_repeat(ev, apart)
+    return None if best is None else best[1]
 
 
 def why_apart(ident: Identification, recordings, sigma, pairs, config: RefinementConfig | None = None,
