@@ -335,7 +335,7 @@ class LiveSession:
         wall0 = time.perf_counter()
         t0 = self.context.get_time()
         computing = 0.0
-        connected_once, alone_since = False, None
+        page = _PageWatch(config.closed_grace_s)
         stepped = wall0
         ended = "finished"
         kept: Recording | None = None
@@ -345,23 +345,14 @@ class LiveSession:
                     raise KeyboardInterrupt
                 if on_step is not None:
                     on_step(self)
-                if self._pressed(DISCARD):
-                    self.restart()
-                if self._pressed(START):
-                    self.start_recording()
-                if self._pressed(FINISH):
-                    done, kept, ended = self._finish()
-                    if done:
-                        break
+                done, kept, ended = self._buttons()
+                if done:
+                    break
                 connections = self.meshcat.GetNumActiveConnections()
                 now = time.perf_counter()
-                if connections > 0:
-                    connected_once, alone_since = True, None
-                elif connected_once:
-                    alone_since = alone_since if alone_since is not None else now
-                    if now - alone_since > config.closed_grace_s:
-                        ended = "closed"
-                        break
+                if page.closed(connections, now):
+                    ended = "closed"
+                    break
                 if max_wall_s is not None and now - wall0 > max_wall_s:
                     ended = "timeout"
                     break
@@ -379,6 +370,18 @@ class LiveSession:
         wall = stepped - wall0  # to the end of the last step (not the labelling at Finish)
         return LiveOutcome(ended, kept, bool(kept is not None and not kept.metadata.incomplete),
                            self.context.get_time() - t0, wall, computing, self.restarts)
+
+    def _buttons(self) -> tuple[bool, Recording | None, str]:
+        """Discard, Start recording, then Finish, each if pressed since the last look:
+        ``(session over, recording kept, how it ended)``, as :meth:`_finish` says when Finish was
+        pressed, ``(False, None, "")`` otherwise."""
+        if self._pressed(DISCARD):
+            self.restart()
+        if self._pressed(START):
+            self.start_recording()
+        if self._pressed(FINISH):
+            return self._finish()
+        return False, None, ""
 
     def _finish(self) -> tuple[bool, Recording | None, str]:
         """Finish pressed: ``(session over, recording kept, how it ended)``."""
@@ -401,6 +404,27 @@ class LiveSession:
         recording_s = None if self.recording_from is None else self.context.get_time() - self.recording_from
         self.display.show(self.display.status_lines(recording_s, self.pm_state(), x[3], s.fine, s.holding))
         self.display.arrows(self.support_wrenches())
+
+
+class _PageWatch:
+    """Whether the page was closed: it was connected once and has had no connection for ``grace_s``
+    (a reload reconnects within that)."""
+
+    def __init__(self, grace_s: float):
+        self.grace_s = grace_s
+        self.connected_once = False
+        self.alone_since: float | None = None
+
+    def closed(self, connections: int, now: float) -> bool:
+        """After a look at the page's ``connections`` at wall time ``now`` [s]."""
+        if connections > 0:
+            self.connected_once, self.alone_since = True, None
+            return False
+        if not self.connected_once:
+            return False
+        if self.alone_since is None:
+            self.alone_since = now
+        return now - self.alone_since > self.grace_s
 
 
 @contextlib.contextmanager
