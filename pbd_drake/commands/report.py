@@ -107,82 +107,113 @@ def run_evaluations(skill, task, out_dir: Path, *, trials: int, jobs: int | None
 def read_trials(path: Path) -> dict:
     """A trials file (``pbd_drake.trials``), checked for its format and every field the report reads
     (types and ranges: counts are integers, rates and times finite, ``successes ≤ trials``)."""
-    from ..inputs import finite_array, finite_float, integer
     from ..jsonfile import check_format, read_json
-    from ..learning.cspace import state_id
-    from ..learning.strategy import AREAS
     from .evaluate import TRIALS_FORMAT
-
-    def fail(message, field):
-        raise InputError(message, source=path, field=field)
-
-    def number(value, field, **limits):
-        return finite_float(value, source=path, field=field, **limits)
-
-    def count(value, field, **limits):
-        return integer(value, source=path, field=field, **limits)
 
     d = read_json(path)
     if not isinstance(d, dict):
         raise InputError("not a trials file (expected a JSON object)", source=path)
     check_format(d, TRIALS_FORMAT, JSON_SCHEMA_VERSION, path)
-    for key in ("presets", "perturbation", "perturbation_model", "trials_per_preset", "monitor", "skill_provenance"):
-        if key not in d:
-            fail("missing (written by an older pbd-drake evaluate? run it again)", key)
-    for key, kind, name in (("presets", dict, "an object"), ("skill_provenance", dict, "an object"),
-                            ("perturbation_model", dict, "an object"), ("perturbation", str, "a string"),
-                            ("monitor", str, "a string")):
-        if not isinstance(d[key], kind):
-            fail(f"expected {name}, got {type(d[key]).__name__}", key)
-    count(d["trials_per_preset"], "trials_per_preset", lo=1)
-    if not isinstance(d.get("replan", False), bool):
-        fail("expected true or false", "replan")
+    check = _TrialsChecks(path)
+    check.top_level(d)
     if d["perturbation"] != "none":  # the report describes the model's draws
-        pm = d["perturbation_model"]
+        check.perturbation_model(d["perturbation_model"])
+    for name, p in d["presets"].items():
+        check.preset(f"presets.{name}", p)
+    recordings = d["skill_provenance"].get("recordings", [])
+    if not isinstance(recordings, list) or not all(isinstance(r, dict) for r in recordings):
+        check.fail("expected a list of {name, sha256}", "skill_provenance.recordings")
+    return d
+
+
+#: The top-level fields of a trials file the report reads ...
+_TRIALS_FIELDS = ("presets", "perturbation", "perturbation_model", "trials_per_preset", "monitor", "skill_provenance")
+#: ... and the JSON type of those that are not numbers.
+_TRIALS_TYPES = (("presets", dict, "an object"), ("skill_provenance", dict, "an object"),
+                 ("perturbation_model", dict, "an object"), ("perturbation", str, "a string"),
+                 ("monitor", str, "a string"))
+#: The fields of each preset's summary.
+_PRESET_FIELDS = ("path", "weights", "trials", "successes", "success_ci95", "mean_task_time_s",
+                  "mean_computation_s", "failures")
+
+
+class _TrialsChecks:
+    """The checks of :func:`read_trials`, each failure an :class:`InputError` naming the file and the field."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, message: str, field: str):
+        raise InputError(message, source=self.path, field=field)
+
+    def number(self, value, field: str, **limits) -> float:
+        from ..inputs import finite_float
+
+        return finite_float(value, source=self.path, field=field, **limits)
+
+    def count(self, value, field: str, **limits) -> int:
+        from ..inputs import integer
+
+        return integer(value, source=self.path, field=field, **limits)
+
+    def top_level(self, d: dict) -> None:
+        for key in _TRIALS_FIELDS:
+            if key not in d:
+                self.fail("missing (written by an older pbd-drake evaluate? run it again)", key)
+        for key, kind, name in _TRIALS_TYPES:
+            if not isinstance(d[key], kind):
+                self.fail(f"expected {name}, got {type(d[key]).__name__}", key)
+        self.count(d["trials_per_preset"], "trials_per_preset", lo=1)
+        if not isinstance(d.get("replan", False), bool):
+            self.fail("expected true or false", "replan")
+
+    def perturbation_model(self, pm: dict) -> None:
+        from ..inputs import finite_array
+
         for key in ("support_offset", "support_rotation", "grasp_offset", "grasp_stiffness", "backlash"):
             if key not in pm:
-                fail("missing", f"perturbation_model.{key}")
+                self.fail("missing", f"perturbation_model.{key}")
         for key in ("support_offset", "support_rotation", "grasp_offset"):
-            number(pm[key], f"perturbation_model.{key}", lo=0.0)
+            self.number(pm[key], f"perturbation_model.{key}", lo=0.0)
         for key in ("grasp_stiffness", "backlash"):
-            finite_array(pm[key], source=path, field=f"perturbation_model.{key}", shape=(2,))
-    for name, p in d["presets"].items():
-        at = f"presets.{name}"
+            finite_array(pm[key], source=self.path, field=f"perturbation_model.{key}", shape=(2,))
+
+    def preset(self, at: str, p) -> None:
+        from ..learning.cspace import state_id
+
         if not isinstance(p, dict):
-            fail("expected an object", at)
-        for key in ("path", "weights", "trials", "successes", "success_ci95", "mean_task_time_s",
-                    "mean_computation_s", "failures"):
+            self.fail("expected an object", at)
+        for key in _PRESET_FIELDS:
             if key not in p:
-                fail("missing", f"{at}.{key}")
+                self.fail("missing", f"{at}.{key}")
         if not isinstance(p["path"], list) or not p["path"]:
-            fail("expected a list of states", f"{at}.path")
+            self.fail("expected a list of states", f"{at}.path")
         for i, s in enumerate(p["path"]):
-            state_id(s, source=path, field=f"{at}.path[{i}]")
-        w = p["weights"]
-        if w is not None:   # null: the avoided route, which no weights selected
-            if not isinstance(w, dict) or set(w) != set(AREAS):
-                fail(f"expected null or the weights of {', '.join(AREAS)}", f"{at}.weights")
-            for a in AREAS:
-                number(w[a], f"{at}.weights.{a}", lo=0.0)
-        trials = count(p["trials"], f"{at}.trials", lo=1)
-        count(p["successes"], f"{at}.successes", lo=0, hi=trials)
+            state_id(s, source=self.path, field=f"{at}.path[{i}]")
+        if p["weights"] is not None:   # null: the avoided route, which no weights selected
+            self.weights(p["weights"], f"{at}.weights")
+        trials = self.count(p["trials"], f"{at}.trials", lo=1)
+        self.count(p["successes"], f"{at}.successes", lo=0, hi=trials)
         ci = p["success_ci95"]
         if not isinstance(ci, list) or len(ci) != 2:
-            fail("expected [low, high]", f"{at}.success_ci95")
-        low = number(ci[0], f"{at}.success_ci95[0]", lo=0.0, hi=1.0)
-        number(ci[1], f"{at}.success_ci95[1]", lo=low, hi=1.0)
+            self.fail("expected [low, high]", f"{at}.success_ci95")
+        low = self.number(ci[0], f"{at}.success_ci95[0]", lo=0.0, hi=1.0)
+        self.number(ci[1], f"{at}.success_ci95[1]", lo=low, hi=1.0)
         if p["mean_task_time_s"] is not None:
-            number(p["mean_task_time_s"], f"{at}.mean_task_time_s", lo=0.0)
-        for key, lo in (("mean_computation_s", 0.0), ("failures", 0)):
+            self.number(p["mean_task_time_s"], f"{at}.mean_task_time_s", lo=0.0)
+        for key, read, lo in (("mean_computation_s", self.number, 0.0), ("failures", self.count, 0)):
             if not isinstance(p[key], dict):
-                fail("expected an object", f"{at}.{key}")
+                self.fail("expected an object", f"{at}.{key}")
             for k, v in p[key].items():
-                (number if key == "mean_computation_s" else count)(v, f"{at}.{key}.{k}", lo=lo)
-    provenance = d["skill_provenance"]
-    recordings = provenance.get("recordings", [])
-    if not isinstance(recordings, list) or not all(isinstance(r, dict) for r in recordings):
-        fail("expected a list of {name, sha256}", "skill_provenance.recordings")
-    return d
+                read(v, f"{at}.{key}.{k}", lo=lo)
+
+    def weights(self, w, at: str) -> None:
+        from ..learning.strategy import AREAS
+
+        if not isinstance(w, dict) or set(w) != set(AREAS):
+            self.fail(f"expected null or the weights of {', '.join(AREAS)}", at)
+        for a in AREAS:
+            self.number(w[a], f"{at}.{a}", lo=0.0)
 
 
 def check_trials_presets(path: Path, trials: dict) -> None:
