@@ -82,11 +82,11 @@ def load_skill_file(path: Path) -> None:
 
 def load_trials_file(path: Path) -> None:
     from pbd_drake.commands.report import check_trials_presets, read_trials
-    from pbd_drake.evaluation.report import _table_5_2
+    from pbd_drake.evaluation.report import table_5_2
 
     d = read_trials(path)
     check_trials_presets(path, d)
-    _table_5_2([d], {}, {"automaton": {"start": 2}, "presets": {}, "commands": []})
+    table_5_2([d], {}, {"automaton": {"start": 2}, "presets": {}, "commands": []})
 
 
 # ----- strategies -------------------------------------------------------------------------

@@ -361,16 +361,16 @@ def test_trial_files_with_bad_fields_are_one_line_errors(capsys, tmp_path, good)
 
 def test_the_valid_trial_file_reads_and_its_table_renders(tmp_path, good):
     from pbd_drake.commands.report import check_trials_presets, read_trials
-    from pbd_drake.evaluation.report import _table_5_2
+    from pbd_drake.evaluation.report import table_5_2
 
     path = save(tmp_path, trials_document(good), "trials.json")
     d = read_trials(path)
     check_trials_presets(path, d)
-    assert "### default perturbation: 2 trials per path" in "\n".join(_table_5_2([d], {}, good_learn_document(good)))
+    assert "### default perturbation: 2 trials per path" in "\n".join(table_5_2([d], {}, good_learn_document(good)))
 
 
 def good_learn_document(good) -> dict:
-    """What `_table_5_2` reads of the learn document besides the trials."""
+    """What `table_5_2` reads of the learn document besides the trials."""
     return {"automaton": {"start": good["automaton"]["start"]}, "presets": good["presets"], "commands": []}
 
 

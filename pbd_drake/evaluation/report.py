@@ -17,54 +17,28 @@ file                           thesis analog
 ``table_5_2_success.png``      Table 5.2: success rates with 95 % intervals
 =============================  ==============================================================
 
-Every comparison sentence is computed from the two sets of numbers; where they differ the
-report says by how much and gives the reason that the data show (nothing is tuned to match).
+Every comparison sentence is computed from the two sets of numbers (the thesis's from
+:mod:`.thesis`); where they differ the report says by how much and gives the reason that the data
+show (nothing is tuned to match). The Table 5.2 section is in :mod:`.report_table_5_2`, the
+Markdown helpers in :mod:`.report_markdown`, the figures in :mod:`.report_figures`.
 """
 
 from __future__ import annotations
 
 import datetime as _dt
-import math
-import re
 from pathlib import Path
 
 from .. import __version__
 from . import thesis
 from .command_tables import obstacle_verdict
 from .monte_carlo import emphasis_of
+from .report_markdown import md_event, md_name, md_path, md_table, md_verdict
+from .report_table_5_2 import command_length, table_5_2
+
+__all__ = ["REPORT_NAME", "command_length", "normals_within", "render_report", "table_5_2", "write_figures",
+           "write_report"]
 
 REPORT_NAME = "report.md"
-
-
-def _path(states) -> str:
-    return "-".join(map(str, states))
-
-
-def _event(a) -> str:
-    return "start" if a is None else str(a)
-
-
-_MARKDOWN_SPECIAL = re.compile(r"([\\`*_{}\[\]<>()#+!|~])")
-
-
-def _md(text) -> str:
-    """A name from a user's file (a recording's name) as literal Markdown text, on one line."""
-    return _MARKDOWN_SPECIAL.sub(r"\\\1", " ".join(str(text).split()))
-
-
-def _cell(value) -> str:
-    """A table cell: on one line, with no bare ``|`` to split it."""
-    return " ".join(str(value).split()).replace("|", "\\|")
-
-
-def _table(header: list[str], rows: list[list]) -> list[str]:
-    out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    out += ["| " + " | ".join(_cell(c) for c in row) + " |" for row in rows]
-    return out
-
-
-def _verdict(same: bool) -> str:
-    return "as in the thesis" if same else "**differs from the thesis**"
 
 
 # ---------------------------------------------------------------------------------------
@@ -96,7 +70,7 @@ def _summary(doc: dict, evaluations: list[dict]) -> list[str]:
         ["Ch. 4", "of those, obstacle-free by ground truth", f"{s['obstacle_free']}/{s['found']}",
          f"{sum(r[4] for r in t41)}/{len(t41)}"],
         ["Ch. 4", "shortest obstacle-free demonstrated command (demonstration ≥ 10 mm), share of its demonstration",
-         f"{min(ratios):.0%}" if ratios else "-", f"{thesis.FIG_4_8_LENGTH_RATIO:.0%} (P(t) 20)"],
+         f"{min(ratios):.0%}" if ratios else "-", f"{thesis.FIG_4_8_LENGTH_RATIO:.0%} (P(t) {thesis.FIG_4_8_COMMAND})"],
         ["Ch. 5", "distinct event paths over the five presets", str(doc["distinct_paths"]),
          str(thesis.fig_5_1_distinct_paths())],
     ]
@@ -113,7 +87,7 @@ def _summary(doc: dict, evaluations: list[dict]) -> list[str]:
                                   f"{e['perturbation']} perturbation",
                      f"{wins}/{n} ({wins / n:.0%})",
                      f"{t_w}/{t_n} ({t_w / t_n:.0%}, {len(thesis.TABLE_5_2_ROWS)} paths on the robot)"])
-    return ["## Summary", "", *_table(["where", "result", "here", "thesis"], rows), ""]
+    return ["## Summary", "", *md_table(["where", "result", "here", "thesis"], rows), ""]
 
 
 def normals_within(doc: dict, tolerance: float) -> tuple[int, int]:
@@ -143,7 +117,7 @@ def _chapter_3(doc: dict, figures: dict) -> list[str]:
         out += [f"![Fig. 3.1 analog]({figures['fig_3_1'].name})", ""]
     out += [f"{len(doc['states'])} demonstrated states (the thesis's Fig. 3.1 has {thesis.FIG_3_1_STATES}). "
             "Labels are the refined ones; a state with several label sets had them differ between visits.", ""]
-    out += _table(["state", "constraint labels"],
+    out += md_table(["state", "constraint labels"],
                   [[s, " \\| ".join("{" + ", ".join(x) + "}" for x in sets)] for s, sets in doc["states"].items()])
     out += ["", "### Table 3.2 analog: true constraints and the labels given them", "",
             f"Every label sound (never two true constraints): **{'yes' if i['sound'] else 'NO'}**. "
@@ -154,14 +128,14 @@ def _chapter_3(doc: dict, figures: dict) -> list[str]:
             + ", ".join(f"{k} ({', '.join(v)})" for k, v in thesis.TABLE_3_2.items() if len(v) > 1) + ".", ""]
     share, t_share = i["consistent_thesis"] / i["true_constraints"], t_cons / t_all
     out += [f"Share identified consistently from the sequences alone: {share:.0%} here, {t_share:.0%} in the "
-            f"thesis ({_verdict(abs(share - t_share) < 0.1)}). Our demonstrations touch {i['true_constraints']} "
+            f"thesis ({md_verdict(abs(share - t_share) < 0.1)}). Our demonstrations touch {i['true_constraints']} "
             f"distinct contacts (the thesis's {t_all}), many of them brushed in a single visit, where the "
             "sequences give merging nothing to ratify (§3.4.4's own explanation of its repeat estimates).", ""]
     rows = []
     for r in i["table_3_2"]:
         rows.append([r["true_constraint"], r["type"], ", ".join(r["thesis_labels"]), ", ".join(r["refined_labels"]),
                      "yes" if len(r["refined_labels"]) == 1 else "no"])
-    out += _table(["true", "type", "labels (sequences alone)", "labels (refined)", "one label"], rows)
+    out += md_table(["true", "type", "labels (sequences alone)", "labels (refined)", "one label"], rows)
     split = [r for r in i["table_3_2"] if r.get("apart")]
     if split:
         out += ["", "Why the refined step kept apart labels that the truth says are one constraint (the pose "
@@ -185,7 +159,7 @@ def _chapter_3(doc: dict, figures: dict) -> list[str]:
                      f"{c['normal_error']:.3f}" if "normal_error" in c else "-",
                      f"{c['normal_error_position_only']:.3f}" if "normal_error_position_only" in c else "-",
                      str(c.get("force_samples", 0)), ", ".join(c["states"]), c.get("note", "")])
-    out += _table(["label", "true", "b", "c", "d", "e", "f", "RMSE / noise [mm]", "\\|Δn\\|",
+    out += md_table(["label", "true", "b", "c", "d", "e", "f", "RMSE / noise [mm]", "\\|Δn\\|",
                    "\\|Δn\\| without force", "force samples", "states in data set", "note"], rows)
     short = sum(1 for c in doc["constraints"] if c.get("coverage") and not c["coverage"]["comparable"])
     ours, rows_n = normals_within(doc, g["normal_tolerance"])
@@ -194,7 +168,7 @@ def _chapter_3(doc: dict, figures: dict) -> list[str]:
                 f"took part); {ours} of {rows_n} "
                 f"({ours / rows_n:.0%}) either sign, as the thesis's table can be read (its sign convention differs "
                 f"row to row): {t_norm} of {t_rows} ({t_norm / t_rows:.0%}) from Table 3.3's printed values "
-                f"({_verdict(abs(ours / rows_n - t_norm / t_rows) < 0.15)}). RMSE within twice the noise: "
+                f"({md_verdict(abs(ours / rows_n - t_norm / t_rows) < 0.15)}). RMSE within twice the noise: "
                 f"{g['rmse_within_twice_noise']} of {g['constraints']}. {short} of our constraints have data over "
                 f"less than {g['comparable_fraction']:.0%} of their surface's extent along the edge or in θ: "
                 "the thesis's §3.5.3 reason for its less accurate rows (a surface visited briefly, or one the "
@@ -218,11 +192,11 @@ def _chapter_4(doc: dict, figures: dict) -> list[str]:
     rows = []
     for r in doc["commands"]:
         ratio = f"{r['length_ratio']:.0%}" if r["length_ratio"] is not None else "n/a"
-        rows.append([r["number"], r["state"], _event(r["incoming"]), r["outgoing"],
+        rows.append([r["number"], r["state"], md_event(r["incoming"]), r["outgoing"],
                      "dem" if r["demonstrated"] else "undem", f"{r['length'] * mm:.1f}",
                      f"{r['demonstrated_length'] * mm:.1f}" if r["demonstrated_length"] is not None else "-",
                      ratio, obstacle_verdict(r)])
-    out += _table(["P(t)", "state", "from", "to", "dem/undem", "length [C-space mm]", "demonstrated", "ratio",
+    out += md_table(["P(t)", "state", "from", "to", "dem/undem", "length [C-space mm]", "demonstrated", "ratio",
                    "obstacle-free (truth)"], rows)
     t_und = sum(not r[2] for r in t41)
     t_yes = sum(r[3] == "yes" for r in t41)
@@ -237,10 +211,10 @@ def _chapter_4(doc: dict, figures: dict) -> list[str]:
             f"undemonstrated), noise removed in {t_yes}, every one obstacle-free ({t_free}/{len(t41)}).", ""]
     bad = [r for r in doc["commands"] if not r["obstacle_free"]]
     out += [f"Obstacle-free: {s['obstacle_free']}/{s['found']} here against {t_free}/{len(t41)} in the thesis "
-            f"({_verdict(not bad and not s['failed'])})."]
+            f"({md_verdict(not bad and not s['failed'])})."]
     if bad:
         out += [" The ones that are not, and why (checked on a dense resampling against the true geometry):", ""]
-        out += [f"- P(t) {r['number']} in state {r['state']} ({_event(r['incoming'])} → {r['outgoing']}): "
+        out += [f"- P(t) {r['number']} in state {r['state']} ({md_event(r['incoming'])} → {r['outgoing']}): "
                 f"{obstacle_verdict(r)[4:]}" for r in bad]
         out += ["", "The thesis's demonstrated commands that removed no noise followed their demonstrated "
                     "path, which is obstacle-free by construction; ours are planned on learned C-surfaces, and "
@@ -252,7 +226,8 @@ def _chapter_4(doc: dict, figures: dict) -> list[str]:
     hf = s["smoothing_high_frequency_ratio_min"]
     out += ["", "### Figs. 4.8, 4.9 and 4.11 analogs", ""]
     for key, caption in (("fig_4_8", "Fig. 4.8 analog: a demonstrated (noisy) path and the command derived "
-                                     f"from it; the thesis's P(t) 20 kept {thesis.FIG_4_8_LENGTH_RATIO:.0%} of its "
+                                     f"from it; the thesis's P(t) {thesis.FIG_4_8_COMMAND} kept "
+                                     f"{thesis.FIG_4_8_LENGTH_RATIO:.0%} of its "
                                      "demonstration."),
                          ("fig_4_9", "Fig. 4.9 analog: an undemonstrated command, between events no "
                                      "demonstration joined directly."),
@@ -264,7 +239,8 @@ def _chapter_4(doc: dict, figures: dict) -> list[str]:
             "smoothing lowers the power above 10 Hz by at least "
             + (f"{hf:.0f}×" if hf is not None else "(no segment long enough)")
             + f" over {s['smoothing_segments']} demonstrated segments. The thesis shows the same three curves "
-              "for P(t) 20 and reports a smooth, continuous F(t) for every command; it gives no figure.", ""]
+              f"for P(t) {thesis.FIG_4_8_COMMAND} and reports a smooth, continuous F(t) for every command; it gives "
+              "no figure.", ""]
     return out
 
 
@@ -272,27 +248,41 @@ def _chapter_5(doc: dict, figures: dict) -> list[str]:
     out = ["## Chapter 5: strategies and the process monitor", "", "### Fig. 5.1 analog: the selected event paths", ""]
     if "fig_5_1" in figures:
         out += [f"![Fig. 5.1 analog]({figures['fig_5_1'].name})", ""]
+    out += _fig_5_1_table(doc)
+    out += _paths_compared(doc)
+    out += _control_and_routes(doc)
+    if doc.get("process_monitor"):
+        out += _process_monitor(doc["process_monitor"], figures)
+    return out
+
+
+def _fig_5_1_table(doc: dict) -> list[str]:
+    """Each preset's (and the control's) events, costs and path, beside the thesis's path."""
     areas = doc["automaton"]["areas"]
     rows = []
     for name, p in doc["presets"].items():
         rows.append([name, emphasis_of(p["weights"]), p["events"], *[f"{p['costs'][a]:.1f}" for a in areas],
-                     _path(p["path"]), _path(thesis.FIG_5_1.get(name, [])) or "-"])
+                     md_path(p["path"]), md_path(thesis.FIG_5_1.get(name, [])) or "-"])
     a = doc.get("avoided")
     if a:
         rows.append(["avoided (control)", "n/a", a["events"], *[f"{a['costs'][k]:.1f}" for k in areas],
-                     _path(a["path"]), _path(thesis.TABLE_5_2_AVOIDED_PATH) + " (delayed)"])
-    out += _table(["preset", "emphasis", "events", *[f"{x} cost" for x in areas], "path here", "path in the thesis"],
-                  rows)
+                     md_path(a["path"]), md_path(thesis.TABLE_5_2_AVOIDED_PATH) + " (delayed)"])
+    return md_table(["preset", "emphasis", "events", *[f"{x} cost" for x in areas], "path here",
+                     "path in the thesis"], rows)
+
+
+def _paths_compared(doc: dict) -> list[str]:
+    """How many distinct paths, beside the thesis's; presets sharing one; how many any weights could
+    select; and, with fewer than the thesis's, the states the demonstrated routes share."""
     n, t_n = doc["distinct_paths"], thesis.fig_5_1_distinct_paths()
-    out += ["", f"{n} distinct paths here, {t_n} in the thesis ({_verdict(n == t_n)}). "
-                "(Time and reliability costs use lengths in mm, as the thesis's did.)"]
-    routes = doc.get("demonstrated_routes", [])
+    out = ["", f"{n} distinct paths here, {t_n} in the thesis ({md_verdict(n == t_n)}). "
+               "(Time and reliability costs use lengths in mm, as the thesis's did.)"]
     groups: dict[tuple, list[str]] = {}
     for name, p in doc["presets"].items():
         groups.setdefault(tuple(p["path"]), []).append(name)
     for path, names in groups.items():
         if len(names) > 1:
-            out += [f" {', '.join(names)} select the same path {_path(path)}: it is the least-cost route of A_D in "
+            out += [f" {', '.join(names)} select the same path {md_path(path)}: it is the least-cost route of A_D in "
                     f"each of those areas on its own."]
     sel = doc.get("selectable_paths")
     if sel and sel["complete"]:
@@ -301,174 +291,81 @@ def _chapter_5(doc: dict, figures: dict) -> list[str]:
                 f"{'is' if k == 1 else 'are'} the least-cost path for some weights (a linear program over the "
                 f"weights, per path): no presets could select more than {k} distinct paths on these "
                 "demonstrations" + (f", fewer than the thesis's {t_n}." if k < t_n else ".")]
+    routes = doc.get("demonstrated_routes", [])
     if routes and n < t_n:
-        ends = {doc["automaton"]["start"], doc["automaton"]["goal"]}
-        counts: dict[int, int] = {}
-        for r in routes:
-            for st in set(r["path"]) - ends:
-                counts[st] = counts.get(st, 0) + 1
-        shared = sorted(st for st, k in counts.items() if k >= len(routes) - 1)
-        if shared:
-            out += [f" At least {len(routes) - 1} of the {len(routes)} demonstrated routes (loops cut out) pass "
-                    f"through state{'s' if len(shared) > 1 else ''} {', '.join(map(str, shared))}, so the routes "
-                    "A_D offers differ only in short stretches; the thesis's demonstrator used three "
-                    "head-insertion strategies that reached the goal through different states (its Table 5.1)."]
-    if a:
-        out += ["", f"The control is {_md(a['demonstration'])}'s route, the costliest demonstrated route (under even "
-                    "weights) that no preset selected and whose every command can be planned; the thesis ran its "
-                    "delayed path, demonstrated once (D5), the same way."]
-    if routes:
-        out += ["", "Each demonstration's own route, loops cut out:", ""]
-        out += _table(["demonstration", "events", *[f"{x} cost" for x in areas], "route"],
-                      [[_md(r["demonstration"]), r["events"], *[f"{r['costs'][k]:.1f}" for k in areas],
-                        _path(r["path"])] for r in routes])
-    pm = doc.get("process_monitor")
-    if pm:
-        out += ["", "### The process monitor (§5.4.2)", ""]
-        if "process_monitor" in figures:
-            out += [f"![process monitor]({figures['process_monitor'].name})", ""]
-        acc = pm["sample_accuracy"]
-        out += [f"Trained on the demonstrations, scored {pm['protocol']}: {acc:.3f} of samples labelled right "
-                f"(per demonstration: " + ", ".join(f"{_md(k)} {v:.3f}" for k, v in pm["per_demo"].items()) + "); "
-                f"{pm['recognised']} of {pm['events']} events recognised, {pm['events_within_50ms']} within 50 ms. "
-                f"The thesis's monitor (an MLP by Hovland and McCarragher) reached "
-                f"{thesis.PROCESS_MONITOR_ACCURACY:.0%} ({_verdict(acc >= thesis.PROCESS_MONITOR_ACCURACY)})."]
-        if "oracle_reference_accuracy" in pm:
-            ref = pm["oracle_reference_accuracy"]
-            out += [f" For reference, the true geometry's contact oracle applied to the same averaged measured "
-                    f"poses gets {ref:.3f}: with this pose noise, no pose-only monitor reaches "
-                    f"{thesis.PROCESS_MONITOR_ACCURACY:.0%}, and our learned surfaces cost another "
-                    f"{max(ref - acc, 0):.3f}. The thesis's monitor also read the force in the frequency domain "
-                    "and only had to tell apart the events on its selected paths."]
-        rows = [["deployed (learned C-surfaces, force evidence, filter over A_D)", f"{acc:.3f}",
-                 f"{pm['recognised']}/{pm['events']}", pm["events_within_50ms"]]]
-        rows += [["the thesis's MLP (pose and the wrench's spectrum in, one output per state)" if name == "mlp" else
-                  _md(name), f"{b['sample_accuracy']:.3f}", f"{b['recognised']}/{b['events']}", b["events_within_50ms"]]
-                 for name, b in pm.get("baselines", {}).items()]
-        if "oracle_reference_accuracy" in pm:
-            rows.append(["the true geometry's oracle on the same averaged poses (reference)",
-                         f"{pm['oracle_reference_accuracy']:.3f}", "", ""])
-        out += ["", *_table(["monitor (leave one demonstration out)", "samples right", "events recognised",
-                             "within 50 ms"], rows)]
-        out += [""]
+        out += _shared_states(doc, routes)
     return out
 
 
-def _sweep(evaluations: list[dict], figures: dict) -> list[str]:
-    """Success of each distinct path against the perturbation scale: the figure and its table."""
-    from .report_figures import scale_of
-
-    evaluations = sorted(evaluations, key=scale_of)
-    first: dict[tuple, str] = {}
-    for e in evaluations:
-        for name, s in e["presets"].items():
-            first.setdefault(tuple(s["path"]), name)
-    rows = [[name, _path(list(route))] + [f"{e['presets'][name]['successes']}/{e['presets'][name]['trials']}"
-                                          if name in e["presets"] else "-" for e in evaluations]
-            for route, name in first.items()]
-    return (["### Success against the world's uncertainty", "",
-             "Each column runs every path under the default perturbation model with its spreads times the "
-             "scale (0: none); a seed draws the same perturbation at every scale, scaled. Presets on one path "
-             "share its runs and are listed once.", "",
-             f"![success against perturbation scale]({figures['sweep'].name})", ""]
-            + _table(["path", "states"] + [f"×{scale_of(e):g}" for e in evaluations], rows) + [""])
+def _shared_states(doc: dict, routes: list[dict]) -> list[str]:
+    """The states (other than the start and goal) that all demonstrated routes but one pass through."""
+    ends = {doc["automaton"]["start"], doc["automaton"]["goal"]}
+    counts: dict[int, int] = {}
+    for r in routes:
+        for st in set(r["path"]) - ends:
+            counts[st] = counts.get(st, 0) + 1
+    shared = sorted(st for st, k in counts.items() if k >= len(routes) - 1)
+    if not shared:
+        return []
+    return [f" At least {len(routes) - 1} of the {len(routes)} demonstrated routes (loops cut out) pass "
+            f"through state{'s' if len(shared) > 1 else ''} {', '.join(map(str, shared))}, so the routes "
+            f"A_D offers differ only in short stretches; the thesis's demonstrator used "
+            f"{_number_word(thesis.TABLE_5_1_HEAD_INSERTION_STRATEGIES)} head-insertion strategies that reached "
+            "the goal through different states (its Table 5.1)."]
 
 
-def _table_5_2(evaluations: list[dict], figures: dict, doc: dict) -> list[str]:
-    out = ["## Table 5.2 analog: executions of each path", ""]
-    if not evaluations:
-        return out + ["No trials were run.", ""]
-    if "table_5_2" in figures:
-        out += [f"![Table 5.2 analog]({figures['table_5_2'].name})", ""]
-    if "sweep" in figures:
-        out += _sweep(evaluations, figures)
-    for e in evaluations:
-        pm = e["perturbation_model"]
-        described = ("the nominal world (only the sensor noise differs by seed)" if e["perturbation"] == "none" else
-                     f"supports moved by σ {pm['support_offset'] * 1e3:.1f} mm and σ "
-                     f"{math.degrees(pm['support_rotation']):.1f}°, a grasp offset of σ {pm['grasp_offset'] * 1e3:.1f} "
-                     f"mm, grasp stiffness ×{pm['grasp_stiffness'][0]}–{pm['grasp_stiffness'][1]}, backlash "
-                     f"×{pm['backlash'][0]}–{pm['backlash'][1]}, and its own sensor noise")
-        out += [f"### {e['perturbation']} perturbation: {e['trials_per_preset']} trials per path, {e['monitor']} "
-                f"process monitor" + (", replanning from unexpected states" if e.get("replan") else ""), "",
-                f"Each trial draws {described}.", ""]
-        rows = []
-        for name, s in e["presets"].items():
-            t = thesis.TABLE_5_2.get(name)
-            lo, hi = s["success_ci95"]
-            time_s = f"{s['mean_task_time_s']:.1f}" if s["mean_task_time_s"] is not None else "-"
-            rows.append([name, emphasis_of(s["weights"]), _path(s["path"]), f"{s['successes']}/{s['trials']}",
-                         f"[{lo:.2f}, {hi:.2f}]", time_s, f"{sum(s['mean_computation_s'].values()):.2f}",
-                         f"{t[0]}/{t[1]}, {t[2]:.1f} s, {t[3]:.2f} s" if t else "-"])
-        out += _table(["path", "emphasis", "states", "successes", "95 % interval", "time [s]", "computation [s]",
-                       "thesis: successes, time, computation"], rows)
-        fails = [(name, s["failures"]) for name, s in e["presets"].items() if s["failures"]]
-        if fails:
-            out += ["", "What stopped the failures:", ""]
-            out += [f"- {name}: " + "; ".join(f"{k} ×{v}" for k, v in f.items()) for name, f in fails]
-        if e.get("monitor_agreement") is not None:
-            out += ["", f"The process monitor reported the true contact state (the oracle of the trial's own world) "
-                        f"at {e['monitor_agreement']:.1%} of the runs' samples."]
-        out += ["", *_compare_5_2(e, doc), ""]
-    out += ["Computation time is the wall time spent in the four HDS systems' updates per run, on this "
-            "machine; the thesis's is of its PM, DEC and CC on a Motorola 68040 board, so only the ordering "
-            "across paths compares. Execution time here is simulated time from the start to the goal.", ""]
-    return out
+def _number_word(n: int) -> str:
+    return {2: "two", 3: "three", 4: "four", 5: "five"}.get(n, str(n))
 
 
-def command_length(doc: dict, states) -> float | None:
-    """Summed length [m] of the derived commands along an event path (``None`` if one is missing)."""
-    from ..learning.strategy import path_commands
-
-    by_key = {(r["state"], r["incoming"], r["outgoing"]): r["length"] for r in doc.get("commands", [])}
-    lengths = [by_key.get(k) for k in path_commands(list(states))]
-    return None if any(v is None for v in lengths) else float(sum(lengths))
-
-
-def _compare_5_2(e: dict, doc: dict) -> list[str]:
-    """Sentences comparing one evaluation with the thesis's Table 5.2, from the numbers."""
-    p = e["presets"]
+def _control_and_routes(doc: dict) -> list[str]:
+    """Which demonstrated route the control is, and each demonstration's own route with its costs."""
     out = []
-    timed = {k: v["mean_task_time_s"] for k, v in p.items() if v["mean_task_time_s"] is not None}
-    if timed:
-        fastest = min(timed, key=timed.get)
-        same = timed.get("time") is not None and timed["time"] <= min(timed.values()) + 1e-9
-        out.append(f"Fastest path here: {fastest} ({timed[fastest]:.1f} s); in the thesis the time path was fastest "
-                   f"(34.3 s) ({_verdict(same)}).")
-        if "avoided" in timed and "time" in timed and timed["avoided"] < timed["time"]:
-            la, lt = command_length(doc, p["avoided"]["path"]), command_length(doc, p["time"]["path"])
-            ca = doc.get("avoided", {}).get("costs", {}).get("time")
-            ct = doc["presets"].get("time", {}).get("costs", {}).get("time")
-            if None not in (la, lt, ca, ct):
-                out.append(f" The control route is faster here although its predicted time cost is higher "
-                           f"({ca:.0f} against {ct:.0f}, eq. 5.1's mean demonstrated lengths): the commands derived "
-                           f"along it are {la * 1e3:.0f} mm long in all against {lt * 1e3:.0f} mm for the time "
-                           "path; the executed time follows the derived commands, the predicted cost the "
-                           "demonstrations.")
-    rates = {k: v["successes"] / v["trials"] for k, v in p.items()}
-    best = max(rates.values())
-    t_best = max(v[0] / v[1] for v in thesis.TABLE_5_2.values())
-    out.append(f" Success rates range {min(rates.values()):.0%}–{best:.0%} here, "
-               f"{min(v[0] / v[1] for v in thesis.TABLE_5_2.values()):.0%}–{t_best:.0%} in the thesis.")
-    runs = {tuple(v["path"]): v for v in p.values()}     # presets on one path share its runs
-    failed = sum(v["trials"] - v["successes"] for v in runs.values())
-    if failed:
-        start = doc["automaton"]["start"]
-        free = sum(n for v in runs.values() for cause, n in v["failures"].items()
-                   if cause.startswith("unexpected state") and f" in state {start} " in cause)
-        here = (f"Here {free} of the {failed} failed runs met an unexpected contact while still in the free "
-                f"state {start}, i.e. on the way to the first contact." if free else
-                f"Here none of the {failed} failed runs stopped on an unexpected contact in the free state.")
-        out.append(f" The thesis's time path failed on the robot as follows: {thesis.TABLE_5_2_TIME_FAILURES}. "
-                   + here)
-    if "avoided" in rates:
-        others = [r for k, r in rates.items() if k != "avoided"]
-        out.append(f" The control succeeded {rates['avoided']:.0%} against {min(others):.0%}–{max(others):.0%} for "
-                   "the presets; the thesis's delayed path had 80 %, around the average.")
-    if len({tuple(v["path"]) for v in p.values()}) < len(p):
-        out.append(" Presets that share an event path share its runs (the weights reach the execution only "
-                   "through the path), so their rows are equal.")
+    a = doc.get("avoided")
+    if a:
+        out += ["", f"The control is {md_name(a['demonstration'])}'s route, the costliest demonstrated route (under "
+                    "even weights) that no preset selected and whose every command can be planned; the thesis ran "
+                    f"its delayed path, demonstrated once ({thesis.TABLE_5_2_AVOIDED_DEMONSTRATION}), the same way."]
+    routes = doc.get("demonstrated_routes", [])
+    if routes:
+        areas = doc["automaton"]["areas"]
+        out += ["", "Each demonstration's own route, loops cut out:", ""]
+        out += md_table(["demonstration", "events", *[f"{x} cost" for x in areas], "route"],
+                        [[md_name(r["demonstration"]), r["events"], *[f"{r['costs'][k]:.1f}" for k in areas],
+                          md_path(r["path"])] for r in routes])
     return out
+
+
+def _process_monitor(pm: dict, figures: dict) -> list[str]:
+    """The process monitor's held-out scores beside the thesis's monitor, with the baselines."""
+    out = ["", "### The process monitor (§5.4.2)", ""]
+    if "process_monitor" in figures:
+        out += [f"![process monitor]({figures['process_monitor'].name})", ""]
+    acc, thesis_acc = pm["sample_accuracy"], thesis.PROCESS_MONITOR_ACCURACY
+    out += [f"Trained on the demonstrations, scored {pm['protocol']}: {acc:.3f} of samples labelled right "
+            f"(per demonstration: " + ", ".join(f"{md_name(k)} {v:.3f}" for k, v in pm["per_demo"].items()) + "); "
+            f"{pm['recognised']} of {pm['events']} events recognised, {pm['events_within_50ms']} within 50 ms. "
+            f"The thesis's monitor (an MLP by Hovland and McCarragher) reached "
+            f"{thesis_acc:.0%} ({md_verdict(acc >= thesis_acc)})."]
+    if "oracle_reference_accuracy" in pm:
+        ref = pm["oracle_reference_accuracy"]
+        out += [f" For reference, the true geometry's contact oracle applied to the same averaged measured "
+                f"poses gets {ref:.3f}: with this pose noise, no pose-only monitor reaches "
+                f"{thesis_acc:.0%}, and our learned surfaces cost another "
+                f"{max(ref - acc, 0):.3f}. The thesis's monitor also read the force in the frequency domain "
+                "and only had to tell apart the events on its selected paths."]
+    rows = [["deployed (learned C-surfaces, force evidence, filter over A_D)", f"{acc:.3f}",
+             f"{pm['recognised']}/{pm['events']}", pm["events_within_50ms"]]]
+    rows += [["the thesis's MLP (pose and the wrench's spectrum in, one output per state)" if name == "mlp" else
+              md_name(name), f"{b['sample_accuracy']:.3f}", f"{b['recognised']}/{b['events']}",
+              b["events_within_50ms"]]
+             for name, b in pm.get("baselines", {}).items()]
+    if "oracle_reference_accuracy" in pm:
+        rows.append(["the true geometry's oracle on the same averaged poses (reference)",
+                     f"{pm['oracle_reference_accuracy']:.3f}", "", ""])
+    out += ["", *md_table(["monitor (leave one demonstration out)", "samples right", "events recognised",
+                           "within 50 ms"], rows)]
+    return out + [""]
 
 
 # ---------------------------------------------------------------------------------------
@@ -509,7 +406,7 @@ def write_figures(out_dir: Path, doc: dict, evaluations: list[dict], learning=No
 def _sources(doc: dict) -> str:
     """Each recording's name and, where the document says, its source (live, simulated, imported)."""
     rows = doc.get("recordings") or [{"name": n} for n in doc["demonstrations"]]
-    return ", ".join(_md(r["name"]) + (f" ({_md(r['source'])})" if r.get("source") else "") for r in rows)
+    return ", ".join(md_name(r["name"]) + (f" ({md_name(r['source'])})" if r.get("source") else "") for r in rows)
 
 
 def render_report(doc: dict, evaluations: list[dict], figures: dict, *, command: str = "") -> str:
@@ -524,7 +421,7 @@ def render_report(doc: dict, evaluations: list[dict], figures: dict, *, command:
             "Ground truth (the geometry file, the recordings' true contacts) is used here only to score. "
             "Each table sets our figures beside the thesis's own; where they differ, the text says so and why.", ""]
     body = (_summary(doc, evaluations) + _chapter_3(doc, figures) + _chapter_4(doc, figures)
-            + _chapter_5(doc, figures) + _table_5_2(evaluations, figures, doc))
+            + _chapter_5(doc, figures) + table_5_2(evaluations, figures, doc))
     return "\n".join(head + body) + "\n"
 
 

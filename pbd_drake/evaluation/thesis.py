@@ -53,7 +53,11 @@ TABLE_4_1 = [
 ]
 
 #: §4.3.8 / Fig. 4.8: P(t) number 20 (state 8, 27 → 38) had 62 % of its demonstrated length.
+FIG_4_8_COMMAND = 20
 FIG_4_8_LENGTH_RATIO = 0.62
+
+#: Table 5.1: the demonstrator's head-insertion strategies, which reached the goal through different states.
+TABLE_5_1_HEAD_INSERTION_STRATEGIES = 3
 
 #: Fig. 5.1: the event path selected per emphasis (reliability and demonstrations coincide).
 FIG_5_1 = {
@@ -80,6 +84,20 @@ TABLE_5_2 = {**TABLE_5_2_ROWS, "demonstrations": TABLE_5_2_ROWS["reliability"]}
 TABLE_5_2_TIME_FAILURES = ("three of four: state 8 → 9, the spindle head touching the side of the left support's "
                            "rebate; one: state 2 → 4, the head clipping the front edge of that rebate on its way")
 TABLE_5_2_AVOIDED_PATH = [2, 21, 30, 11, 66, 61, 56, 49, 78, 79, 48, 47, 1]
+#: The one demonstration of the delayed path.
+TABLE_5_2_AVOIDED_DEMONSTRATION = "D5"
+
+
+def table_5_2_fastest() -> tuple[str, float]:
+    """The path of Table 5.2 with the shortest execution time, and that time [s]."""
+    name = min(TABLE_5_2_ROWS, key=lambda k: TABLE_5_2_ROWS[k][2])
+    return name, TABLE_5_2_ROWS[name][2]
+
+
+def table_5_2_success(name: str) -> float:
+    """The share of Table 5.2's attempts on path ``name`` that succeeded."""
+    successes, trials = TABLE_5_2[name][:2]
+    return successes / trials
 
 #: §5.4.2: the process monitor (Hovland and McCarragher's MLP) recognised 95 % of events/samples.
 PROCESS_MONITOR_ACCURACY = 0.95
