@@ -29,18 +29,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..errors import InputError
 from ..inputs import finite_float, read_bytes, read_text
 from . import polygon as pg
+from .strict_yaml import short_text, load_yaml
 
 SCHEMA_VERSION = 1
 
 #: Largest geometry file read [bytes] (the bundled one is under 4 KB).
 MAX_GEOMETRY_BYTES = 256 * 1024
-#: Deepest nesting of YAML collections read (the schema needs 4).
-MAX_YAML_DEPTH = 64
 #: Most vertices of one polygon.
 MAX_VERTICES = 10_000
 #: Largest ``|coordinate|`` of a polygon vertex [m].
@@ -250,7 +248,7 @@ class _Reader:
     def mapping(self, data, field_path: str, keys: tuple[str, ...], optional: tuple[str, ...] = ()):
         if not isinstance(data, dict):
             self.fail(field_path or "(top level)", f"expected a mapping, got {type(data).__name__}")
-        unknown = sorted(_short(str(k)) for k in set(data) - set(keys) - set(optional))
+        unknown = sorted(short_text(str(k)) for k in set(data) - set(keys) - set(optional))
         if unknown:
             close = difflib.get_close_matches(unknown[0], keys + optional, n=1)
             hint = f"did you mean {close[0]!r}?" if close else f"expected one of: {', '.join(keys + optional)}"
@@ -266,7 +264,7 @@ class _Reader:
         if isinstance(data, str) and _YAML11_FLOAT.fullmatch(data.strip()):
             data = float(data)  # YAML 1.1 reads 2.0e5 (no exponent sign) as a string
         if isinstance(data, bool) or not isinstance(data, (int, float)):
-            self.fail(field_path, f"expected a number, got {type(data).__name__} {_short(repr(data))}")
+            self.fail(field_path, f"expected a number, got {type(data).__name__} {short_text(repr(data))}")
         bound = FIELD_BOUNDS.get(field_path) if bound is None else bound
         value = finite_float(data, source=self.source, field=field_path,
                              lo=None if bound is None else -bound, hi=bound)
@@ -278,7 +276,7 @@ class _Reader:
 
     def string(self, data, field_path: str) -> str:
         if not isinstance(data, str):
-            self.fail(field_path, f"expected a string, got {type(data).__name__} {_short(repr(data))}")
+            self.fail(field_path, f"expected a string, got {type(data).__name__} {short_text(repr(data))}")
         return data
 
     def polygon(self, data, field_path: str) -> np.ndarray:
@@ -290,7 +288,7 @@ class _Reader:
         for i, item in enumerate(data):
             where = f"{field_path}[{i}]"
             if not isinstance(item, list) or len(item) != 2:
-                self.fail(where, f"expected a [y, z] pair, got {_short(repr(item))}")
+                self.fail(where, f"expected a [y, z] pair, got {short_text(repr(item))}")
             points.append([self.number(item[0], where + "[0]", bound=MAX_COORDINATE),
                            self.number(item[1], where + "[1]", bound=MAX_COORDINATE)])
         poly = np.array(points, dtype=float).reshape(-1, 2)
@@ -309,75 +307,6 @@ def _join(prefix: str, key: str) -> str:
     return f"{prefix}.{key}" if prefix else key
 
 
-def _short(text: str, limit: int = 60) -> str:
-    """``text`` on one line, at most ``limit`` characters."""
-    text = " ".join(str(text).split())
-    return text if len(text) <= limit else text[: limit - 1] + "…"
-
-
-class _StrictLoader(yaml.SafeLoader):
-    """PyYAML's safe loader, refusing duplicate keys and nesting deeper than :data:`MAX_YAML_DEPTH`.
-
-    (The pure-Python loader: its composer is the only recursive part and is bounded here.)
-    """
-
-    def __init__(self, stream):
-        super().__init__(stream)
-        self._depth = 0
-
-    def compose_node(self, parent, index):
-        self._depth += 1
-        try:
-            if self._depth > MAX_YAML_DEPTH:
-                raise yaml.composer.ComposerError(None, None, f"nested more than {MAX_YAML_DEPTH} deep",
-                                                  self.peek_event().start_mark)
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
-
-    def construct_mapping(self, node, deep=False):
-        if isinstance(node, yaml.MappingNode):
-            first_line: dict = {}
-            for key_node, _ in node.value:
-                if key_node.tag == "tag:yaml.org,2002:merge":
-                    continue  # `<<: *base` may be overridden by the mapping's own keys
-                key = self.construct_object(key_node, deep=True)
-                try:
-                    seen = key in first_line
-                except TypeError:
-                    raise yaml.constructor.ConstructorError("while constructing a mapping", node.start_mark,
-                                                            "found an unhashable key", key_node.start_mark) from None
-                if seen:
-                    raise yaml.constructor.ConstructorError(
-                        "while constructing a mapping", node.start_mark,
-                        f"duplicate key {_short(repr(key))} (first at line {first_line[key] + 1})",
-                        key_node.start_mark)
-                first_line[key] = key_node.start_mark.line
-        return super().construct_mapping(node, deep=deep)
-
-
-def _load_yaml(path: Path, text: str):
-    """The YAML document in ``text``, or an :class:`InputError` naming the file and the line."""
-    try:
-        return yaml.load(text, Loader=_StrictLoader)  # a SafeLoader subclass: no arbitrary objects
-    except yaml.reader.ReaderError as exc:  # a character YAML does not allow (a control character, ...)
-        line = text[: exc.position].count("\n") + 1
-        char = exc.character if isinstance(exc.character, int) else ord(str(exc.character)[:1] or "\0")
-        raise InputError(f"not valid YAML (character U+{char:04X} is not allowed)", source=path,
-                         field=f"line {line}") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else None
-        raise InputError(f"not valid YAML ({_short(getattr(exc, 'problem', None) or exc, 200)})", source=path,
-                         field=where) from None
-    except RecursionError:
-        raise InputError(f"not valid YAML (nested too deep; at most {MAX_YAML_DEPTH})", source=path) from None
-    except (ValueError, OverflowError, TypeError, AttributeError, KeyError, IndexError) as exc:
-        # values PyYAML's constructors cannot build: an integer of 5000 digits, a bad !!timestamp, ...
-        raise InputError(f"not valid YAML (a value that cannot be read: {_short(str(exc), 80)})",
-                         source=path) from None
-
-
 def read_geometry(path: str | Path) -> TaskGeometry:
     """Read and validate a task geometry file (the shapes; the goal is solved in :mod:`.load`).
 
@@ -393,14 +322,14 @@ def read_geometry(path: str | Path) -> TaskGeometry:
     except InputError as exc:
         raise InputError(exc.message.replace("cannot read", "cannot read the geometry file", 1),
                          source=path) from None
-    data = _load_yaml(path, text)
+    data = load_yaml(path, text)
     if data is None:
         raise InputError("the file is empty (expected the task's geometry as a YAML mapping)", source=path)
     r = _Reader(path)
     top = r.mapping(data, "", ("schema_version", "name", "spindle", "supports", "goal", "metric", "oracle", "drake"))
     version = top["schema_version"]
     if not isinstance(version, int) or isinstance(version, bool):
-        r.fail("schema_version", f"expected an integer, got {_short(repr(version))}")
+        r.fail("schema_version", f"expected an integer, got {short_text(repr(version))}")
     if version > SCHEMA_VERSION:
         r.fail("schema_version",
                f"version {version} is newer than this pbd_drake reads ({SCHEMA_VERSION}); upgrade pbd_drake")
@@ -446,7 +375,7 @@ def read_geometry(path: str | Path) -> TaskGeometry:
     if "initial_guess" in goal:
         g = goal["initial_guess"]
         if not isinstance(g, list) or len(g) != 4:
-            r.fail("goal.initial_guess", f"expected [y, z, theta, delta], got {_short(repr(g))}")
+            r.fail("goal.initial_guess", f"expected [y, z, theta, delta], got {short_text(repr(g))}")
         guess = np.array([r.number(v, f"goal.initial_guess[{i}]", bound=b)
                           for i, (v, b) in enumerate(zip(g, GUESS_BOUNDS, strict=True))])
 
