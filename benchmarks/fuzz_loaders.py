@@ -40,7 +40,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import fuzz_mutators as fm  # noqa: E402
+import fuzz_file_mutators as ffm
+import fuzz_mutators as fm
 
 LOADERS = ("skill", "trials", "recording", "csv", "geometry")
 OUTCOMES = ("loaded", "clean error", "traceback", "hang", "partial output")
@@ -83,9 +84,9 @@ def make_seeds(skill_path: Path, work: Path) -> dict[str, tuple[bytes, str, tupl
     return {
         "skill": (json.dumps(small).encode(), "skill.json", tuple(fm.MUTATORS.values())),
         "trials": (json.dumps(fm.trials_document(small)).encode(), "trials.json", tuple(fm.MUTATORS.values())),
-        "recording": ((bundled_recordings_dir() / "D1.npz").read_bytes(), "D1.npz", fm.NPZ_MUTATORS),
-        "csv": (fm.recording_csv(recording), "demo.csv", fm.CSV_MUTATORS),
-        "geometry": (Path(default_geometry_path()).read_bytes(), "task.yaml", fm.YAML_MUTATORS),
+        "recording": ((bundled_recordings_dir() / "D1.npz").read_bytes(), "D1.npz", ffm.NPZ_MUTATORS),
+        "csv": (ffm.recording_csv(recording), "demo.csv", ffm.CSV_MUTATORS),
+        "geometry": (Path(default_geometry_path()).read_bytes(), "task.yaml", ffm.YAML_MUTATORS),
     }
 
 
@@ -160,7 +161,7 @@ def main() -> int:
             data0, name, mutators = seeds[loader]
             for i in range(per):
                 rng = np.random.default_rng([args.seed, li, i])
-                data = fm.mutate_file(data0, rng, mutators)
+                data = ffm.mutate_file(data0, rng, mutators)
                 case = work / "case"
                 case.mkdir()
                 path = case / name

@@ -1,7 +1,7 @@
 """Property tests: mutated recordings (.npz), CSV imports and geometry YAML files load cleanly or give
 one InputError line, never another exception, never a hang, never a partial output file.
 
-The mutators live in ``benchmarks/fuzz_mutators.py`` (shared with a longer fuzzing campaign); each
+The mutators live in ``benchmarks/fuzz_file_mutators.py`` (shared with a longer fuzzing campaign); each
 example draws one to three of them and a seed for their random choices. A guard turns an example
 that runs for more than a minute into a failure (a hang), whatever the machine's speed.
 """
@@ -28,7 +28,7 @@ from pbd_drake.errors import InputError
 from pbd_drake.task import default_geometry_path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-import fuzz_mutators as fm
+import fuzz_file_mutators as fm
 
 FUZZ = settings(max_examples=100, deadline=None, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
