@@ -11,6 +11,8 @@
 - :mod:`.teleop`       a person at Meshcat's keys or gamepad driving the hand (a LeafSystem);
 - :mod:`.live`         a live demonstration in the browser, paced to the wall clock;
 - :mod:`.keyscript`    scripted key presses that stand in for that person (tests, benchmarks);
-- :mod:`.recording`    the recording format: write, read and validate, CSV import;
+- :mod:`.recording`    the recording format: write, read and validate, CSV import, with
+  :mod:`.npz_members` (the defensive ``.npz`` reader), :mod:`.recording_metadata` (the
+  ``metadata`` fields and their checks) and :mod:`.recording_checks` (bounds and validation);
 - :mod:`.session`      one demonstration run end to end, and the bundled set of six.
 """

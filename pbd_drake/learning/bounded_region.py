@@ -44,10 +44,9 @@ class BoundedRegion:
         A learned C-surface is a line fitted to where its contact was felt, and is known only
         there; the sign patterns treat it as infinite, so far from its data a demonstrated
         free point may lie "behind" it and make behind a valid side, and a path can then cut
-        through the support right beside where the contact was felt (seed 2's free-space
-        command, 5.5 mm deep). So a point within ``seen_radius`` of a boundary's data must
-        lie on its free side (``φ > 0``; the free state's samples there are, 97–100 % of them
-        on the bundled set, and the rest within the noise).
+        through the support right beside where the contact was felt. So a point within
+        ``seen_radius`` of a boundary's data must lie on its free side (``φ > 0``, where the
+        free state's own samples lie but for the noise; docs/chapter4-commands.md).
     seen_radius : float [m]
         :attr:`PositionParameters.seen_radius` (0: ``seen`` unused).
     """

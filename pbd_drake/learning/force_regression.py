@@ -47,9 +47,9 @@ normal angle's standard deviation [rad].
 
 A constraint felt only in states with other contacts keeps its position fit. Two-contact
 states with the other contact's force evidence projected out were tried (one more unknown
-load and friction per contact): on the bundled set they made three normals worse, because
-near the head's corners two almost parallel contacts share the load in proportions the
-model cannot tell apart, and an imprecise partner's error is taken for this one's.
+load and friction per contact) and made normals worse (docs/chapter3-cspace.md): near the
+head's corners two almost parallel contacts share the load in proportions the model cannot
+tell apart, and an imprecise partner's error is taken for this one's.
 
 Every input is a recording or an earlier estimate: no ground truth.
 """

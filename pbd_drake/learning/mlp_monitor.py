@@ -40,8 +40,8 @@ HIDDEN_UNITS = 32
 #: the training samples held back stops improving).
 MAX_ITERATIONS = 200
 #: Every this-many-th sample trains the network: the inputs are averages over 8 and 16 samples,
-#: so neighbours at 120 Hz are near copies (measured on the bundled set, leave one out: every
-#: 4th, 0.576 of held-out samples right in 8 s; every one, 0.559 in 42 s).
+#: so neighbours at 120 Hz are near copies, and a stride loses nothing while it saves most of
+#: the training time (docs/chapter5-strategy.md has the baseline's scores).
 TRAINING_STRIDE = 4
 
 

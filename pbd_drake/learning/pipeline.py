@@ -148,8 +148,7 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
         automaton = automaton_from(cspace, spans)
         routes = {demo[0].demo: [sp.state for sp in demo] for demo in spans if demo}
         # the control route's passes: each demonstrated over at least one sample (a one-point pass through
-        # a visit of no sample is the least sure of commands; with them the bundled control was D1's
-        # route, which timed out in 54295 or 1339 in 5 of 5 runs)
+        # a visit of no sample is the least sure of commands: docs/chapter5-strategy.md)
         supported = supported_pairs(cspace.model, [[sp for sp in demo if not sp.instant] for demo in spans])
         chosen = {**PRESETS, **({"custom": weights} if weights is not None else {})}
 

@@ -73,8 +73,8 @@ class RefinementConfig:
     characteristic_length: float = 0.09
     #: Also merge a label whose own fit is unreliable into one reliable label whose surface
     #: runs through its samples. Off by default: on fresh demonstration sets (benchmark
-    #: ``cspace_robustness.py``, seeds 3 and 6) it merged paths along the line where two
-    #: surfaces meet, which pose data within the PM's contact tolerance cannot tell apart.
+    #: ``cspace_robustness.py``, docs/chapter3-cspace.md) it can merge paths along the line where
+    #: two surfaces meet, which pose data within the PM's contact tolerance cannot tell apart.
     one_sided: bool = False
 
 

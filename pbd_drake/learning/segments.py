@@ -63,16 +63,14 @@ def trimmed_across(segment: Segment, region: BoundedRegion, model: CSpaceModel, 
     otherwise, or if fewer than two points would remain.
 
     Only that end: where the event makes a contact the end is the demonstrated approach to it
-    (cut, the approach to the right support on the changed ``rebates.yaml`` geometry stopped 0.7
-    mm short and every run timed out), and a start's point projected onto the state it was
-    entered from is what joins the segment to the roadmap (cut, seed 4's three ways in from 916
-    to 1203 fell apart from the way in from 258, and state 5 had no command).
+    (cut, a command stops short of the contact it should make), and a start's point projected
+    onto the state it was entered from is what joins the segment to the roadmap (cut, the ways
+    in can fall apart). docs/chapter4-commands.md has the cases.
 
-    A demonstration's label changes once the contact is outside the oracle's tolerance (0.3 mm
-    on the bundled geometry), so the last samples of a face's visit may already be turning off
-    it, and projected back onto the face they are pushed into a support that the demonstrator
-    had turned away from (seed 1: the end of state 258's visit in D6, 0.85 mm into the left
-    support's lip, beyond the learned boundary of the lip's contact).
+    A demonstration's label changes once the contact is outside the oracle's tolerance, so the
+    last samples of a face's visit may already be turning off it, and projected back onto the
+    face they are pushed into a support that the demonstrator had turned away from, beyond the
+    learned boundary of that support's contact.
     """
     sp = segment.span
     if sp.instant or len(segment.X) < 3:

@@ -12,7 +12,7 @@ key                    holds
 ``presets``            per preset: its weights, event path, predicted costs per area
 ``avoided``            the demonstrated route no preset selected, run as a control
                        (Table 5.2's "delayed" row; absent or null when there is none)
-``process_monitor``    the learned process monitor (§5.4.2)
+``process_monitor``    the learned process monitor (§5.4.2) with its tunables (``config``)
 ``provenance``         the recordings (name, sha256 of their data), the geometry's sha256,
                        parameters, the pbd_drake version
 =====================  ===========================================================

@@ -55,7 +55,7 @@ def simplicity_problem(poly: np.ndarray) -> str | None:
 
     Only pairs whose bounding boxes overlap (with the tolerance) are tested exactly, found by
     a sweep along ``u``: about ``O(k log k)`` for a task's outlines, instead of the ``O(k²)``
-    of testing every pair (800 vertices: milliseconds instead of 15 s), with the same answer.
+    of testing every pair (``benchmarks/polygon_simplicity.py`` times both), with the same answer.
     """
     poly = np.asarray(poly, dtype=float)
     k = len(poly)
