@@ -11,6 +11,7 @@ from pbd_drake.learning.point_commands import plan_point_command
 from pbd_drake.learning.position_commands import CommandError, spans_by_state
 from pbd_drake.learning.state_surface import StateSurface
 from pbd_drake.task.contacts import CSurfaceParams, phi, phi_gradient
+from pbd_drake.task.metric import weights
 
 RHO = 0.09
 NOISE = 2e-4
@@ -46,10 +47,12 @@ def wedge():
     point = [0.0, 0.0, 0.0, 0.0]
     demos = [
         # along the wall to the wedge, then off the wall and the second vertex onto the plane alone
-        [span("T0", 0, 11, None, 13, line([0, 0, -0.2, 0], point, 40)), span("T0", 1, 13, 11, 10, line(point, point, 30)),
+        [span("T0", 0, 11, None, 13, line([0, 0, -0.2, 0], point, 40)),
+         span("T0", 1, 13, 11, 10, line(point, point, 30)),
          span("T0", 2, 10, 13, None, line([0.003, 0, 0.05, 0], [0.03, 0, 0.05, 0], 40))],
         # into the wedge again, then across to the other wall, keeping the plane
-        [span("T1", 0, 11, None, 13, line([0, 0, -0.1, 0], point, 40)), span("T1", 1, 13, 11, 16, line(point, point, 20)),
+        [span("T1", 0, 11, None, 13, line([0, 0, -0.1, 0], point, 40)),
+         span("T1", 1, 13, 11, 16, line(point, point, 20)),
          span("T1", 2, 16, 13, None, line([0.002, 0, -0.05, 0], [0.002, 0, -0.15, 0], 40))],
     ]
     return model, demos
@@ -79,7 +82,7 @@ def test_an_event_that_also_makes_a_contact_goes_where_the_demonstrations_went(w
     assert p.lift[0] > 0 and p.lift[2] < 0
     g = phi_gradient(model.constraints["bve-1"].params, p.X)[0]
     assert abs(g[:3] @ p.lift) < 1e-9
-    metric = np.linalg.norm(p.lift * [1, 1, RHO])
+    metric = np.linalg.norm(p.lift * weights(RHO)[:3])
     assert metric == pytest.approx(1.0)
 
 

@@ -47,9 +47,9 @@ normal angle's standard deviation [rad].
 
 A constraint felt only in states with other contacts keeps its position fit. Two-contact
 states with the other contact's force evidence projected out were tried (one more unknown
-load and friction per contact): on the bundled set they made three normals worse, because
-near the head's corners two almost parallel contacts share the load in proportions the
-model cannot tell apart, and an imprecise partner's error is taken for this one's.
+load and friction per contact) and made normals worse (docs/chapter3-cspace.md): near the
+head's corners two almost parallel contacts share the load in proportions the model cannot
+tell apart, and an imprecise partner's error is taken for this one's.
 
 Every input is a recording or an earlier estimate: no ground truth.
 """
@@ -62,8 +62,9 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import savgol_coeffs, savgol_filter
 
-from ..task.contacts import CSurfaceParams, phi
-from .process_monitor import phi_and_gradients
+from ..task.contact_type import ContactType
+from ..task.contacts import CSurfaceParams, phi, phi_and_gradients
+from ..task.metric import weights
 from .regression import Fit, expected_noise
 
 #: A sample counts as loaded when its force exceeds this many times the wrench noise.
@@ -142,8 +143,9 @@ def contact_point(params: CSurfaceParams, X) -> np.ndarray:
     """
     X = np.atleast_2d(X)
     y, z, th, dl = X.T
-    if params.type[1:3] == "ve":
-        qz = params.d - (dl if params.type.startswith("h") else 0.0)
+    ctype = ContactType.parse(params.type, any_suffix=True)
+    if ctype.kind == "ve":
+        qz = params.d - (dl if ctype.head else 0.0)
         ct, st = np.cos(th), np.sin(th)
         return np.column_stack([ct * params.c - st * qz, st * params.c + ct * qz])
     return np.column_stack([params.c - y, params.d - z])
@@ -158,10 +160,15 @@ def contact_velocity(params: CSurfaceParams, X, V) -> np.ndarray:
     X, V = np.atleast_2d(X), np.atleast_2d(V)
     r = contact_point(params, X)
     v = V[:, :2] + V[:, 2:3] * np.column_stack([-r[:, 1], r[:, 0]])
-    if params.type.startswith("h"):
+    if ContactType.parse(params.type, any_suffix=True).head:
         th = X[:, 2]
         v = v + V[:, 3:4] * np.column_stack([np.sin(th), -np.cos(th)])
     return v
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The planar cross product ``a × b`` of row vectors ``(N, 2)``, shape ``(N,)``."""
+    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
 
 
 def normal_and_tangent(params: CSurfaceParams, X, rho: float):
@@ -172,9 +179,8 @@ def normal_and_tangent(params: CSurfaceParams, X, rho: float):
     nu = G[:, 0, :2]                                     # unit for every type
     tau = np.column_stack([-nu[:, 1], nu[:, 0]])
     r = contact_point(params, X)
-    cross = lambda a, b: a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    N = np.column_stack([nu, cross(r, nu) / rho])
-    T = np.column_stack([tau, cross(r, tau) / rho])
+    N = np.column_stack([nu, _cross(r, nu) / rho])
+    T = np.column_stack([tau, _cross(r, tau) / rho])
     return N, T, r
 
 
@@ -220,7 +226,7 @@ class ForceSamples:
     @classmethod
     def of(cls, data, velocities, wrench_sigma: float, rho: float) -> ForceSamples:
         """From a :class:`.datasets.DataSet` and :func:`pose_velocities` of its recordings."""
-        Wd = -np.asarray(data.W, dtype=float) * np.array([1.0, 1.0, 1.0 / rho])
+        Wd = -np.asarray(data.W, dtype=float) * (1.0 / weights(rho)[:3])
         alone = np.array([len(data.contacts[s]) == 1 for s in data.span], dtype=bool)
         idx = np.flatnonzero(alone & (np.linalg.norm(Wd[:, :2], axis=1) > LOADED_SIGMAS * wrench_sigma))
         if len(idx) > MAX_FORCE_SAMPLES:
@@ -269,7 +275,7 @@ class ForceModel:
         vt = np.einsum("nj,nj->n", contact_velocity(p, X, V), T[:, :2])
         v = self.velocity_sigma
         noise = np.sqrt(v[0] ** 2 + (v[2] * np.linalg.norm(contact_point(p, X), axis=1)) ** 2
-                        + (v[3] if p.type.startswith("h") else 0.0) ** 2)
+                        + (v[3] if ContactType.parse(p.type, any_suffix=True).head else 0.0) ** 2)
         return np.where(np.abs(vt) > SLIDING_SIGMAS * noise, np.sign(vt), 0.0)
 
     def solve(self, p: CSurfaceParams, s: ForceSamples, holding_width: float | None = None,

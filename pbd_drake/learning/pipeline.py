@@ -106,7 +106,8 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     """Learn the whole skill from ``recordings``.
 
     ``pairs``: ``"presets"`` plans the commands of the presets' paths (and of ``weights``'
-    path, and of the avoided route run as a control, :func:`.strategy.avoided_route`); ``"demonstrated"`` or ``"all"`` as :func:`.command_set.synthesise`.
+    path, and of the avoided route run as a control, :func:`.strategy.avoided_route`); ``"demonstrated"`` or
+    ``"all"`` as :func:`.command_set.synthesise`.
     ``progress(stage)`` is called as each stage starts. ``position``: the position commands'
     parameters (default: §4.3.7's rules with :data:`.position_commands.KEEP_CLEAR`, the commands
     kept clear of the contacts other than their own two states'; ``PositionParameters()`` is the
@@ -147,8 +148,7 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
         automaton = automaton_from(cspace, spans)
         routes = {demo[0].demo: [sp.state for sp in demo] for demo in spans if demo}
         # the control route's passes: each demonstrated over at least one sample (a one-point pass through
-        # a visit of no sample is the least sure of commands; with them the bundled control was D1's
-        # route, which timed out in 54295 or 1339 in 5 of 5 runs)
+        # a visit of no sample is the least sure of commands: docs/chapter5-strategy.md)
         supported = supported_pairs(cspace.model, [[sp for sp in demo if not sp.instant] for demo in spans])
         chosen = {**PRESETS, **({"custom": weights} if weights is not None else {})}
 
@@ -158,7 +158,8 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
 
         def select():
             presets = {name: Preset(w, select_path(automaton, w)) for name, w in chosen.items()}
-            return presets, avoided_route(automaton, routes, [p.path.states for p in presets.values()], feasible=plannable)
+            return presets, avoided_route(automaton, routes, [p.path.states for p in presets.values()],
+                                          feasible=plannable)
 
         presets, avoided = select()
         timings["strategy"] = time.perf_counter() - t0

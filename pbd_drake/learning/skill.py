@@ -12,7 +12,7 @@ key                    holds
 ``presets``            per preset: its weights, event path, predicted costs per area
 ``avoided``            the demonstrated route no preset selected, run as a control
                        (Table 5.2's "delayed" row; absent or null when there is none)
-``process_monitor``    the learned process monitor (§5.4.2)
+``process_monitor``    the learned process monitor (§5.4.2) with its tunables (``config``)
 ``provenance``         the recordings (name, sha256 of their data), the geometry's sha256,
                        parameters, the pbd_drake version
 =====================  ===========================================================
@@ -249,7 +249,7 @@ def _event_path(d: dict, automaton: Automaton, source, field: str) -> EventPath:
     if (states[0], states[-1]) != (automaton.start, automaton.goal):
         raise InputError(f"must lead from the start {automaton.start} to the goal {automaton.goal}, "
                          f"not from {states[0]} to {states[-1]}", source=source, field=f"{field}.path")
-    missing = [e for e in zip(states[:-1], states[1:]) if e not in automaton.arcs]
+    missing = [e for e in zip(states[:-1], states[1:], strict=True) if e not in automaton.arcs]
     if missing:
         raise InputError(f"path uses events {missing} that are not in the automaton", source=source,
                          field=f"{field}.path")

@@ -55,7 +55,7 @@ def simplicity_problem(poly: np.ndarray) -> str | None:
 
     Only pairs whose bounding boxes overlap (with the tolerance) are tested exactly, found by
     a sweep along ``u``: about ``O(k log k)`` for a task's outlines, instead of the ``O(k²)``
-    of testing every pair (800 vertices: milliseconds instead of 15 s), with the same answer.
+    of testing every pair (``benchmarks/polygon_simplicity.py`` times both), with the same answer.
     """
     poly = np.asarray(poly, dtype=float)
     k = len(poly)
@@ -107,7 +107,7 @@ def points_inside(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
     inside = np.zeros(len(pts), dtype=bool)
     a = poly
     b = np.roll(poly, -1, axis=0)
-    for (ua, va), (ub, vb) in zip(a, b):
+    for (ua, va), (ub, vb) in zip(a, b, strict=True):
         crosses = (va > pts[:, 1]) != (vb > pts[:, 1])
         with np.errstate(divide="ignore", invalid="ignore"):
             u_at = ua + (pts[:, 1] - va) * (ub - ua) / (vb - va)
