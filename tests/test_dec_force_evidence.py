@@ -13,9 +13,15 @@ from pbd_drake.learning.identification import label_type
 from pbd_drake.systems.controller_config import ControllerConfig
 from pbd_drake.systems.discrete_event_controller import DiscreteEventController
 from pbd_drake.systems.timed_command import TimedCommand
+from pbd_drake.task.contact_type import ContactType
 from pbd_drake.task.contacts import support_of_type
 
 from hds_fixtures import RATE, make_dec
+
+
+def side_of(label: str) -> str:
+    """``"left"`` or ``"right"``: the support of learned constraint ``label``."""
+    return ContactType.of_label(label).support.removesuffix("_support")
 
 
 def test_dec_leaves_the_free_state_only_on_a_felt_load_and_returns_only_without_one(two_commands):
@@ -98,7 +104,7 @@ def test_parallel_contacts_share_their_supports_load(two_commands):
     labels = sorted(model.constraints)
     normal = {lab: phi_gradient(model.constraints[lab].params, x)[0][:2] for lab in labels}
     normal = {lab: n / np.linalg.norm(n) for lab, n in normal.items()}
-    side = {lab: "left_support" if model.constraints[lab].params.type.startswith("h") else "right_support"
+    side = {lab: ContactType.of_label(lab).support
             for lab in labels}
     pairs = [(p, q) for p in labels for q in labels if p < q and side[p] == side[q]]
     parallel = next((p, q) for p, q in pairs if normal[p] @ normal[q] > np.cos(np.radians(2.0)))

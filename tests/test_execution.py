@@ -15,6 +15,7 @@ from pbd_drake.execution.diagram import MakeExecutionDiagram, _arm_only_plant
 from pbd_drake.execution.run import simulate_execution
 from pbd_drake.learning.force_commands import force_basis
 from pbd_drake.learning.skill import Skill
+from pbd_drake.task.contact_type import ContactType
 from pbd_drake.systems.hybrid_controller import HybridForcePositionController, HybridGains
 
 
@@ -90,7 +91,7 @@ def test_controller_splits_force_and_position(task, skill):
     cc = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=HybridGains())
     # a state of one body constraint (rigid: its φ does not depend on the head's compression)
     state = next(s for s, labels in skill.cspace.states.items()
-                 if len(labels) == 1 and skill.cspace.constraints[labels[0]].params.type.startswith("b"))
+                 if len(labels) == 1 and not ContactType.of_label(labels[0]).head)
     context = cc.CreateDefaultContext()
     x = skill.cspace.project(state, np.array([0.0, 0.0, -0.2, 0.0]))   # a configuration on its C-surface
     assert cc.rigid(skill.cspace, state, x).tolist() == [True]

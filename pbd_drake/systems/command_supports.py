@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..learning.identification import label_type
-from ..task.contacts import phi_gradient, support_of_type
+from ..task.contact_type import ContactType
+from ..task.contacts import phi_gradient
 
 
 def makes_contacts_only(sets: dict, key: tuple) -> bool:
@@ -31,7 +31,7 @@ def makes_contacts_only(sets: dict, key: tuple) -> bool:
 
 def left_share(labels) -> float:
     """The share of ``labels`` (learned constraint labels, not empty) with the left support."""
-    return float(np.mean([support_of_type(label_type(lab)) == "left_support" for lab in labels]))
+    return float(np.mean([ContactType.of_label(lab).support == "left_support" for lab in labels]))
 
 
 class SupportShares:

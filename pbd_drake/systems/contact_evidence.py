@@ -23,8 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..learning.identification import label_type
-from ..task.contacts import support_of_type
+from ..task.contact_type import ContactType
 from .controller_config import ControllerConfig
 from .support_registration import carried_loads, pushes_along
 
@@ -35,7 +34,7 @@ class ContactEvidence:
 
     def __init__(self, sets: dict, cspace, config: ControllerConfig):
         self.sets, self.cspace, self.config = sets, cspace, config
-        self.support_index = {lab: 0 if support_of_type(label_type(lab)) == "left_support" else 1
+        self.support_index = {lab: 0 if ContactType.of_label(lab).support == "left_support" else 1
                               for v in sets.values() for lab in v}
 
     def felt(self, current: int, now: int, wrench) -> bool:

@@ -79,6 +79,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from ..learning.command_set import CommandSet
+from ..task.metric import weights
 from . import timed
 from .contact_evidence import ContactEvidence
 from .controller_config import ControllerConfig
@@ -364,7 +365,7 @@ class DiscreteEventController(LeafSystem):
                              self.command_key_of(self._path(context, p), p.index), p.replans > 0)
         if timed is None or not timed.guarded:
             return unknown
-        w = np.array([1.0, 1.0, self._rho])
+        w = weights(self._rho)[:3]
         setpoint = timed.at(self._arc(p, t, timed))[:3] + context.get_discrete_state(self._shift_state).get_value()[:3]
         lag = float(((setpoint - self._pose_port.Eval(context)[:3]) * w) @ (timed.advance * w))
         return lag >= self.config.goal_lag

@@ -41,6 +41,7 @@ from ..configuration import yaml_schema
 from ..learning.cspace import CSpaceModel
 from ..learning.force_commands import span_basis
 from ..task.coordinates import FORCE, POSE, Configuration, Setpoint
+from ..task.metric import weights
 from . import timed
 
 
@@ -130,7 +131,7 @@ class HybridForcePositionController(LeafSystem):
         """The state's ``∇φ`` ``(k, 4)`` at ``x`` in dual coordinates (``θ`` scaled by ``ρ``)."""
         if state not in cspace.states or not cspace.states[state]:
             return np.zeros((0, 4))
-        return cspace.gradient(state, x) / np.array([1.0, 1.0, cspace.characteristic_length, 1.0])
+        return cspace.gradient(state, x) / weights(cspace.characteristic_length)
 
     def _rigid_rows(self, G: np.ndarray) -> np.ndarray:
         return np.abs(G[:, 3]) < self._gains.compliant_ratio * np.linalg.norm(G[:, :3], axis=1)
@@ -154,7 +155,7 @@ class HybridForcePositionController(LeafSystem):
         """``u`` of the module docstring in physical units ``[Fy, Fz, T]`` [N, N, N m]."""
         cspace = context.get_abstract_parameter(self._cspace).get_value()
         rho = cspace.characteristic_length
-        scale = np.array([1.0, 1.0, rho])
+        scale = weights(rho)[:3]
         x = Configuration(self._pose_port.Eval(context))
         sp = Setpoint(self._setpoint_port.Eval(context))
         state = int(round(self._surface_port.Eval(context)[0]))

@@ -14,6 +14,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..learning.cspace import CSpaceModel
+from ..task.contact_type import ContactType
 from ..task.contacts import CSurfaceParams, phi_gradient
 from ..task.contacts import support_of_type as support_of
 from ..task.geometry import rotation
@@ -30,7 +31,7 @@ def displaced_params(p: CSurfaceParams, displacement, centre) -> CSurfaceParams:
     """``p``'s C-surface with its support moved by ``displacement`` ``(Δy, Δz, Δθ)`` about ``centre`` (2,)."""
     dy, dz, dth = (float(v) for v in displacement)
     R, c, t = rotation(dth), np.asarray(centre, dtype=float), np.array([dy, dz])
-    if p.type[1:3] == "ve":
+    if ContactType.parse(p.type, any_suffix=True).kind == "ve":
         n = np.array([p.e, p.f])
         n2 = R @ n
         return replace(p, e=float(n2[0]), f=float(n2[1]), b=float(p.b + n2 @ (c + t) - n @ c))
@@ -120,7 +121,7 @@ def support_centres(cspace: CSpaceModel) -> dict[str, np.ndarray]:
         if not rotates(c):
             continue
         p, s = c.params, support_of(c.params.type)
-        if p.type[1:3] == "ev":
+        if ContactType.parse(p.type, any_suffix=True).kind == "ev":
             vertices[s].append([p.c, p.d])
         else:
             lines[s].append((np.array([p.e, p.f]), p.b))

@@ -92,7 +92,7 @@ class TimedCommand:
 
     def distances(self, p, characteristic_length: float) -> np.ndarray:
         """``(N,)`` metric distances [m] of the command's points from ``p = [y, z, θ]``."""
-        w = np.array([1.0, 1.0, characteristic_length])
+        w = metric_weights(characteristic_length)[:3]
         return np.linalg.norm((self.P - np.asarray(p)[:3]) * w, axis=1)
 
     def at(self, s: float) -> np.ndarray:
