@@ -11,7 +11,23 @@ import numpy as np
 #: query's call costs more than the few thousand distances, which come out the same to the bit.
 FEW_SAMPLES = 8
 
-_STACKED: dict[int, tuple] = {}
+#: Per KD-tree table and list of labels: their support points stacked (:func:`_stacked`).
+_STACKED: dict[tuple, tuple] = {}
+
+
+def _stacked(trees: dict, labels: tuple) -> tuple:
+    """``(points (P, 4), starts (L,), owner (P,))``: the support points of ``labels`` (in that
+    order) stacked, where each label's begin, and whose each point is; once per table and labels."""
+    key = (id(trees), labels)
+    entry = _STACKED.get(key)
+    if entry is None or entry[0] is not trees:
+        sizes = [len(trees[lab].data) for lab in labels]
+        entry = (trees, np.vstack([trees[lab].data for lab in labels]), np.cumsum([0] + sizes)[:-1],
+                 np.repeat(np.arange(len(labels)), sizes))
+        if len(_STACKED) > 4096:
+            _STACKED.clear()
+        _STACKED[key] = entry
+    return entry[1:]
 
 
 def nearest_support(trees: dict, labels, Xw: np.ndarray, offsets: dict | None = None) -> dict:
@@ -22,16 +38,12 @@ def nearest_support(trees: dict, labels, Xw: np.ndarray, offsets: dict | None = 
     offsets = offsets or {}
     if len(Xw) > FEW_SAMPLES:
         return {lab: trees[lab].query(Xw - offsets[lab] if lab in offsets else Xw)[0] for lab in labels}
-    entry = _STACKED.get(id(trees))
-    if entry is None or entry[0] is not trees:
-        names = list(trees)
-        sizes = [len(trees[lab].data) for lab in names]
-        entry = _STACKED[id(trees)] = (trees, names, np.vstack([trees[lab].data for lab in names]),
-                                       np.cumsum([0] + sizes)[:-1], np.repeat(np.arange(len(names)), sizes))
-    _, names, points, starts, owner = entry
+    labels = tuple(labels)
+    if not labels:
+        return {}
+    points, starts, owner = _stacked(trees, labels)
     at = np.broadcast_to(Xw[:, None, :], (len(Xw), len(points), 4))
     if offsets:
-        at = at - np.array([offsets.get(lab, np.zeros(4)) for lab in names])[owner]
+        at = at - np.array([offsets.get(lab, np.zeros(4)) for lab in labels])[owner]
     nearest = np.minimum.reduceat(np.sqrt(((points - at) ** 2).sum(axis=2)), starts, axis=1)   # (N, labels)
-    column = {lab: i for i, lab in enumerate(names)}
-    return {lab: nearest[:, column[lab]] for lab in labels}
+    return {lab: nearest[:, i] for i, lab in enumerate(labels)}

@@ -121,6 +121,11 @@ class HybridForcePositionController(LeafSystem):
             value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(arm_plant.CreateDefaultContext()),
                                          calc=self._calc_arm_context),
             prerequisites_of_calc={self._arm_port.ticket()})
+        # the tool's Jacobian, velocity and pose and the gravity torques there, once per arm state
+        self._kinematics = self.DeclareCacheEntry(
+            description="the arm's kinematics at the measured joint state",
+            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(()), calc=self._calc_kinematics),
+            prerequisites_of_calc={self._arm_port.ticket()})
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
         self.DeclarePeriodicDiscreteUpdateEvent(period_sec=1.0 / rate, offset_sec=0.0, update=self._update)
         self.DeclareStateOutputPort("joint_torques", self._torques)
@@ -172,10 +177,17 @@ class HybridForcePositionController(LeafSystem):
 
     def _gripper_velocity(self, context) -> np.ndarray:
         """The tool frame's planar velocity ``[ẏ, ż, θ̇]`` from the arm's joints."""
-        J = self._jacobian(context)
-        v = self._arm_port.Eval(context)[self._n:]
-        V = J @ v                                       # [ω; v] in world
+        V = self._kinematics.Eval(context)[1]           # [ω; v] in world
         return np.array([V[3], V[4], V[2]])
+
+    def _calc_kinematics(self, context, value) -> None:
+        """``(J, V, X_WG, gravity)``: the tool's Jacobian ``(6, 5)`` on the motors' velocities, its
+        spatial velocity ``[ω; v]`` (6,) in the world, its pose, and the gravity torques ``(5,)``."""
+        arm_context = self._arm_context.Eval(context)
+        J = self._jacobian(context)
+        V = J @ self._arm_port.Eval(context)[self._n:]
+        gravity = self._plant.CalcGravityGeneralizedForces(arm_context)[self._v_index]
+        value.set_value((J, V, self._tool.CalcPoseInWorld(arm_context), gravity))
 
     def _calc_arm_context(self, context, value) -> None:
         q = np.zeros(self._plant.num_positions())
@@ -198,15 +210,10 @@ class HybridForcePositionController(LeafSystem):
         """The joint torques ``(5,)`` [N m] for the inputs in ``context`` (what the next update holds)."""
         g = self._gains
         u = self.planar_force(context)
-        J = self._jacobian(context)
-        v = self._arm_port.Eval(context)[self._n:]
-        V = J @ v
-        arm_context = self._arm_context.Eval(context)
-        X_WG = self._tool.CalcPoseInWorld(arm_context)
+        J, V, X_WG, gravity = self._kinematics.Eval(context)
         axis = X_WG.rotation().matrix()[:, 0]           # the tool axis, wanted along -Z
         tilt = np.cross(axis, [0.0, 0.0, -1.0])         # rotation taking it there (small angles)
         torque = np.array([g.tilt * tilt[0] - g.tilt_damping * V[0], g.tilt * tilt[1] - g.tilt_damping * V[1], u[2]])
         force = np.array([u[0], u[1], g.height * (self._height - X_WG.translation()[2]) - g.height_damping * V[5]])
-        gravity = self._plant.CalcGravityGeneralizedForces(arm_context)[self._v_index]
         tau = J.T @ np.concatenate([torque, force]) - gravity
         return np.clip(tau, -self._limit, self._limit)

@@ -51,6 +51,20 @@ class PMTriple:
     ct: str
 
 
+@dataclass(frozen=True)
+class MonitorMemo:
+    """The learned monitor's memory of a run: the averaging window's last poses ``X`` and wrenches
+    ``W`` (tuples of ``(4,)`` and ``(3,)`` arrays) and the log belief ``(S,)``. Replaced at each
+    sample, never changed, so the copy Drake makes of the abstract state at each update is itself."""
+
+    X: tuple
+    W: tuple
+    belief: np.ndarray
+
+    def __deepcopy__(self, memo) -> MonitorMemo:
+        return self
+
+
 class LearnedClassifier:
     """The learned process monitor, one sample at a time (causal average, then the filter).
 
@@ -61,20 +75,19 @@ class LearnedClassifier:
     def __init__(self, cspace: CSpaceModel, monitor: ProcessMonitorModel):
         self.cspace, self.monitor = cspace, monitor
 
-    def start(self, state: int):
-        return ((), (), self.monitor.initial_belief(state))
+    def start(self, state: int) -> MonitorMemo:
+        return MonitorMemo((), (), self.monitor.initial_belief(state))
 
     def push(self, memo, x, w, shift: dict | None = None, shift_sigma: dict | None = None):
         """``(new memo, reported state)`` after one sample; ``shift``: support name → its
         translation (2,) [m], ``shift_sigma`` → its standard deviations (2,) [m]
         (:meth:`..learning.process_monitor.ProcessMonitorModel.step`)."""
-        X, W, belief = memo
         n = self.monitor.window
-        X = (X + (np.asarray(x, dtype=float),))[-n:]
-        W = (W + (np.asarray(w, dtype=float),))[-n:]
-        belief = self.monitor.step(self.cspace, belief, np.mean(X, axis=0), np.mean(W, axis=0), shift,
+        X = (memo.X + (np.array(x, dtype=float),))[-n:]
+        W = (memo.W + (np.array(w, dtype=float),))[-n:]
+        belief = self.monitor.step(self.cspace, memo.belief, np.mean(X, axis=0), np.mean(W, axis=0), shift,
                                     shift_sigma)
-        return (X, W, belief), int(self.monitor.states[int(np.argmax(belief))])
+        return MonitorMemo(X, W, belief), int(self.monitor.states[int(np.argmax(belief))])
 
     def constraints(self, state: int) -> dict[str, str]:
         """Label → type of each constraint of ``state``."""

@@ -150,6 +150,10 @@ class RegistrationMemo:
     felt: int = 0
     touched: tuple = (False, False)
 
+    def __deepcopy__(self, memo) -> RegistrationMemo:
+        """Itself: the filter replaces a memo (with new arrays) rather than changes it."""
+        return self
+
 
 #: Standard deviation [m] along an expected contact's normal above which its support's force sensor
 #: may tell that the contact is made before the monitor recognises it

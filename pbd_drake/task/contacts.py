@@ -243,10 +243,30 @@ def phi_gradient(params: CSurfaceParams, X) -> np.ndarray:
     return out
 
 
+#: Per list of C-surface parameters: its types and coefficients as arrays (:func:`_surface_arrays`).
+_SURFACES: dict[int, tuple] = {}
+
+
+def _surface_arrays(params) -> tuple:
+    """``(ve, head, c, d, e, f, b)``, each ``(K,)``, of the C-surfaces ``params``; computed once per
+    list object (the process monitor evaluates the same list at every sample)."""
+    entry = _SURFACES.get(id(params))
+    if entry is None or entry[0] is not params:
+        types = [ContactType.parse(p.type, any_suffix=True) for p in params]
+        entry = (params, np.array([t.kind == "ve" for t in types], dtype=bool),
+                 np.array([t.head for t in types], dtype=bool),
+                 *(np.array([getattr(p, key) for p in params], dtype=float) for key in "cdefb"))
+        if len(_SURFACES) > 64:
+            _SURFACES.clear()
+        _SURFACES[id(params)] = entry
+    return entry[1:]
+
+
 def phi_and_gradients(params, X, shift=None) -> tuple[np.ndarray, np.ndarray]:
     """``φ_k`` ``(N, K)`` [m] and ``∇φ_k = ∂φ_k/∂[y, z, θ, δ]`` ``(N, K, 4)`` [1, 1, m, 1] of the
-    C-surfaces ``params`` (K of them) at configurations ``X`` ``(N, 4)``, all at once: the
-    formulas of :func:`phi` and :func:`phi_gradient`, element for element.
+    C-surfaces ``params`` (a list of K) at configurations ``X`` ``(N, 4)``, all at once: the
+    formulas of :func:`phi` and :func:`phi_gradient`, element for element (both forms are
+    evaluated for every surface and each surface takes its own).
 
     ``shift`` ``(K, 2)`` [m]: each C-surface with its support moved by that much (the spindle
     evaluated that much back).
@@ -256,28 +276,16 @@ def phi_and_gradients(params, X, shift=None) -> tuple[np.ndarray, np.ndarray]:
     y, z, th, dl = (X[:, i:i + 1] for i in range(4))
     if shift is not None:
         y, z = y - shift[:, 0], z - shift[:, 1]
-    y, z = np.broadcast_to(y, (n, k)), np.broadcast_to(z, (n, k))
-    types = [ContactType.parse(p.type, any_suffix=True) for p in params]
-    ve = np.array([t.kind == "ve" for t in types], dtype=bool)
-    head = np.array([t.head for t in types], dtype=bool)
-    c, d, e, f, b = (np.array([getattr(p, key) for p in params], dtype=float) for key in "cdefb")
+    ve, head, c, d, e, f, b = _surface_arrays(params)
     ct, st = np.cos(th), np.sin(th)
     s_z = np.where(head, -dl, 0.0)                         # (N, K)
-    Z = np.empty((n, k))
-    G = np.zeros((n, k, 4))
-    for kind, m in (("ve", ve), ("ev", ~ve)):
-        if not m.any():
-            continue
-        if kind == "ve":
-            qz = d[m] + s_z[:, m]
-            Z[:, m] = _phi_ve(y[:, m], z[:, m], ct, st, qz, c[m], e[m], f[m], b[m])
-            columns = _gradient_ve(ct, st, qz, c[m], e[m], f[m])
-        else:
-            Z[:, m] = _phi_ev(y[:, m], z[:, m], ct, st, s_z[:, m], c[m], d[m], e[m], f[m], b[m])
-            columns = _gradient_ev(y[:, m], z[:, m], ct, st, c[m], d[m], e[m], f[m])
-        for j in range(3):
-            G[:, m, j] = columns[j]
-        G[:, m, 3] = np.where(head[m], columns[3], 0.0)
+    qz = d + s_z
+    Z = np.where(ve, _phi_ve(y, z, ct, st, qz, c, e, f, b), _phi_ev(y, z, ct, st, s_z, c, d, e, f, b))
+    on_edge, on_vertex = _gradient_ve(ct, st, qz, c, e, f), _gradient_ev(y, z, ct, st, c, d, e, f)
+    G = np.empty((n, k, 4))
+    for j in range(3):
+        G[:, :, j] = np.where(ve, on_edge[j], on_vertex[j])
+    G[:, :, 3] = np.where(head, np.where(ve, on_edge[3], on_vertex[3]), 0.0)
     return Z, G
 
 
