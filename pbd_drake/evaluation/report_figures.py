@@ -5,12 +5,16 @@
   paths drawn over it (the analog of Fig. 5.1);
 - :func:`monitor_figure`: the learned process monitor's held-out accuracy per demonstration and
   its confusion matrix;
-- :func:`success_figure`: Table 5.2's success rates with their 95 % intervals beside the thesis's.
+- :func:`success_figure`: Table 5.2's success rates with their 95 % intervals beside the thesis's;
+- :func:`sweep_figure`: each path's success rate against the perturbation scale.
+
+They read the typed documents of :mod:`.report_documents` and :mod:`.report_evaluations`.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import matplotlib
 
@@ -21,13 +25,17 @@ import numpy as np  # noqa: E402
 
 from ..jsonfile import save_figure  # noqa: E402
 
+if TYPE_CHECKING:
+    from .report_documents import Automaton, ProcessMonitorScores
+    from .report_evaluations import EvaluationResults, PresetTrials
+
 PATH_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:purple", "tab:brown", "tab:pink")
 
 
-def _graph(automaton: dict) -> nx.DiGraph:
+def _graph(automaton: Automaton) -> nx.DiGraph:
     g = nx.DiGraph()
-    for a in automaton["arcs"]:
-        g.add_edge(int(a["source"]), int(a["target"]), count=int(a["count"]))
+    for a in automaton.arcs:
+        g.add_edge(int(a.source), int(a.target), count=int(a.count))
     return g
 
 
@@ -51,15 +59,15 @@ def layered_layout(g: nx.DiGraph, start: int) -> dict[int, tuple[float, float]]:
     return pos
 
 
-def automaton_figure(automaton: dict, path: Path, *, labels: dict | None = None, paths: dict | None = None,
+def automaton_figure(automaton: Automaton, path: Path, *, labels: dict | None = None, paths: dict | None = None,
                      title: str = "") -> Path:
-    """Draw ``A_D`` (``automaton`` as in the learn document, with ``arcs``).
+    """Draw ``A_D`` (the learn document's ``automaton``, with its ``arcs``).
 
     ``labels``: state → text under the state (e.g. its constraint labels). ``paths``: name →
     state list, each drawn in its own colour over the arcs (names sharing a path share a line).
     """
     g = _graph(automaton)
-    pos = layered_layout(g, int(automaton["start"]))
+    pos = layered_layout(g, int(automaton.start))
     width = max(x for x, _ in pos.values()) + 1
     height = max(abs(y) for _, y in pos.values()) * 2 + 1
     fig, ax = plt.subplots(figsize=(min(2.0 + 1.25 * width, 30), min(2.0 + 0.95 * height, 22)))
@@ -80,7 +88,7 @@ def automaton_figure(automaton: dict, path: Path, *, labels: dict | None = None,
             style = "--" if any(n == "avoided" for n in names) else "-"
             (line,) = ax.plot(xs, ys, style, color=colour, lw=2.2, alpha=0.85)
             legend.append((line, f"{', '.join(names)}: {'-'.join(map(str, states))}"))
-    goal, start = int(automaton["goal"]), int(automaton["start"])
+    goal, start = int(automaton.goal), int(automaton.start)
     for n, (x, y) in pos.items():
         face = "gold" if n == goal else ("lightgreen" if n == start else "white")
         ax.text(x, y, str(n), ha="center", va="center", fontsize=6.5, zorder=4,
@@ -103,28 +111,28 @@ def automaton_figure(automaton: dict, path: Path, *, labels: dict | None = None,
         plt.close(fig)
 
 
-def monitor_figure(pm: dict, path: Path, *, thesis_accuracy: float, top: int = 14) -> Path:
+def monitor_figure(pm: ProcessMonitorScores, path: Path, *, thesis_accuracy: float, top: int = 14) -> Path:
     """Per-demonstration held-out accuracy, and the row-normalised confusion matrix of the
-    ``top`` states with the most samples (``pm`` as the learn document's ``process_monitor``)."""
+    ``top`` states with the most samples (``pm``: the learn document's ``process_monitor``)."""
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(14, 6), gridspec_kw={"width_ratios": [1, 1.6]})
-    names = list(pm["per_demo"])
-    ax0.bar(names, [pm["per_demo"][n] for n in names], color="tab:blue", alpha=0.8)
-    ax0.axhline(pm["sample_accuracy"], color="tab:blue", lw=1, label=f"all samples {pm['sample_accuracy']:.3f}")
+    names = list(pm.per_demo)
+    ax0.bar(names, [pm.per_demo[n] for n in names], color="tab:blue", alpha=0.8)
+    ax0.axhline(pm.sample_accuracy, color="tab:blue", lw=1, label=f"all samples {pm.sample_accuracy:.3f}")
     ax0.axhline(thesis_accuracy, color="k", ls="--", lw=1, label=f"thesis's PM {thesis_accuracy:.2f}")
-    if "oracle_reference_accuracy" in pm:
-        ax0.axhline(pm["oracle_reference_accuracy"], color="tab:red", ls=":", lw=1.2,
-                    label=f"true geometry, same poses {pm['oracle_reference_accuracy']:.3f}")
+    if pm.oracle_reference_accuracy is not None:
+        ax0.axhline(pm.oracle_reference_accuracy, color="tab:red", ls=":", lw=1.2,
+                    label=f"true geometry, same poses {pm.oracle_reference_accuracy:.3f}")
     ax0.set_ylim(0, 1.02)
     ax0.set_ylabel("samples labelled right (held out)")
     ax0.set_title("Process monitor, leave one demonstration out")
     ax0.legend(fontsize=8, loc="lower left")
     counts: dict[int, int] = {}
-    for true, _, n in pm["confusion"]:
+    for true, _, n in pm.confusion:
         counts[true] = counts.get(true, 0) + n
     states = sorted(counts, key=lambda s: -counts[s])[:top]
     index = {s: k for k, s in enumerate(states)}
     m = np.zeros((len(states), len(states) + 1))    # last column: any other state
-    for true, said, n in pm["confusion"]:
+    for true, said, n in pm.confusion:
         if true in index:
             m[index[true], index.get(said, len(states))] += n
     m /= np.maximum(m.sum(axis=1, keepdims=True), 1)
@@ -142,27 +150,27 @@ def monitor_figure(pm: dict, path: Path, *, thesis_accuracy: float, top: int = 1
         plt.close(fig)
 
 
-def scale_of(evaluation: dict) -> float:
-    """The perturbation scale of an evaluation document (files from before scales: none 0, default 1)."""
-    return float(evaluation["perturbation_model"].get("scale", 0.0 if evaluation["perturbation"] == "none" else 1.0))
+def scale_of(evaluation: EvaluationResults) -> float:
+    """The perturbation scale of an evaluation (files from before scales: none 0, default 1)."""
+    return evaluation.scale
 
 
-def sweep_figure(evaluations: list[dict], path: Path) -> Path:
+def sweep_figure(evaluations: list[EvaluationResults], path: Path) -> Path:
     """Success rate of each distinct event path against the perturbation scale (the evaluations,
     one per scale, sorted), with 95 % Wilson intervals; presets on one path are drawn once."""
     evaluations = sorted(evaluations, key=scale_of)
     scales = [scale_of(e) for e in evaluations]
     shown: dict[tuple, str] = {}
     for e in evaluations:
-        for name, s in e["presets"].items():
-            shown.setdefault(tuple(s["path"]), name)
+        for name, s in e.presets.items():
+            shown.setdefault(s.path, name)
     fig, ax = plt.subplots(figsize=(7, 4.5))
     for k, (route, name) in enumerate(shown.items()):
-        names = [n for e in evaluations for n, s in e["presets"].items() if tuple(s["path"]) == route]
+        names = [n for e in evaluations for n, s in e.presets.items() if s.path == route]
         label = ", ".join(dict.fromkeys(names))
         xs, rates, lo, hi = [], [], [], []
         for x, e in zip(scales, evaluations, strict=True):
-            s = e["presets"].get(name)
+            s = e.presets.get(name)
             if s is None:
                 continue
             xs.append(x)
@@ -176,10 +184,10 @@ def sweep_figure(evaluations: list[dict], path: Path) -> Path:
     return _finish(fig, ax, path, "Success against the world's uncertainty, 95 % Wilson intervals", "lower left")
 
 
-def _rate(summary: dict) -> tuple[float, float, float]:
+def _rate(summary: PresetTrials) -> tuple[float, float, float]:
     """A preset summary's success rate and the lengths of its 95 % interval below and above it."""
-    r = summary["successes"] / summary["trials"]
-    return r, max(r - summary["success_ci95"][0], 0.0), max(summary["success_ci95"][1] - r, 0.0)
+    r = summary.rate
+    return r, max(r - summary.success_ci95[0], 0.0), max(summary.success_ci95[1] - r, 0.0)
 
 
 def _finish(fig, ax, path: Path, title: str, legend: str) -> Path:
@@ -194,16 +202,16 @@ def _finish(fig, ax, path: Path, title: str, legend: str) -> Path:
         plt.close(fig)
 
 
-def success_figure(evaluations: list[dict], path: Path, *, thesis: dict) -> Path:
+def success_figure(evaluations: list[EvaluationResults], path: Path, *, thesis: dict) -> Path:
     """Success rate per preset with its 95 % interval, one bar group per evaluation (e.g. with and
     without perturbation), and the thesis's rate as a black mark (``thesis``: preset → (s, n, …))."""
-    presets = list(dict.fromkeys(p for e in evaluations for p in e["presets"]))
+    presets = list(dict.fromkeys(p for e in evaluations for p in e.presets))
     fig, ax = plt.subplots(figsize=(max(7, 1.3 * len(presets) + 3), 4.5))
     width = 0.8 / max(len(evaluations), 1)
     for k, e in enumerate(evaluations):
         xs, rates, lo, hi = [], [], [], []
         for i, p in enumerate(presets):
-            s = e["presets"].get(p)
+            s = e.presets.get(p)
             if s is None:
                 continue
             xs.append(i + (k - (len(evaluations) - 1) / 2) * width)
@@ -211,8 +219,8 @@ def success_figure(evaluations: list[dict], path: Path, *, thesis: dict) -> Path
                 column.append(v)
         ax.bar(xs, rates, width * 0.9, yerr=[lo, hi], capsize=3, alpha=0.8,
                color=PATH_COLOURS[k % len(PATH_COLOURS)],
-               label=f"{e['perturbation']} perturbation{', replanning' if e.get('replan') else ''} "
-                     f"({e['trials_per_preset']} trials)")
+               label=f"{e.perturbation} perturbation{', replanning' if e.replan else ''} "
+                     f"({e.trials_per_preset} trials)")
     tx = [i for i, p in enumerate(presets) if p in thesis]
     ax.plot(tx, [thesis[presets[i]][0] / thesis[presets[i]][1] for i in tx], "k_", ms=22, mew=2.5,
             label="thesis, robot (10 attempts)")
