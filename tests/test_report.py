@@ -1,14 +1,18 @@
 """The report (`evaluation/report.py`, `pbd-drake report`) and the main job (`pbd-drake run`)."""
 
+import copy
 import json
 import subprocess
 import sys
 
 import pytest
 
+from pbd_drake.errors import InputError
 from pbd_drake.evaluation import thesis
 from pbd_drake.evaluation.monte_carlo import wilson_interval
 from pbd_drake.evaluation.report import REPORT_NAME, normals_within, render_report, write_report
+from pbd_drake.evaluation.report_documents import LearnResults
+from pbd_drake.evaluation.report_evaluations import EvaluationResults
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -98,6 +102,53 @@ def test_a_sweep_of_perturbation_scales_is_drawn_and_tabled(learned, tmp_path):
     assert len(rows) == len(routes)                                      # each distinct path once, in scale order
     only = write_report(tmp_path / "one", doc, [evaluations[0]])         # one scale: no sweep
     assert "Success against the world" not in only.read_text()
+
+
+def test_a_document_without_a_field_the_report_reads_is_refused_naming_it(learned, tmp_path):
+    """A missing or mistyped field is an InputError naming its path, before anything is written."""
+    doc = copy.deepcopy(learned[1])
+    del doc["identification"]["true_constraints"]
+    with pytest.raises(InputError, match=r"^learn document: identification\.true_constraints: missing$"):
+        render_report(doc, [], {})
+    with pytest.raises(InputError, match=r"identification\.true_constraints"):
+        write_report(tmp_path / "r", doc, [])
+    assert not (tmp_path / "r").exists()
+    bad = copy.deepcopy(learned[1])
+    bad["commands"][0]["length"] = "long"
+    with pytest.raises(InputError, match=r"commands\[0\]\.length: expected a number, got str"):
+        render_report(bad, [], {})
+    evaluation = _evaluation(learned[1], "default", 2)
+    del evaluation["perturbation_model"]["backlash"]                # the report describes the model's draws
+    with pytest.raises(InputError, match=r"^evaluation document: perturbation_model\.backlash: missing$"):
+        render_report(learned[1], [evaluation], {})
+    evaluation = _evaluation(learned[1], "none", 2)
+    evaluation["presets"]["time"]["success_ci95"] = [0.1]
+    with pytest.raises(InputError, match=r"^evaluation document 2: presets\.time\.success_ci95: expected a list of 2"):
+        render_report(learned[1], [_evaluation(learned[1], "none", 2), evaluation], {})
+
+
+def test_the_typed_results_carry_the_documents_values(learned):
+    doc = learned[1]
+    r = LearnResults.from_doc(doc)
+    assert r.identification.true_constraints == doc["identification"]["true_constraints"]
+    assert [t.true_constraint for t in r.identification.table_3_2] == \
+           [t["true_constraint"] for t in doc["identification"]["table_3_2"]]
+    assert r.regression.friction == doc["regression"]["friction"]
+    assert r.commands_summary.found == doc["commands_summary"]["found"] == len(r.commands)
+    assert [(c.number, c.state, c.incoming, c.length) for c in r.commands] == \
+           [(c["number"], c["state"], c["incoming"], c["length"]) for c in doc["commands"]]
+    assert [c.params.e for c in r.constraints] == [c["params"]["e"] for c in doc["constraints"]]
+    assert {k: list(p.path) for k, p in r.presets.items()} == {k: p["path"] for k, p in doc["presets"].items()}
+    assert r.process_monitor.sample_accuracy == doc["process_monitor"]["sample_accuracy"]
+    assert r.process_monitor.baselines["mlp"].recognised == doc["process_monitor"]["baselines"]["mlp"]["recognised"]
+    assert list(r.states) == list(doc["states"]) and r.distinct_paths == doc["distinct_paths"]
+    assert r.avoided.demonstration == doc["avoided"]["demonstration"]
+    e = _evaluation(doc, "x2", 1)
+    e["perturbation_model"]["scale"] = 2.0
+    typed = EvaluationResults.from_doc(e)
+    assert typed.scale == 2.0 and typed.presets["time"].successes == 1 and typed.presets["avoided"].weights is None
+    assert typed.presets["time"].success_ci95 == tuple(e["presets"]["time"]["success_ci95"])
+    assert render_report(r, [typed], {}) == render_report(doc, [e], {})    # typed documents pass through
 
 
 def _cli(*args):
