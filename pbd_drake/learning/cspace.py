@@ -151,7 +151,7 @@ class CSpaceModel:
             JW = J * Winv                                 # (n, k, 4)
             A = JW @ np.swapaxes(J, 1, 2)                 # (n, k, k)
             rhs = f + np.einsum("nkj,nj->nk", J, x0 - xk)
-            lam = np.einsum("nkl,nl->nk", np.linalg.pinv(A), rhs)
+            lam = _solve_gram(A, rhs)
             x_next = x0 - np.einsum("nkj,nk->nj", JW, lam)
             done = (np.max(np.abs(x_next - xk), axis=1) < tol) & (np.max(np.abs(f), axis=1) < tol)
             Xk[idx] = x_next
@@ -272,3 +272,24 @@ def _constraint(c: dict, source, at: str) -> tuple[str, LearnedConstraint]:
         integer(c["samples"], source=source, field=f"{at}.samples", lo=0),
         finite_float(c["conditioning"], source=source, field=f"{at}.conditioning", lo=0.0),
         [state_id(s, source=source, field=f"{at}.states[{j}]") for j, s in enumerate(seen)])
+
+
+#: Below this Hadamard ratio ``det A / Π A_ii`` (1 for a diagonal Gram matrix, 0 for a singular
+#: one) :func:`_solve_gram` takes the pseudo-inverse: the constraints are near dependent there.
+WELL_CONDITIONED_RATIO = 1e-8
+
+
+def _solve_gram(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``A⁺ b`` for a batch of small symmetric positive semi-definite matrices ``A`` ``(n, k, k)``
+    and right-hand sides ``b`` ``(n, k)``: an LU solve where ``A`` is well conditioned (twenty
+    times faster than numpy's batched SVD, and the same to rounding), the pseudo-inverse where
+    its Hadamard ratio is below :data:`WELL_CONDITIONED_RATIO` (dependent constraints)."""
+    diag = np.einsum("nii->ni", A).prod(axis=1)
+    det = np.linalg.det(A)
+    good = (diag > 0) & (det > WELL_CONDITIONED_RATIO * diag)
+    out = np.empty_like(b)
+    if good.any():
+        out[good] = np.linalg.solve(A[good], b[good][..., None])[..., 0]
+    if not good.all():
+        out[~good] = np.einsum("nkl,nl->nk", np.linalg.pinv(A[~good]), b[~good])
+    return out
