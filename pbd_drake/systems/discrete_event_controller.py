@@ -63,11 +63,10 @@ applies on it) and ``support_displacement`` (6: the online registration's ``[Δy
 the left support then the right; each command then moves with the supports its state touches,
 :mod:`.command_supports`).
 Output ports: ``setpoint`` (6: ``[y, z, θ]`` [m, m, rad] and ``[Fy, Fz, T]`` [N, N, N m]),
-``path_states`` (2: the state the run is in on its path and the next one; 0 for none, e.g.
-once the run has ended),
-``surface_state`` (1: the state whose C-surface the setpoint lies on, i.e. whose constraint
-normals the force acts along), ``replan_from`` (1: the state the planner should plan from,
-0 for its own start; it depends on this system's state only).
+``path_states`` (2: the state the run is in on its path and the next one; 0 for none, e.g. once
+the run has ended), ``surface_state`` (1: the state whose C-surface the setpoint lies on, i.e.
+whose constraint normals the force acts along), ``replan_from`` (1: the state the planner
+should plan from, 0 for its own start; it depends on this system's state only).
 """
 
 from __future__ import annotations
