@@ -134,13 +134,51 @@ def learn_document(recordings, task, *, stage: str = "skill", weights=None, pair
         doc["timings_s"] = learning.timings_s
     if cspace.force is not None:
         doc["force_regression"] = cspace.force.as_dict()
-    if has_truth:
-        doc.update(cspace_report(cspace, recordings, task))
-    text = [format_recordings(doc["recordings"]),
-            format_report(doc) if "identification" in doc else "(no ground truth in these recordings)"]
-    if stage != "cspace":
-        text += _chapters_4_5(learning, recordings, task, doc, has_truth)
+    scored = stage != "cspace" and learning.monitor_score is not None
+    with _MonitorReferenceJob(learning, recordings, task, has_truth and scored) as reference:
+        if has_truth:
+            doc.update(cspace_report(cspace, recordings, task))
+        text = [format_recordings(doc["recordings"]),
+                format_report(doc) if "identification" in doc else "(no ground truth in these recordings)"]
+        if stage != "cspace":
+            text += _chapters_4_5(learning, recordings, task, doc, has_truth, reference)
     return doc, text, learning
+
+
+class _MonitorReferenceJob:
+    """The true-geometry oracle's accuracy on the averaged measured poses
+    (:func:`.strategy_tables.monitor_reference`, a few seconds of per-sample Python) scored on a
+    second core while this one writes the C-space and command reports (the same figure; serial on
+    one core). A context manager; ``result()`` is the figure, ``None`` when not wanted or when the
+    skill has no process monitor score."""
+
+    def __init__(self, learning, recordings, task, wanted: bool):
+        self._args = (recordings, task, learning.skill.process_monitor.window) if wanted else None
+        self._pool = self._job = None
+
+    def __enter__(self):
+        import multiprocessing
+        import os
+        from concurrent.futures import ProcessPoolExecutor
+
+        from ..evaluation.strategy_tables import monitor_reference
+
+        if self._args is not None and (os.cpu_count() or 1) > 1:
+            self._pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
+            self._job = self._pool.submit(monitor_reference, *self._args)
+        return self
+
+    def result(self) -> float | None:
+        from ..evaluation.strategy_tables import monitor_reference
+
+        if self._args is None:
+            return None
+        return self._job.result() if self._job is not None else monitor_reference(*self._args)
+
+    def __exit__(self, *exc):
+        if self._pool is not None:
+            self._pool.shutdown(cancel_futures=True)
+        return False
 
 
 def recording_source(recording) -> str:
@@ -178,28 +216,29 @@ def _learn(recordings, task, weights, *, pairs, seed, thesis_only, cross_validat
                        position=PositionParameters() if least_length else None)
 
 
-def _chapters_4_5(learning, recordings, task, doc: dict, has_truth: bool) -> list[str]:
-    """Score and print the commands, the presets and the process monitor."""
+def _chapters_4_5(learning, recordings, task, doc: dict, has_truth: bool, reference) -> list[str]:
+    """Score and print the commands, the presets and the process monitor (``reference``: the
+    :class:`_MonitorReferenceJob` whose figure the monitor's report sets beside its own)."""
     import numpy as np
 
     from ..evaluation.command_tables import commands_report, format_commands_report
-    from ..evaluation.strategy_tables import format_strategy_report, monitor_reference, strategy_report
+    from ..evaluation.strategy_tables import format_strategy_report, strategy_report
 
     skill = learning.skill
     report = strategy_report(learning)
-    if has_truth and "process_monitor" in report:
-        report["process_monitor"]["oracle_reference_accuracy"] = monitor_reference(
-            recordings, task, skill.process_monitor.window)
-    doc.update(report)
     text = []
     if has_truth:
         rate = float(recordings[0].metadata.sample_rate_hz or 1.0 / np.median(np.diff(recordings[0].t)))
         commands = commands_report(skill.commands, skill.cspace, task, rate_hz=rate)
         commands["commands_summary"]["wall_time_s"] = learning.timings_s["commands"]
-        doc.update(commands)
         text.append(format_commands_report(commands))
     else:
         text.append(f"{len(skill.commands.commands)} commands, {len(skill.commands.failures)} pairs without one")
+    if has_truth and "process_monitor" in report:
+        report["process_monitor"]["oracle_reference_accuracy"] = reference.result()
+    doc.update(report)
+    if has_truth:
+        doc.update(commands)
     text.append(format_strategy_report(report))
     text.append("time per stage: " + ", ".join(f"{k} {v:.1f} s" for k, v in learning.timings_s.items()))
     return text

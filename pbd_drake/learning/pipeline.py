@@ -58,22 +58,49 @@ class Learning:
     baselines: dict[str, pm.MonitorScore] = field(default_factory=dict)
 
 
-def monitor_stage(model, recordings, data, seed: int, cross_validate: bool, threads: int | None = None):
+def monitor_stage(model, recordings, data, seed: int, cross_validate: bool, threads: int | None = None,
+                  baselines: bool = True):
     """The process monitor trained on ``recordings``, its leave-one-out score and its baselines'
-    (``None`` and ``{}`` when not scored), and the stage's wall time [s]. ``threads``: the most
-    BLAS threads it may use (one, beside the command planning: two processes of two threads
+    (``None`` and ``{}`` when not scored; the baselines also when not ``baselines``, for
+    :func:`baseline_stage` to score elsewhere), and the stage's wall time [s]. ``threads``: the
+    most BLAS threads it may use (one, beside the command planning: two processes of two threads
     each on two cores only wait for each other)."""
     if threads is not None:
         from threadpoolctl import threadpool_limits
 
         with threadpool_limits(threads):
-            return monitor_stage(model, recordings, data, seed, cross_validate)
+            return monitor_stage(model, recordings, data, seed, cross_validate, baselines=baselines)
     t0 = time.perf_counter()
     monitor = pm.train(model, recordings, support=pm.support_points(data))
     score = pm.cross_validate(model, recordings, data=data) if cross_validate and len(recordings) > 1 else None
-    baselines = ({"mlp": mlp_monitor.cross_validate(recordings, model.characteristic_length, seed=seed)}
-                 if score is not None else {})
-    return monitor, score, baselines, time.perf_counter() - t0
+    scored, _ = baseline_stage(model, recordings, seed, cross_validate) if baselines else ({}, 0.0)
+    return monitor, score, scored, time.perf_counter() - t0
+
+
+def baseline_stage(model, recordings, seed: int, cross_validate: bool, threads: int | None = None):
+    """The baseline monitors' leave-one-out scores (``{}`` when not scored: no cross-validation or
+    one recording) and their wall time [s]; ``threads`` as :func:`monitor_stage`'s."""
+    if threads is not None:
+        from threadpoolctl import threadpool_limits
+
+        with threadpool_limits(threads):
+            return baseline_stage(model, recordings, seed, cross_validate)
+    t0 = time.perf_counter()
+    if not cross_validate or len(recordings) <= 1:
+        return {}, 0.0
+    return {"mlp": mlp_monitor.cross_validate(recordings, model.characteristic_length, seed=seed)}, \
+        time.perf_counter() - t0
+
+
+def _monitor_results(monitor_job, cspace: CSpaceLearning, recordings, seed: int, cross_validate: bool):
+    """:func:`monitor_stage`'s four results: from ``monitor_job`` (the worker, which leaves the
+    baselines out) with the baselines scored here meanwhile, on this core, which the commands
+    have finished with; or, without a worker, all here. The stage's time is the two jobs' sum."""
+    if monitor_job is None:
+        return monitor_stage(cspace.model, recordings, cspace.data, seed, cross_validate)
+    baselines, baseline_s = baseline_stage(cspace.model, recordings, seed, cross_validate, 1)
+    monitor, score, _, monitor_s = monitor_job.result()
+    return monitor, score, baselines, monitor_s + baseline_s
 
 
 #: Times the presets' paths are chosen again, each time with the passes that had no command blocked.
@@ -138,11 +165,13 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
     timings["cspace"] = time.perf_counter() - t0
 
     # the process monitor needs only the C-space model: on a second core it is trained and scored
-    # while the commands are planned (identical results; its time is its own stage's)
+    # while the commands are planned, and then its baselines on this one (identical results; its
+    # time is its own stage's)
     pool = monitor_job = None
     if parallel and (os.cpu_count() or 1) > 1:
         pool = ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"))
-        monitor_job = pool.submit(monitor_stage, cspace.model, recordings, cspace.data, seed, cross_validate, 1)
+        monitor_job = pool.submit(monitor_stage, cspace.model, recordings, cspace.data, seed, cross_validate, 1,
+                                  baselines=False)
     try:
         t0 = stage("strategy")
         automaton = automaton_from(cspace, spans)
@@ -203,9 +232,8 @@ def learn_skill(recordings, *, characteristic_length: float, weights: Weights | 
         timings["commands"] = time.perf_counter() - t0
 
         stage("process monitor")
-        monitor, score, baselines, timings["process_monitor"] = (
-            monitor_job.result() if monitor_job is not None
-            else monitor_stage(cspace.model, recordings, cspace.data, seed, cross_validate))
+        monitor, score, baselines, timings["process_monitor"] = _monitor_results(monitor_job, cspace, recordings,
+                                                                                 seed, cross_validate)
     finally:  # a failure in the commands leaves no worker behind
         if pool is not None:
             pool.shutdown(cancel_futures=True)
