@@ -136,10 +136,10 @@ def rows_sink(path: Path, skill_path: Path, task, config, *, resume: bool):
     import hashlib
 
     from ..configuration import config_dict
-    from ..evaluation.rows_file import RowsFile
+    from ..evaluation.rows_file import RowsFile, config_text
 
     settings = {"skill_sha256": hashlib.sha256(Path(skill_path).read_bytes()).hexdigest(),
-                "geometry_sha256": task.geometry.sha256, "config": config_dict(config)}
+                "geometry_sha256": task.geometry.sha256, "config": config_text(config_dict(config))}
     return RowsFile(path, settings, resume=resume)
 
 

@@ -7,8 +7,11 @@ and ``--resume`` runs only the rest. Either file is a table a dataframe reads di
 
 A record is a :class:`.monte_carlo.TrialRow` (``to_dict``) with, in every record,
 ``format`` (:data:`ROW_FORMAT`), ``schema_version`` and the settings the trial ran under
-(:data:`SETTINGS`: the skill file's and the geometry file's sha256, the monitor, the longest
-trial, replanning, the lift-off). Resuming under other settings is refused, naming the field.
+(:data:`SETTINGS`: the skill file's and the geometry file's sha256, and ``config``, the resolved
+execution configuration as canonical JSON text, :func:`config_text`: the same in either format,
+and a dataframe column of one type). Resuming under other settings is refused, naming the field
+(a configuration's by its path in the tree, as ``--config-text`` names it: ``monitor``,
+``controller.overrun``).
 
 - JSON Lines: each record is appended and flushed as one line; a last line cut short by a
   crash is dropped on resume.
@@ -21,6 +24,7 @@ trial, replanning, the lift-off). Resuming under other settings is refused, nami
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 from pathlib import Path
@@ -32,7 +36,7 @@ ROW_FORMAT = "pbd_drake.trial_row"
 #: Version of the record layout.
 ROW_SCHEMA_VERSION = 1
 #: The settings every record carries, and that a resumed run must share.
-SETTINGS = ("skill_sha256", "geometry_sha256", "monitor", "max_duration_s", "replan", "lift_off_m")
+SETTINGS = ("skill_sha256", "geometry_sha256", "config")
 #: File name endings this module writes.
 SUFFIXES = (".jsonl", ".parquet")
 
@@ -50,6 +54,24 @@ def import_pyarrow():
         raise InputError("writing Parquet needs pyarrow; install the extra with `pip install 'pbd_drake[parquet]'` "
                          "(or write JSON Lines: --out FILE.jsonl)", source="--out") from None
     return pyarrow
+
+
+def config_text(tree: dict) -> str:
+    """A configuration tree (:func:`..configuration.config_dict`) as the canonical JSON text the
+    records carry: keys sorted, no spaces."""
+    return json.dumps(tree, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def first_difference(a, b, at: str = "") -> tuple[str, object, object] | None:
+    """The first dotted path (``controller.overrun``) at which two JSON values differ, with the
+    two values there; ``None`` when equal."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b)):
+            found = first_difference(a.get(key), b.get(key), f"{at}.{key}" if at else str(key))
+            if found is not None:
+                return found
+        return None
+    return None if a == b else (at, a, b)
 
 
 def record_key(record: dict) -> tuple:
@@ -92,9 +114,14 @@ class RowsFile:
             raise InputError(f"{where} has schema version {record.get('schema_version')!r}; this version reads "
                              f"{ROW_SCHEMA_VERSION}", source=self.path, field="schema_version")
         for key, value in self.settings.items():
-            if record.get(key) != value:
-                raise InputError(f"{where} ran with {key} {record.get(key)!r}, this evaluation with {value!r}; "
-                                 "resume only the same evaluation", source=self.path, field=key)
+            if record.get(key) == value:
+                continue
+            at, theirs, ours = key, record.get(key), value
+            if key == "config" and isinstance(theirs, str):
+                with contextlib.suppress(json.JSONDecodeError):   # not JSON: the texts themselves
+                    at, theirs, ours = first_difference(json.loads(theirs), json.loads(ours)) or (key, theirs, ours)
+            raise InputError(f"{where} ran with {at} {theirs!r}, this evaluation with {ours!r}; "
+                             "resume only the same evaluation", source=self.path, field=at)
 
     def done(self) -> set[tuple]:
         """The :func:`record_key` of every record there."""
