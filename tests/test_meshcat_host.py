@@ -60,12 +60,15 @@ def test_replay_listens_on_loopback_and_stops_when_written(tmp_path):
 
 
 def test_host_option_is_honoured_and_closed_on_error():
-    # another loopback address, so that the test opens nothing to the network
+    # another loopback address, so that the test opens nothing to the network; another test's
+    # Meshcat (a parallel worker's) may hold the same port number on 127.0.0.1 meanwhile
+    ours = ipaddress.ip_address("127.0.0.2")
     with pytest.raises(ZeroDivisionError), Replay("127.0.0.2") as replay:
         port = replay.port
-        assert listening(port) == [ipaddress.ip_address("127.0.0.2")]
+        addresses = listening(port)
+        assert ours in addresses and all(a == ours or a == ipaddress.ip_address("127.0.0.1") for a in addresses)
         raise ZeroDivisionError("an error inside the block")
-    assert listening(port) == []
+    assert ours not in listening(port)
 
 
 def test_bad_hosts_are_input_errors():
