@@ -57,6 +57,22 @@ def test_model_round_trip_and_projection(tmp_path, learning):
     assert np.abs(null @ residual).max() < 1e-8
 
 
+def test_the_projection_step_solves_well_and_ill_conditioned_systems_as_the_pseudo_inverse():
+    from pbd_drake.learning.cspace import _solve_gram
+
+    rng = np.random.default_rng(3)
+    J = rng.normal(size=(200, 3, 4))
+    J[:50, 2] = J[:50, 0] + 1e-12 * rng.normal(size=(50, 4))     # dependent constraints: rank 2
+    J[50:60] = 0.0                                                # no constraint at all
+    A = J @ np.swapaxes(J, 1, 2)
+    b = rng.normal(size=(200, 3))
+    expected = np.einsum("nkl,nl->nk", np.linalg.pinv(A), b)
+    got = _solve_gram(A, b)
+    assert np.isfinite(got).all()
+    assert np.allclose(got[60:], expected[60:], rtol=1e-9, atol=1e-12)   # well conditioned: LU, the same to rounding
+    assert np.array_equal(got[:60], expected[:60])                       # near singular: the pseudo-inverse itself
+
+
 def test_bad_model_files(tmp_path, learning):
     d = learning.model.to_dict()
     for edit, field in ((lambda d: d.update(schema_version=99), "schema_version"),
