@@ -61,8 +61,8 @@ class Learning:
 def monitor_stage(model, recordings, data, seed: int, cross_validate: bool, threads: int | None = None,
                   baselines: bool = True):
     """The process monitor trained on ``recordings``, its leave-one-out score and its baselines'
-    (``None`` and ``{}`` when not scored; the baselines also when not ``baselines``, for
-    :func:`baseline_stage` to score elsewhere), and the stage's wall time [s]. ``threads``: the
+    (``None`` and ``{}`` when not scored; the baselines ``{}`` too when ``baselines`` is false,
+    for :func:`baseline_stage` to score them elsewhere), and the stage's wall time [s]. ``threads``: the
     most BLAS threads it may use (one, beside the command planning: two processes of two threads
     each on two cores only wait for each other)."""
     if threads is not None:
