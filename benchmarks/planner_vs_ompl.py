@@ -94,8 +94,9 @@ def _segments_valid(surface, valid: Validity, A: np.ndarray, B: np.ndarray, delt
     n = np.maximum(np.ceil(np.linalg.norm(B - A, axis=1) / delta).astype(int) - 1, 0)
     if not n.any():
         return np.ones(len(A), dtype=bool)
-    line = np.repeat(np.arange(len(A)), n)
-    s = (np.arange(len(line)) - np.repeat(np.cumsum(n) - n, n) + 1) / np.repeat(n + 1, n)
+    from pbd_drake.learning.bounded_region import line_samples
+
+    line, s = line_samples(n)
     P = A[line] * (1 - s)[:, None] + B[line] * s[:, None]
     P = surface.metric(surface.project(surface.from_metric(P)))
     out = np.ones(len(A), dtype=bool)

@@ -187,6 +187,14 @@ def seen_trees(model: CSpaceModel, state: int, spans_by_state: dict[int, list[Sp
 LINE_POINTS_PER_BATCH = 500_000
 
 
+def line_samples(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where ``n[i]`` evenly spaced intermediate points of line ``i`` lie: each point's line,
+    ``(Σn,)`` ints, and its fraction along it, ``(Σn,)`` in (0, 1), ``k / (n[i] + 1)`` for
+    ``k = 1 … n[i]``."""
+    line = np.repeat(np.arange(len(n)), n)
+    return line, ((np.arange(len(line)) - np.repeat(np.cumsum(n) - n, n)) + 1) / np.repeat(n + 1, n)
+
+
 def lines_are_free(surface: StateSurface, region: BoundedRegion, A: np.ndarray, B: np.ndarray,
                     checks: int, step: float = 0.0, skip: np.ndarray | None = None,
                     both_ends: bool = False) -> np.ndarray:
@@ -210,8 +218,7 @@ def lines_are_free(surface: StateSurface, region: BoundedRegion, A: np.ndarray, 
         parts = np.split(np.arange(len(A)), np.unique(np.clip(cut, 1, len(A) - 1)))
         return np.concatenate([lines_are_free(surface, region, A[i], B[i], checks, step,
                                               None if skip is None else skip[i], both_ends) for i in parts])
-    line = np.repeat(np.arange(len(A)), n)
-    s = ((np.arange(len(line)) - np.repeat(np.cumsum(n) - n, n)) + 1) / np.repeat(n + 1, n)
+    line, s = line_samples(n)
     waive = None
     if skip is not None:
         tested = s * length[line] >= skip[line]
