@@ -24,17 +24,32 @@ def _address(hex_addr: str):
     return addr.ipv4_mapped or addr if addr.version == 6 else addr
 
 
+def _own_sockets() -> set[str]:
+    """The inodes of this process's sockets (another test worker's Meshcat can listen on the
+    same port number on another loopback address, or take it up once ours has closed)."""
+    out = set()
+    for fd in Path("/proc/self/fd").iterdir():
+        try:
+            target = os.readlink(fd)
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            out.add(target[len("socket:["):-1])
+    return out
+
+
 def listening(port: int) -> list:
-    """The local addresses of every TCP socket listening on ``port`` on this machine."""
+    """The local addresses of every TCP socket of this process listening on ``port``."""
     out = []
+    own = _own_sockets()
     for table in ("/proc/net/tcp", "/proc/net/tcp6"):
         if not Path(table).exists():
             continue
         for line in Path(table).read_text().splitlines()[1:]:
             fields = line.split()
-            local, state = fields[1], fields[3]
+            local, state, inode = fields[1], fields[3], fields[9]
             hex_addr, hex_port = local.split(":")
-            if state == "0A" and int(hex_port, 16) == port:  # 0A: LISTEN
+            if state == "0A" and int(hex_port, 16) == port and inode in own:  # 0A: LISTEN
                 out.append(_address(hex_addr))
     return out
 
@@ -60,15 +75,12 @@ def test_replay_listens_on_loopback_and_stops_when_written(tmp_path):
 
 
 def test_host_option_is_honoured_and_closed_on_error():
-    # another loopback address, so that the test opens nothing to the network; another test's
-    # Meshcat (a parallel worker's) may hold the same port number on 127.0.0.1 meanwhile
-    ours = ipaddress.ip_address("127.0.0.2")
+    # another loopback address, so that the test opens nothing to the network
     with pytest.raises(ZeroDivisionError), Replay("127.0.0.2") as replay:
         port = replay.port
-        addresses = listening(port)
-        assert ours in addresses and all(a == ours or a == ipaddress.ip_address("127.0.0.1") for a in addresses)
+        assert listening(port) == [ipaddress.ip_address("127.0.0.2")]
         raise ZeroDivisionError("an error inside the block")
-    assert ours not in listening(port)
+    assert listening(port) == []
 
 
 def test_bad_hosts_are_input_errors():
