@@ -153,8 +153,11 @@ def test_without_ray_the_ray_backend_is_one_clear_error(learned):
 # ---------------------------------------------------------------------------------------
 
 def rows_in(path: Path) -> list[dict]:
-    if path.suffix == ".parquet":
-        return pq.read_table(path).to_pylist() if path.exists() else []
+    if path.suffix == ".parquet":       # read from one open file: the writer renames a new one into place
+        if not path.exists():
+            return []
+        with open(path, "rb") as fh:
+            return pq.read_table(fh).to_pylist()
     return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
 
 

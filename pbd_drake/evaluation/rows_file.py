@@ -177,7 +177,10 @@ def read_records(path: str | Path) -> list[dict]:
         import pyarrow.parquet as pq
 
         try:
-            return pq.read_table(path).to_pylist()
+            # One open file, not the path: the dataset reader stats the path and opens it again, and a
+            # running evaluation's rename between the two would pair the old size with the new file.
+            with open(path, "rb") as fh:
+                return pq.read_table(fh).to_pylist()
         except (pa.ArrowException, OSError) as exc:
             raise InputError(f"not a readable Parquet file ({exc})", source=path) from None
     from ..inputs import read_text
