@@ -344,3 +344,28 @@ def test_a_push_along_the_next_states_contact_registers_while_the_monitor_sees_n
     ahead, alone = run(36634), run(1203)
     assert ahead.touched[1] and ahead.used > 0
     assert not alone.touched[1] and alone.used == 0
+
+
+@pytest.mark.parametrize("reopen_after", [0, RegistrationConfig().reopen_after])
+def test_an_estimate_a_misread_contact_made_confident_reopens_on_the_true_contacts(task, reopen_after):
+    """Two seconds of a contact taken for one a few millimetres from it (the lip on the head's side
+    read as the head's vertex on the rebate bottom) make the filter sure of the left support's
+    nominal place; the true contact, 2.4 mm further, is then gated out sample after sample. Its
+    support's covariance is reopened after ``reopen_after`` updates of nothing but gated-out
+    measurements, and the estimate ends at the true shift; without (0), it stays where the misread
+    left it. A consistent estimate is never reopened."""
+    shift = np.array([0.0, 0.0024, 0.0])
+    world = perturbed_task(task, Perturbation(left_support=tuple(shift)))
+    flt = RegistrationFilter(true_cspace(task), replace(RegistrationConfig(), reopen_after=reopen_after))
+    rng = np.random.default_rng(8)
+    b11 = 100 + LABELS.index("b-11")
+    misread = feed(flt, flt.start(), b11, contact_samples(task, task, "b-11", 240, rng))
+    assert misread.reopened == 0 and np.sqrt(misread.cov[1, 1]) < 2e-4 and abs(misread.mean[1]) < 1e-4
+    memo = feed(flt, misread, b11, contact_samples(task, world, "b-11", 600, rng), t0=5.0)
+    if reopen_after == 0:
+        assert memo.reopened == 0 and memo.rejected > 590 and abs(memo.mean[1]) < 1e-4
+    else:
+        assert memo.reopened == 1 and memo.mean[1] == pytest.approx(shift[1], abs=1e-4)
+        assert np.sqrt(memo.cov[1, 1]) < 2e-4 and np.array_equal(memo.cov[3:, 3:], misread.cov[3:, 3:])
+        again = feed(flt, memo, b11, contact_samples(task, world, "b-11", 1200, rng), t0=20.0)
+        assert again.reopened == 1 and again.rejected - memo.rejected < 12   # consistent: never again

@@ -108,6 +108,13 @@ class RegistrationConfig:
     every : int
         The execution cell updates the filter at every ``every``-th sensor sample (2: at 60 Hz,
         which halves its cost; the measurements are noise-limited, so this costs √2 in σ).
+    reopen_after : int
+        Filter updates in a row in which every measurement of a support, each carried by its
+        support's sensor, was gated out before that support's estimate is taken for wrong and
+        its covariance reopened to the prior (its mean kept): one misread contact, e.g. the lip
+        on the head's side taken for the head's vertex on the rebate bottom, can make the
+        estimate confident of a wrong place, and the gate then drops every true contact after
+        it. 0: never.
     used_downstream : bool
         The execution cell feeds the estimate to the process monitor and the discrete event
         controller (``False``: it only observes, for comparison).
@@ -131,6 +138,7 @@ class RegistrationConfig:
     felt_samples: int = 6
     support_load: float = 0.3
     every: int = 2
+    reopen_after: int = 12
     used_downstream: bool = True
     uncertainty_downstream: bool = False
 
@@ -149,6 +157,8 @@ class RegistrationMemo:
     rejected: int = 0
     felt: int = 0
     touched: tuple = (False, False)
+    gated: tuple = (0, 0)
+    reopened: int = 0
 
     def __deepcopy__(self, memo) -> RegistrationMemo:
         """Itself: the filter replaces a memo (with new arrays) rather than changes it."""
@@ -240,37 +250,78 @@ class RegistrationFilter:
             return replace(memo, state=int(state), since=float(time), felt=0)
         if time - memo.since < self.config.settle_s or (on_path is not None and state != on_path):
             return memo
-        felt = memo.felt
+        felt, probes = memo.felt, []
         if expected is not None and (support_loads is not None or (w is not None and not labels)):
             new = (self.felt_on_supports(labels, expected, x, support_loads, memo.mean, memo.cov)
                    if support_loads is not None else self.felt(labels, expected, x, w))
             felt = felt + 1 if new else 0
             if felt >= self.config.felt_samples:
                 labels += new
-        if not labels:
+            if support_loads is not None and self.config.reopen_after > 0:
+                # felt contacts the estimate already places: they check it, never move it
+                probes = self.felt_on_supports(labels, expected, x, support_loads, memo.mean, memo.cov,
+                                               registered=True)
+        if not labels and not probes:
             return replace(memo, felt=felt)
+        return self._measure(replace(memo, felt=felt), labels, probes, x, support_loads)
+
+    def _measure(self, memo: RegistrationMemo, labels: list[str], probes: list[str], x,
+                 support_loads) -> RegistrationMemo:
+        """The memo after the measurements of ``labels`` at pose ``x`` (each kept within the gate,
+        and, with ``support_loads``, only while its support's sensor shows its push), with the
+        ``probes`` checking the estimate without moving it; a support gated out for
+        ``reopen_after`` updates in a row has its covariance reopened."""
         mean, cov = memo.mean.copy(), memo.cov.copy()
         used, rejected, touched = memo.used, memo.rejected, list(memo.touched)
+        kept, dropped = [False, False], [False, False]
         x = np.atleast_2d(np.asarray(x, dtype=float))
         pose_var = np.square(np.asarray(self.config.pose_sigma, dtype=float))
         carried = self.carried(labels, x, support_loads) if support_loads is not None else None
+        for lab in probes:
+            i = self._support[lab]
+            residual, H, g = self._linearised(lab, i, mean, x)
+            if residual * residual > self.config.gate ** 2 * self._innovation_var(lab, H, g, cov, pose_var):
+                dropped[i] = True                  # (one within the gate may be a parallel neighbour's)
         for lab in labels:
             i = self._support[lab]
             if carried is not None and carried[lab] < self.config.support_load:
                 continue                           # its support's sensor shows no push along it
             residual, H, g = self._linearised(lab, i, mean, x)
-            r = float(g @ (pose_var * g)) + (self.cspace.constraints[lab].rmse + self.config.model_sigma) ** 2
-            S = float(H @ cov @ H) + r
+            S = self._innovation_var(lab, H, g, cov, pose_var)
             if residual * residual > self.config.gate ** 2 * S:
                 rejected += 1
+                dropped[i] = True
                 continue
+            kept[i] = True
             K = cov @ H / S
             mean = mean - K * residual
             cov = cov - np.outer(K, H @ cov)
             cov = 0.5 * (cov + cov.T)
             used += 1
             touched[i] = True
-        return replace(memo, mean=mean, cov=cov, used=used, rejected=rejected, felt=felt, touched=tuple(touched))
+        gated, reopened = list(memo.gated), memo.reopened
+        for i in range(2):
+            gated[i] = 0 if kept[i] else gated[i] + dropped[i]
+            if self.config.reopen_after > 0 and gated[i] >= self.config.reopen_after:
+                cov = self._reopened(cov, i)
+                gated[i], reopened = 0, reopened + 1
+        return replace(memo, mean=mean, cov=cov, used=used, rejected=rejected, touched=tuple(touched),
+                       gated=tuple(gated), reopened=reopened)
+
+    def _innovation_var(self, lab: str, H, g, cov, pose_var) -> float:
+        """The innovation's variance [m²] of constraint ``lab``'s measurement: the estimate's,
+        the pose noise's through ``g`` (``∂φ/∂x``) and the learned surface's own error."""
+        r = float(g @ (pose_var * g)) + (self.cspace.constraints[lab].rmse + self.config.model_sigma) ** 2
+        return float(H @ cov @ H) + r
+
+    def _reopened(self, cov, i: int) -> np.ndarray:
+        """``cov`` with support ``i``'s block back at the prior and its cross terms nil."""
+        cov = cov.copy()
+        block = slice(3 * i, 3 * i + 3)
+        cov[block, :] = 0.0
+        cov[:, block] = 0.0
+        cov[block, block] = np.diag(np.square(np.asarray(self.config.prior_sigma, dtype=float)))
+        return cov
 
     def carried(self, labels: list[str], x, loads) -> dict[str, float]:
         """:func:`carried_loads` of the skill's constraints ``labels``."""
@@ -309,7 +360,8 @@ class RegistrationFilter:
                 out.append(lab)
         return out
 
-    def felt_on_supports(self, labels: list[str], expected: int, x, loads, mean, cov) -> list[str]:
+    def felt_on_supports(self, labels: list[str], expected: int, x, loads, mean, cov,
+                         registered: bool = False) -> list[str]:
         """The expected state's new constraints that their support's own force sensor feels
         before they are registered.
 
@@ -323,6 +375,9 @@ class RegistrationFilter:
         least their load, which bounds the friction they carry across their normals (a
         coefficient under 1: a vertex sliding along a wall drags it sideways with a fraction of
         its push).
+
+        ``registered``: instead, those felt so although the displacement already places their
+        surface to within :data:`FELT_SIGMA` (the filter's consistency check, ``reopen_after``).
         """
         ahead = [lab for lab in self.cspace.states.get(int(expected), []) if lab not in labels]
         if not ahead:
@@ -331,8 +386,8 @@ class RegistrationFilter:
         out = []
         for lab in ahead:
             _, H, _ = self._linearised(lab, self._support[lab], mean, x)
-            if float(H @ cov @ H) < FELT_SIGMA ** 2:
-                continue                          # already registered along this contact's normal
+            if (float(H @ cov @ H) < FELT_SIGMA ** 2) != registered:
+                continue                          # already registered along this contact's normal (or not)
             if pushes_along(self.cspace, labels, lab, x, loads, self.config.felt_load, self.config.felt_angle):
                 out.append(lab)
         return out
