@@ -339,3 +339,104 @@ def test_dec_takes_the_goal_only_once_the_spindle_is_stopped_on_its_way(two_comm
         dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([held_back, [x[3]]]))
         simulator.AdvanceTo(t + 0.4)
         assert dec.outcome(context) == "goal"
+
+
+@pytest.mark.parametrize("stall_events", [False, True])
+def test_dec_takes_an_event_its_push_cannot_show_once_the_spindle_is_stopped_on_its_way(two_commands,
+                                                                                       stall_events):
+    """With ``stall_events``, an event that makes a contact whose push the supports' sensors cannot
+    tell apart (two parallel contacts with one support share one push; friction tilts it past
+    ``felt_angle``) is taken, as the goal is, once the guarded command's setpoint is ``goal_lag``
+    ahead of the measured pose along its way and the new contact carries ``felt_load``: the
+    spindle is stopped there. A spindle that follows the setpoint is not; without ``stall_events``
+    neither is taken."""
+    model, _, a, _ = two_commands
+    rho = model.characteristic_length
+    gained = sorted(set(model.states[36634]) - set(model.states[916]))
+    side = side_of(gained[0])
+    other = "right" if side == "left" else "left"
+    x = a.position.X[0]
+    along = np.array(_push_along(model, gained[0], x, 3.0)[:2])
+    tilt = np.radians(50.0)                                   # past felt_angle (35°): all_push cannot tell
+    c, s = np.cos(tilt), np.sin(tilt)
+    tilted = [*(np.array([[c, -s], [s, c]]) @ along), 0.0]
+    dec, simulator, context = make_dec(two_commands, constraint_sets=model.states, cspace=model, confirm_load=0.3,
+                                       felt_event_s=0.25, goal_lag=0.001, guard=0.004, stall_events=stall_events)
+    dec.GetInputPort(f"{other}_wrench").FixValue(context, [0.0, 0.0, 0.0])
+    dec.GetInputPort(f"{side}_wrench").FixValue(context, tilted)
+    timed = TimedCommand.of(a, rho, guard=0.004)
+    w = np.array([1.0, 1.0, rho])
+    t = 0.0
+    for _ in range(40):                                       # the spindle follows the setpoint: no stop
+        t += 0.025
+        setpoint = dec.GetOutputPort("setpoint").Eval(context)
+        dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([setpoint[:3], [x[3]]]))
+        simulator.AdvanceTo(t)
+    assert dec.progress(context).index == 0 and dec.outcome(context) is None
+    setpoint = dec.GetOutputPort("setpoint").Eval(context)
+    held_back = setpoint[:3] - 0.002 * timed.advance / np.linalg.norm(timed.advance * w)
+    dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([held_back, [x[3]]]))
+    simulator.AdvanceTo(t + 0.4)
+    assert dec.progress(context).index == (1 if stall_events else 0) and dec.outcome(context) is None
+    assert dec.progress(context).visited[-1] == 916              # the monitor's word is kept as it was
+
+
+def test_dec_tries_a_guarded_command_again_across_its_way_when_nothing_is_met(two_commands):
+    """With ``search_tries``, a guarded command whose guard is played out with the spindle following
+    the setpoint (nothing met: the contact is further or elsewhere than demonstrated) is tried
+    again, after ``search_hold_s``, from ``search_back`` before its end, moved across its way by
+    ``search_step`` times 1, then −1, 2, −2; after the last try it is held. Once the event comes,
+    the found offset moves the next command too, less what the registration has estimated since of
+    the support of the contact it found, along it."""
+    from pbd_drake.systems.discrete_event_controller import search_direction
+
+    model, _, a, _ = two_commands
+    rho = model.characteristic_length
+    gained = sorted(set(model.states[36634]) - set(model.states[916]))
+    support = 0 if side_of(gained[0]) == "left" else 1
+    dec, simulator, context = make_dec(two_commands, constraint_sets=model.states, cspace=model, guard=0.004,
+                                       goal_lag=0.001, search_tries=4, search_step=0.001, search_hold_s=0.5,
+                                       search_back=0.005)
+    dec.GetInputPort("support_displacement").FixValue(context, np.zeros(6))
+    timed = TimedCommand.of(a, rho, guard=0.004)
+    across = search_direction(timed.advance)
+    x = a.position.X[0]
+
+    def follow(until):
+        t = context.get_time()
+        while t < until - 1e-9:
+            t = min(until, t + 0.02)
+            setpoint = dec.GetOutputPort("setpoint").Eval(context)
+            dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([setpoint[:3], [x[3]]]))
+            simulator.AdvanceTo(t)
+
+    def follow_until(done, most=10.0):
+        end = context.get_time() + most
+        while not done(dec.progress(context)) and context.get_time() < end:
+            follow(context.get_time() + 0.02)
+        assert done(dec.progress(context))
+
+    follow_until(lambda p: p.spent_since is not None)           # the guard played out, nothing met
+    spent = dec.progress(context).spent_since
+    follow(spent + 0.45)
+    assert dec.progress(context).searches == 0                  # not yet for search_hold_s
+    offsets = []
+    for k in range(4):
+        follow_until(lambda p, k=k: p.searches == k + 1)
+        p = dec.progress(context)
+        assert p.index == 0 and dec.outcome(context) is None and p.entry is not None
+        offsets.append(np.asarray(p.offset))
+    assert context.get_time() > spent + 0.5
+    np.testing.assert_allclose(offsets, [f * 0.001 * across for f in (1, -1, 2, -2)], atol=1e-12)
+    follow(context.get_time() + 8.0)
+    assert dec.progress(context).searches == 4                  # no fifth try
+    # the event: the offset goes on with the next command, less the registration's estimate since
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+    follow(context.get_time() + 0.2)
+    assert dec.progress(context).index == 1
+    before = dec.GetOutputPort("setpoint").Eval(context)[:2].copy()
+    moved = np.zeros(6)
+    moved[3 * support:3 * support + 2] = -0.0015 * across       # registered 1.5 of the 2 mm found
+    dec.GetInputPort("support_displacement").FixValue(context, moved)   # read at once (the shift at the next sample)
+    after = dec.GetOutputPort("setpoint").Eval(context)[:2]
+    np.testing.assert_allclose(after - before, 0.0015 * across, atol=1e-12)

@@ -11,7 +11,8 @@ functions of the measured values (beyond the thesis, whose controller took the m
 - :meth:`held_by_force`: the contacts a reported state lacks of the current one still push their
   supports (``felt_event_s``): the monitor misses them, the sensors do not;
 - :meth:`felt_next`: the contacts the next event makes push their supports, while the monitor
-  does not see them yet (``felt_event_s``), and for the goal the spindle has stopped on them.
+  does not see them yet (``felt_event_s``), or the spindle has stopped on them (for the goal,
+  and with ``stall_events`` for any event that makes contacts).
 
 In a world a millimetre off the demonstrated one, the learned monitor reads the pose against
 C-surfaces that are that far off: it reports contacts short of where they are made and misses
@@ -96,21 +97,27 @@ class ContactEvidence:
     def felt_next(self, current: int, following: int | None, goal: int, pose, loads, stopped) -> bool:
         """With ``felt_event_s``: whether every contact the event ``current`` → ``following`` makes
         pushes its support along its learned normal (:meth:`all_push`), for an event that makes
-        contacts and breaks none. For the goal (``following == goal``) instead: the spindle has
-        stopped on the goal's command (``stopped()``, asked only then) and each contact the goal
-        makes carries ``felt_load`` (:meth:`blocked`)."""
+        contacts and breaks none; with ``stall_events``, or the spindle stopped on the guarded
+        command's way and each new contact carrying ``felt_load`` (:meth:`blocked`: two parallel
+        contacts with one support share one push, so :meth:`all_push` cannot show the second).
+        For the goal (``following == goal``) only the latter. ``stopped(unknown)`` is asked only
+        then; ``unknown`` is its answer for a command that is not guarded (``True`` for the goal's,
+        as before, ``False`` for any other)."""
         sets = self.sets
         if (following is None or self.cspace is None or current not in sets or following not in sets
                 or not sets[current] < sets[following] or loads is None):
             return False
         gained = sorted(sets[following] - sets[current])
         if following == goal:
-            return self.loaded(gained, loads) and self.blocked(current, following, pose, loads, stopped)
-        return self.all_push(sets[current], gained, pose, loads)
+            return self.loaded(gained, loads) and self.blocked(current, following, pose, loads, lambda: stopped(True))
+        return self.all_push(sets[current], gained, pose, loads) or (
+            self.config.stall_events and self.loaded(gained, loads)
+            and self.blocked(current, following, pose, loads, lambda: stopped(False)))
 
     def blocked(self, current: int, goal: int, pose, loads, stopped) -> bool:
-        """With ``goal_lag``: ``stopped()`` and each contact the goal makes carries at least
-        ``felt_load`` of its support's push along its normal (:func:`.support_registration.carried_loads`)."""
+        """With ``goal_lag``: ``stopped()`` and each contact the event ``current`` → ``goal`` (the goal,
+        or with ``stall_events`` any event that makes contacts) makes carries at least ``felt_load``
+        of its support's push along its normal (:func:`.support_registration.carried_loads`)."""
         if self.config.goal_lag <= 0 or not stopped():
             return False
         carried = carried_loads(self.cspace, sorted(self.sets[goal]), pose, loads)

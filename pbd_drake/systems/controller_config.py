@@ -89,6 +89,23 @@ class ControllerConfig:
         metric) ahead of the measured pose (the spindle stopped by the goal's contact), by the
         monitor's report or, with ``felt_event_s``, by its new contacts' load alone (0: the
         monitor's report, load-confirmed).
+    stall_events : bool
+        An event that makes contacts is taken, as the goal is with ``goal_lag``, once the guarded
+        command's setpoint is ``goal_lag`` ahead of the measured pose along its way and the new
+        contacts carry ``felt_load`` by their supports' sensors, split along the next state's
+        normals: the spindle is stopped where the contact was to be made, though its push cannot
+        show which contact stops it (two parallel contacts with one support; needs
+        ``felt_event_s``).
+    search_tries : int
+        A guarded command whose guard has been played out without its event, the spindle
+        following the setpoint (nothing met: the support is further or elsewhere than
+        demonstrated), for ``search_hold_s`` is tried again up to this many times, from
+        ``search_back`` before its end, moved across its guarded way (in ``(y, z)``) by
+        ``search_step`` times 1, −1, 2, −2, … (0: held at the guard's end).
+    search_step : float [m]
+    search_hold_s : float [s]
+    search_back : float [m]
+        Arc length (C-space metric) before the command's end where a try joins it again.
     """
 
     speed: float = 0.01
@@ -111,6 +128,11 @@ class ControllerConfig:
     felt_load: float = 1.0
     felt_angle: float = float(np.radians(35.0))
     goal_lag: float = 0.001
+    stall_events: bool = True
+    search_tries: int = 4
+    search_step: float = 0.001
+    search_hold_s: float = 0.5
+    search_back: float = 0.005
 
     @classmethod
     def thesis(cls, **changes) -> ControllerConfig:
@@ -118,5 +140,6 @@ class ControllerConfig:
         base = dict(speed=0.01, timeout_s=20.0, unexpected_hold_s=0.1, fall_back=True, replan=False, max_replans=3,
                     overrun=0.0, event_hold_s=0.0, approach=False, guard=0.0, guard_slow=0.25, guard_zone=0.002,
                     contact_load=0.0, confirm_load=0.0, alternates=False, made_shift=False, felt_event_s=0.0,
-                    felt_load=1.0, felt_angle=float(np.radians(35.0)), goal_lag=0.0)
+                    felt_load=1.0, felt_angle=float(np.radians(35.0)), goal_lag=0.0,
+                    stall_events=False, search_tries=0, search_step=0.001, search_hold_s=0.5, search_back=0.005)
         return cls(**{**base, **changes})

@@ -101,6 +101,21 @@ class Progress:
     felt_since : float or None [s]
         With ``felt_event_s``: since when the contacts the next event makes have been felt on their
         supports' sensors while the monitor reports none of them (``None``: they are not).
+    searches : int
+        With ``search_tries``: how often the current command has been tried again, moved across
+        its guarded way, since its state was entered.
+    offset : tuple of float [m, m]
+        ``(Δy, Δz)`` the last try moved its command by (zeros: none): where the search met the
+        contact, it stands for the displacement of that contact's support the online
+        registration has not yet estimated, and moves every later command too, less what the
+        registration has estimated since along it (:meth:`..discrete_event_controller.DiscreteEventController._offset`).
+    offset_support : int
+        The support (0 left, 1 right) of the contacts the searched event makes.
+    offset_base : tuple of float [m, m]
+        That support's registered translation when the try began.
+    spent_since : float or None [s]
+        Since when the current guarded command's guard has been played out, the spindle
+        following it, without its event (``None``: it has not).
     """
 
     mode: Mode = Mode.FOLLOWING
@@ -122,6 +137,11 @@ class Progress:
     approach: float = 0.0
     alternates: int = 0
     felt_since: float | None = None
+    searches: int = 0
+    offset: tuple = (0.0, 0.0)
+    offset_support: int = 0
+    offset_base: tuple = (0.0, 0.0)
+    spent_since: float | None = None
 
     def __deepcopy__(self, memo) -> "Progress":
         """Itself: every field is immutable (numbers, strings, tuples), and the controller replaces

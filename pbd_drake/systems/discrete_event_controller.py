@@ -46,7 +46,13 @@ and described field by field in :class:`.controller_config.ControllerConfig`:
   only once the spindle has stopped on it. In a world a millimetre off, the monitor reads the
   pose against C-surfaces not yet moved by the registration;
 - ``made_shift``: a command whose event makes contacts moves toward its end with the registered
-  supports of the contacts it makes (:meth:`_shift`).
+  supports of the contacts it makes (:meth:`_shift`);
+- ``stall_events``: an event that makes contacts is taken once the spindle is stopped on the
+  guarded command's way and the new contacts carry load, as the goal is with ``goal_lag``;
+- ``search_tries``: a guarded command played out past its guard with nothing met is tried again,
+  moved across its way (:meth:`_search`); the offset that finds the contact stays with the later
+  commands until the registration has estimated that much of its support's displacement
+  (:meth:`_offset`).
 
 The controller's :class:`.controller_state.Mode` and :class:`.controller_state.Progress` are its
 abstract state; each update dispatches on the mode and takes one transition (:meth:`_update`).
@@ -85,6 +91,14 @@ from .controller_config import ControllerConfig
 from .command_supports import SupportShares, makes_contacts_only
 from .controller_state import Mode, Progress, Step
 from .timed_command import TimedCommand
+
+
+def search_direction(advance) -> np.ndarray:
+    """The unit ``(y, z)`` direction (2,) across a guarded command's way ``advance`` (3: ``dp/ds``),
+    turned a quarter to the left of its ``(y, z)`` part; ``(0, 1)`` when it has none."""
+    d = np.asarray(advance, dtype=float)[:2]
+    n = float(np.linalg.norm(d))
+    return np.array([-d[1], d[0]]) / n if n > 1e-12 else np.array([0.0, 1.0])
 
 
 class DiscreteEventController(LeafSystem):
@@ -190,6 +204,7 @@ class DiscreteEventController(LeafSystem):
                 state.get_mutable_abstract_state(self._progress).set_value(p)
                 return EventStatus.ReachedTermination(self, p.outcome)
         step = self._observe(context, p, t)
+        before = (p.index, p.path)
         p, now, ahead, slot = self._weigh(context, p, step)
         if slot is not None:
             p = self._take_alternate(context, p, step, now, slot)
@@ -199,6 +214,10 @@ class DiscreteEventController(LeafSystem):
             p = self._advance(context, p, step, now)
         else:
             p = self._off_path(context, p, step, now)
+        if (p.index, p.path) != before:
+            p = replace(p, searches=0, spent_since=None)      # a found offset stays (_offset)
+        elif p.outcome is None and not p.replan_from and self.config.search_tries > 0:
+            p = self._search(context, p, step)
         p = self._limits(p, step)
         state.get_mutable_abstract_state(self._progress).set_value(p)
         return EventStatus.ReachedTermination(self, p.outcome) if p.outcome else EventStatus.Succeeded()
@@ -239,8 +258,9 @@ class DiscreteEventController(LeafSystem):
         elif p.pending:
             p = replace(p, pending=0)
         if c.felt_event_s > 0 and not ahead and slot is None:
+            stopped = lambda unknown: self._stopped(context, p, t, unknown)  # noqa: E731
             if now in (current, step.previous) and self._evidence.felt_next(
-                    current, step.following, path[-1], pose, loads, lambda: self._stopped(context, p, t, True)):
+                    current, step.following, path[-1], pose, loads, stopped):
                 # the next event's contacts are felt on their supports though the monitor, its
                 # C-surfaces a fraction of a millimetre off the displaced supports, sees none yet
                 since = p.felt_since if p.felt_since is not None else t
@@ -331,6 +351,53 @@ class DiscreteEventController(LeafSystem):
         timed = self._lookup(table, self.command_key_of(path, p.index), True)
         return self._join(p, timed, context)
 
+    def _search(self, context, p: Progress, step: Step) -> Progress:
+        """With ``search_tries``: a guarded command played out past its guard without its event,
+        the spindle following the setpoint (nothing met), for ``search_hold_s``, is tried again from
+        ``search_back`` before its end, moved across its guarded way by the next offset."""
+        c, t = self.config, step.t
+        timed = self._lookup(step.table, self.command_key_of(step.path, p.index), step.replanned)
+        if timed is None or not timed.guarded or self._arc(p, t, timed) < timed.length + timed.guard - 1e-12:
+            return replace(p, spent_since=None) if p.spent_since is not None else p
+        if self._stopped(context, p, t, False):
+            return replace(p, spent_since=None) if p.spent_since is not None else p   # something is met
+        since = p.spent_since if p.spent_since is not None else t
+        if t - since < c.search_hold_s - 1e-12 or p.searches >= c.search_tries:
+            return replace(p, spent_since=since)
+        k = p.searches
+        across = search_direction(timed.advance)
+        offset = c.search_step * (k // 2 + 1) * (1.0 if k % 2 == 0 else -1.0) * across
+        joined = max(0.0, timed.length - c.search_back)
+        pose = self._pose_port.Eval(context)[:3]
+        shift = context.get_discrete_state(self._shift_state).get_value()[:3]
+        target = timed.at(joined)[:3] + shift + np.array([offset[0], offset[1], 0.0])
+        w = weights(self._rho)[:3]
+        gained = sorted(self._sets.get(step.following, frozenset()) - self._sets.get(step.current, frozenset()))
+        support = self._evidence.support_index.get(gained[0], 0) if gained else 0
+        return replace(p, searches=k + 1, offset=(float(offset[0]), float(offset[1])), spent_since=None, since=t,
+                       joined=joined, entry=tuple(float(v) for v in pose),
+                       approach=float(np.linalg.norm((target - pose) * w)), offset_support=support,
+                       offset_base=tuple(float(v) for v in self._registered(context, support)))
+
+    def _registered(self, context, support: int) -> np.ndarray:
+        """The online registration's translation ``(Δy, Δz)`` [m] of ``support`` (zeros unconnected)."""
+        if not self._shift_port.HasValue(context):
+            return np.zeros(2)
+        return np.asarray(self._shift_port.Eval(context), dtype=float)[3 * support:3 * support + 2]
+
+    def _offset(self, p: Progress, context) -> np.ndarray:
+        """``[Δy, Δz, 0, 0, 0, 0]`` [m]: the searches' move of the current command, the found offset
+        less what the registration has since estimated of its support's translation along it."""
+        out = np.zeros(6)
+        offset = np.asarray(p.offset, dtype=float)
+        size = float(np.linalg.norm(offset))
+        if size <= 0.0:
+            return out
+        u = offset / size
+        since = float((self._registered(context, p.offset_support) - np.asarray(p.offset_base)) @ u)
+        out[:2] = max(0.0, size - max(0.0, since)) * u
+        return out
+
     def _loads(self, context):
         """The supports' own sensors ``(2, 3)``, or ``None`` when they are not connected."""
         if not all(q.HasValue(context) for q in self._support_ports):
@@ -365,7 +432,8 @@ class DiscreteEventController(LeafSystem):
         if timed is None or not timed.guarded:
             return unknown
         w = weights(self._rho)[:3]
-        setpoint = timed.at(self._arc(p, t, timed))[:3] + context.get_discrete_state(self._shift_state).get_value()[:3]
+        setpoint = (timed.at(self._arc(p, t, timed))[:3] + context.get_discrete_state(self._shift_state).get_value()[:3]
+                    + self._offset(p, context)[:3])
         lag = float(((setpoint - self._pose_port.Eval(context)[:3]) * w) @ (timed.advance * w))
         return lag >= self.config.goal_lag
 
@@ -459,7 +527,7 @@ class DiscreteEventController(LeafSystem):
             output.SetFromVector(np.full(6, np.nan))
             return
         p = self.progress(context)
-        shift = context.get_discrete_state(self._shift_state).get_value()
+        shift = context.get_discrete_state(self._shift_state).get_value() + self._offset(p, context)
         travelled = self.config.speed * (context.get_time() - p.since)
         if p.entry is not None and travelled < p.approach:
             # on the straight stretch from where the command was joined to its nearest point
