@@ -388,7 +388,7 @@ def test_dec_tries_a_guarded_command_again_across_its_way_when_nothing_is_met(tw
     ``search_step`` times 1, then −1, 2, −2; after the last try it is held. Once the event comes,
     the found offset moves the next command too, less what the registration has estimated since of
     the support of the contact it found, along it."""
-    from pbd_drake.systems.discrete_event_controller import search_direction
+    from pbd_drake.systems.command_search import search_direction
 
     model, _, a, _ = two_commands
     rho = model.characteristic_length

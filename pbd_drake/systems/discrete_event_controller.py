@@ -31,7 +31,7 @@ and described field by field in :class:`.controller_config.ControllerConfig`:
   (``replan_from``), whose σ from it, if A_D has one, becomes the rest of the path;
 - ``alternates``: an off-path state for which the skill holds a command toward the path's next
   state (another demonstrated route) takes the current or the next state's place
-  (:meth:`_alternate`);
+  (:meth:`.state_relations.StateRelations.alternate`);
 - ``guard``: a command whose event only makes contacts goes on past its end, slowly, along its
   last direction until the contact is felt (:class:`TimedCommand`); met early, the contact is
   the event as ever;
@@ -49,10 +49,8 @@ and described field by field in :class:`.controller_config.ControllerConfig`:
   supports of the contacts it makes (:meth:`_shift`);
 - ``stall_events``: an event that makes contacts is taken once the spindle is stopped on the
   guarded command's way and the new contacts carry load, as the goal is with ``goal_lag``;
-- ``search_tries``: a guarded command played out past its guard with nothing met is tried again,
-  moved across its way (:meth:`_search`); the offset that finds the contact stays with the later
-  commands until the registration has estimated that much of its support's displacement
-  (:meth:`_offset`).
+- ``search_tries``: a guarded command whose guard met nothing is tried again, moved across its
+  way (:mod:`.command_search`).
 
 The controller's :class:`.controller_state.Mode` and :class:`.controller_state.Progress` are its
 abstract state; each update dispatches on the mode and takes one transition (:meth:`_update`).
@@ -84,21 +82,14 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from ..learning.command_set import CommandSet
-from ..task.metric import weights
 from . import timed
 from .contact_evidence import ContactEvidence
 from .controller_config import ControllerConfig
+from .command_search import CommandSearch
 from .command_supports import SupportShares, makes_contacts_only
 from .controller_state import Mode, Progress, Step
+from .state_relations import StateRelations
 from .timed_command import TimedCommand
-
-
-def search_direction(advance) -> np.ndarray:
-    """The unit ``(y, z)`` direction (2,) across a guarded command's way ``advance`` (3: ``dp/ds``),
-    turned a quarter to the left of its ``(y, z)`` part; ``(0, 1)`` when it has none."""
-    d = np.asarray(advance, dtype=float)[:2]
-    n = float(np.linalg.norm(d))
-    return np.array([-d[1], d[0]]) / n if n > 1e-12 else np.array([0.0, 1.0])
 
 
 class DiscreteEventController(LeafSystem):
@@ -132,6 +123,8 @@ class DiscreteEventController(LeafSystem):
         self._cspace = cspace
         self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
         self._evidence = ContactEvidence(self._sets, cspace, c)
+        self._relations = StateRelations(self._sets, c)
+        self._searcher = CommandSearch(c, characteristic_length)
         self._shares = SupportShares(self._sets, commands.commands, made=c.made_shift)
         normals = contact_normals or {}
         timed = {key: TimedCommand.of(command, characteristic_length, c.overrun,
@@ -247,8 +240,8 @@ class DiscreteEventController(LeafSystem):
             # starts again: a new contact must be felt for event_hold_s, as friction across a held
             # contact's normal can show for a sample as a load along the new one's)
             now = current
-        ahead = now in path[p.index + 1:] or (now not in path and self._contains(now, step.following, path))
-        slot = None if ahead else self._alternate(step.table, path, p, now)
+        ahead = now in path[p.index + 1:] or (now not in path and self._relations.contains(now, step.following, path))
+        slot = None if ahead else self._relations.alternate(step.table, path, p, now)
         if (ahead or slot is not None) and c.event_hold_s > 0:
             # an event is taken once the monitor has reported it for event_hold_s
             if p.pending != now:
@@ -278,7 +271,8 @@ class DiscreteEventController(LeafSystem):
         current, path = step.current, step.path
         if now in (current, step.previous):
             return True
-        if now not in path and (self._contains(now, current, path) or self._partial(now, current, step.following)):
+        rel = self._relations
+        if now not in path and (rel.contains(now, current, path) or rel.partial(now, current, step.following)):
             return True
         return self._evidence.held_by_force(now, current, self._pose_port.Eval(context), self._loads(context))
 
@@ -352,32 +346,14 @@ class DiscreteEventController(LeafSystem):
         return self._join(p, timed, context)
 
     def _search(self, context, p: Progress, step: Step) -> Progress:
-        """With ``search_tries``: a guarded command played out past its guard without its event,
-        the spindle following the setpoint (nothing met), for ``search_hold_s``, is tried again from
-        ``search_back`` before its end, moved across its guarded way by the next offset."""
-        c, t = self.config, step.t
+        """With ``search_tries``: the command tried again across its way (:class:`.command_search.CommandSearch`)."""
         timed = self._lookup(step.table, self.command_key_of(step.path, p.index), step.replanned)
-        if timed is None or not timed.guarded or self._arc(p, t, timed) < timed.length + timed.guard - 1e-12:
-            return replace(p, spent_since=None) if p.spent_since is not None else p
-        if self._stopped(context, p, t, False):
-            return replace(p, spent_since=None) if p.spent_since is not None else p   # something is met
-        since = p.spent_since if p.spent_since is not None else t
-        if t - since < c.search_hold_s - 1e-12 or p.searches >= c.search_tries:
-            return replace(p, spent_since=since)
-        k = p.searches
-        across = search_direction(timed.advance)
-        offset = c.search_step * (k // 2 + 1) * (1.0 if k % 2 == 0 else -1.0) * across
-        joined = max(0.0, timed.length - c.search_back)
-        pose = self._pose_port.Eval(context)[:3]
-        shift = context.get_discrete_state(self._shift_state).get_value()[:3]
-        target = timed.at(joined)[:3] + shift + np.array([offset[0], offset[1], 0.0])
-        w = weights(self._rho)[:3]
         gained = sorted(self._sets.get(step.following, frozenset()) - self._sets.get(step.current, frozenset()))
         support = self._evidence.support_index.get(gained[0], 0) if gained else 0
-        return replace(p, searches=k + 1, offset=(float(offset[0]), float(offset[1])), spent_since=None, since=t,
-                       joined=joined, entry=tuple(float(v) for v in pose),
-                       approach=float(np.linalg.norm((target - pose) * w)), offset_support=support,
-                       offset_base=tuple(float(v) for v in self._registered(context, support)))
+        shift = context.get_discrete_state(self._shift_state).get_value()[:3]
+        return self._searcher.step(p, timed, step.t, lambda: self._arc(p, step.t, timed),
+                                   lambda: self._stopped(context, p, step.t, False), self._pose_port.Eval(context)[:3],
+                                   shift, support, self._registered(context, support))
 
     def _registered(self, context, support: int) -> np.ndarray:
         """The online registration's translation ``(Δy, Δz)`` [m] of ``support`` (zeros unconnected)."""
@@ -386,17 +362,10 @@ class DiscreteEventController(LeafSystem):
         return np.asarray(self._shift_port.Eval(context), dtype=float)[3 * support:3 * support + 2]
 
     def _offset(self, p: Progress, context) -> np.ndarray:
-        """``[Δy, Δz, 0, 0, 0, 0]`` [m]: the searches' move of the current command, the found offset
-        less what the registration has since estimated of its support's translation along it."""
-        out = np.zeros(6)
-        offset = np.asarray(p.offset, dtype=float)
-        size = float(np.linalg.norm(offset))
-        if size <= 0.0:
-            return out
-        u = offset / size
-        since = float((self._registered(context, p.offset_support) - np.asarray(p.offset_base)) @ u)
-        out[:2] = max(0.0, size - max(0.0, since)) * u
-        return out
+        """``[Δy, Δz, 0, 0, 0, 0]`` [m]: the searches' move of the current command (:mod:`.command_search`)."""
+        if not any(p.offset):
+            return np.zeros(6)
+        return self._searcher.offset(p, self._registered(context, p.offset_support))
 
     def _loads(self, context):
         """The supports' own sensors ``(2, 3)``, or ``None`` when they are not connected."""
@@ -424,53 +393,16 @@ class DiscreteEventController(LeafSystem):
     def _stopped(self, context, p: Progress, t: float, unknown: bool) -> bool:
         """With ``goal_lag``: the current guarded command's setpoint is at least ``goal_lag`` (C-space
         metric) ahead of the measured pose along the way the command goes on past its end (toward
-        the contacts its event makes): something stops the spindle. A head sliding on toward the
-        lip drags its support by friction the way the lip's push does, and with as much force; only
-        the stop tells them apart. ``unknown`` for a command that is not guarded (no such way)."""
+        the contacts its event makes): something stops the spindle (a head sliding on toward the lip
+        drags its support by friction as the lip's push does; only the stop tells them apart).
+        ``unknown`` for a command that is not guarded (no such way)."""
         timed = self._lookup(context.get_abstract_parameter(self._commands).get_value(),
                              self.command_key_of(self._path(context, p), p.index), p.replans > 0)
         if timed is None or not timed.guarded:
             return unknown
-        w = weights(self._rho)[:3]
         setpoint = (timed.at(self._arc(p, t, timed))[:3] + context.get_discrete_state(self._shift_state).get_value()[:3]
                     + self._offset(p, context)[:3])
-        lag = float(((setpoint - self._pose_port.Eval(context)[:3]) * w) @ (timed.advance * w))
-        return lag >= self.config.goal_lag
-
-    def _alternate(self, table: dict, path, p: Progress, now: int) -> int | None:
-        """With ``alternates``: the index on ``path`` whose state the off-path state ``now`` can
-        stand in for, or ``None``. ``now`` stands in for the current state when the skill holds
-        a command of ``now`` entered from the previous state toward the next (e.g. on the way
-        5 → 1203 → 36634, the body's vertex on the right rebate's wall, 916, instead of on its
-        bottom, 1203: the command 916 → 36634 of another demonstrated route), and for the next
-        state when it holds one of ``now`` entered from the current state toward the state
-        after the next. Its command then plays toward the same state as the one it replaces.
-        A state the monitor reports with a contact not felt never gets here (``confirm_load``)."""
-        c = self.config
-        if not c.alternates or p.alternates >= c.max_replans or now in path or not self._sets.get(now):
-            return None
-        w = p.index
-        after = [(w, (now, path[w - 1] if w > 0 else None, path[w + 1]))] if w + 1 < len(path) else []
-        if w + 2 < len(path):
-            after.append((w + 1, (now, path[w], path[w + 2])))
-        return next((slot for slot, key in after if key in table), None)
-
-    def _partial(self, now: int, current: int, following: int | None) -> bool:
-        """``now``'s learned constraints are some of ``following``'s, one at least that ``current``
-        lacks: part of the next event made, a contact of the current state left on the way (e.g.
-        the body's front corner on the right rebate's wall a moment before its back corner is
-        seen still on the rebate bottom). The process counts as in ``current``, the command plays
-        on; only with ``confirm_load`` (the new contact felt on its support's sensor)."""
-        if self.config.confirm_load <= 0 or following is None or now not in self._sets or following not in self._sets:
-            return False
-        mine = self._sets[now]
-        return bool(mine) and mine < self._sets[following] and not mine <= self._sets.get(current, frozenset())
-
-    def _contains(self, now: int, state: int | None, path) -> bool:
-        """``now``'s learned constraints strictly contain ``state``'s (never for the goal)."""
-        if state is None or state == path[-1] or now not in self._sets or state not in self._sets:
-            return False
-        return bool(self._sets[state]) and self._sets[state] < self._sets[now]
+        return timed.lag(setpoint, self._pose_port.Eval(context)[:3], self._rho) >= self.config.goal_lag
 
     @staticmethod
     def command_key_of(path, w: int) -> tuple | None:

@@ -90,6 +90,12 @@ class TimedCommand:
         start = max(joined, self.length - self.slow_zone)
         return s if s <= start else start + self.slow * (s - start)
 
+    def lag(self, setpoint, pose, characteristic_length: float) -> float:
+        """How far [m] (C-space metric) ``setpoint`` is ahead of ``pose`` (both ``[y, z, θ]``) along
+        :attr:`advance`, the way a guarded command goes on past its end."""
+        w = metric_weights(characteristic_length)[:3]
+        return float(((np.asarray(setpoint)[:3] - np.asarray(pose)[:3]) * w) @ (self.advance * w))
+
     def distances(self, p, characteristic_length: float) -> np.ndarray:
         """``(N,)`` metric distances [m] of the command's points from ``p = [y, z, θ]``."""
         w = metric_weights(characteristic_length)[:3]
