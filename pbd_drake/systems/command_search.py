@@ -38,15 +38,14 @@ class CommandSearch:
     def __init__(self, config: ControllerConfig, characteristic_length: float):
         self.config, self._rho = config, float(characteristic_length)
 
-    def step(self, p: Progress, timed: TimedCommand | None, t: float, arc, stopped, pose, shift, support: int,
-             registered) -> Progress:
+    def step(self, p: Progress, timed: TimedCommand | None, t: float, arc, stopped, where) -> Progress:
         """``p`` after one update of the command ``timed`` at time ``t`` [s], its setpoint at arc length
         ``arc()`` [m]: for a guarded command, a new try once the guard has been played out for
         ``search_hold_s`` with ``stopped()`` false (the spindle follows), at most ``search_tries`` times.
 
-        ``pose`` (3) is the measured ``[y, z, θ]``, ``shift`` (3) the command's registered move,
-        ``support`` the support (0 left, 1 right) of the contacts the event makes and
-        ``registered`` (2) its registered translation now [m]."""
+        ``where()``, asked only for a new try, gives ``(pose, shift, support, registered)``: the
+        measured ``[y, z, θ]`` (3), the command's registered move (3), the support (0 left, 1 right)
+        of the contacts the event makes and its registered translation now (2) [m, m, rad]."""
         c = self.config
         if timed is None or not timed.guarded or arc() < timed.length + timed.guard - 1e-12 or stopped():
             return replace(p, spent_since=None) if p.spent_since is not None else p   # playing, or met
@@ -54,6 +53,7 @@ class CommandSearch:
         if t - since < c.search_hold_s - 1e-12 or p.searches >= c.search_tries:
             return replace(p, spent_since=since)
         k = p.searches
+        pose, shift, support, registered = where()
         offset = c.search_step * (k // 2 + 1) * (1.0 if k % 2 == 0 else -1.0) * search_direction(timed.advance)
         joined = max(0.0, timed.length - c.search_back)
         pose = np.asarray(pose, dtype=float)

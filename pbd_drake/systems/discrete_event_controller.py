@@ -348,18 +348,18 @@ class DiscreteEventController(LeafSystem):
     def _search(self, context, p: Progress, step: Step) -> Progress:
         """With ``search_tries``: the command tried again across its way (:class:`.command_search.CommandSearch`)."""
         timed = self._lookup(step.table, self.command_key_of(step.path, p.index), step.replanned)
-        gained = sorted(self._sets.get(step.following, frozenset()) - self._sets.get(step.current, frozenset()))
-        support = self._evidence.support_index.get(gained[0], 0) if gained else 0
-        shift = context.get_discrete_state(self._shift_state).get_value()[:3]
+        def where():                 # asked only for a new try
+            gained = sorted(self._sets.get(step.following, frozenset()) - self._sets.get(step.current, frozenset()))
+            support = self._evidence.support_index.get(gained[0], 0) if gained else 0
+            return (self._pose_port.Eval(context)[:3], context.get_discrete_state(self._shift_state).get_value()[:3],
+                    support, self._registered(context, support))
         return self._searcher.step(p, timed, step.t, lambda: self._arc(p, step.t, timed),
-                                   lambda: self._stopped(context, p, step.t, False), self._pose_port.Eval(context)[:3],
-                                   shift, support, self._registered(context, support))
+                                   lambda: self._stopped(context, p, step.t, False), where)
 
     def _registered(self, context, support: int) -> np.ndarray:
         """The online registration's translation ``(Δy, Δz)`` [m] of ``support`` (zeros unconnected)."""
-        if not self._shift_port.HasValue(context):
-            return np.zeros(2)
-        return np.asarray(self._shift_port.Eval(context), dtype=float)[3 * support:3 * support + 2]
+        v = self._shift_port.Eval(context) if self._shift_port.HasValue(context) else np.zeros(6)
+        return np.asarray(v, dtype=float)[3 * support:3 * support + 2]
 
     def _offset(self, p: Progress, context) -> np.ndarray:
         """``[Δy, Δz, 0, 0, 0, 0]`` [m]: the searches' move of the current command (:mod:`.command_search`)."""
