@@ -43,6 +43,10 @@ class TimedCommand:
     guard: float = 0.0    # [m]
     slow: float = 1.0     # speed factor near and past a guarded end
     slow_zone: float = 0.0  # [m] before the end
+    _PF: np.ndarray = field(init=False, repr=False, compare=False)   # (N, 6) [P F], for :meth:`at`
+
+    def __post_init__(self):
+        object.__setattr__(self, "_PF", np.hstack([np.asarray(self.P, dtype=float), np.asarray(self.F, dtype=float)]))
 
     @classmethod
     def of(cls, command, characteristic_length: float, overrun: float = 0.0, *, guard: float = 0.0,
@@ -112,8 +116,14 @@ class TimedCommand:
         if len(self.s) == 1 or end <= 0:
             return np.concatenate([self.P[-1], self.F[-1]])
         s = float(np.clip(s, 0.0, end))
-        return np.concatenate([[np.interp(s, self.s, self.P[:, i]) for i in range(3)],
-                               [np.interp(s, self.s, self.F[:, i]) for i in range(3)]])
+        # np.interp's arithmetic on all six columns at once (bit for bit the same as one call per column)
+        j = int(np.searchsorted(self.s, s, side="right")) - 1
+        if j >= len(self.s) - 1:
+            return self._PF[-1].copy()
+        if s == self.s[j]:
+            return self._PF[j].copy()
+        slope = (self._PF[j + 1] - self._PF[j]) / (self.s[j + 1] - self.s[j])
+        return slope * (s - self.s[j]) + self._PF[j]
 
 
 #: Least share of the last direction's metric length along the new contacts' normals for
