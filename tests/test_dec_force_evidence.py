@@ -298,6 +298,24 @@ def test_dec_moves_a_command_that_makes_contacts_with_their_supports_toward_its_
 
 
 
+def _follow(dec, simulator, context, delta, until, step=0.025):
+    """The spindle following the setpoint (its compression at ``delta``) up to time ``until``: no stop."""
+    t = context.get_time()
+    while t < until - 1e-9:
+        t = min(until, t + step)
+        setpoint = dec.GetOutputPort("setpoint").Eval(context)
+        dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([setpoint[:3], [delta]]))
+        simulator.AdvanceTo(t)
+
+
+def _hold_back(dec, context, timed, rho, delta, by=0.002):
+    """The spindle stopped ``by`` [m] (C-space metric) behind the setpoint along the guarded way."""
+    w = np.array([1.0, 1.0, rho])
+    setpoint = dec.GetOutputPort("setpoint").Eval(context)
+    held_back = setpoint[:3] - by * timed.advance / np.linalg.norm(timed.advance * w)
+    dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([held_back, [delta]]))
+
+
 def test_dec_takes_the_goal_only_once_the_spindle_is_stopped_on_its_way(two_commands):
     """With ``goal_lag``, the goal the monitor reports (its lip contact load-confirmed) is taken only
     once the guarded goal command's setpoint is that far ahead of the measured pose along the way
@@ -310,7 +328,6 @@ def test_dec_takes_the_goal_only_once_the_spindle_is_stopped_on_its_way(two_comm
     goal_new = sorted(set(model.states[1]) - set(model.states[36634]))
     side = "left" if model.constraints[goal_new[0]].params.type.startswith("h") else "right"
     timed = TimedCommand.of(b, rho, guard=0.004)                # as the controller times it (no normals given)
-    w = np.array([1.0, 1.0, rho])
     for report in (1.0, 36634.0):
         dec, simulator, context = make_dec(two_commands, constraint_sets=model.states, cspace=model, confirm_load=0.3,
                                            felt_event_s=0.25 if report == 36634.0 else 0.0, goal_lag=0.001,
@@ -327,17 +344,10 @@ def test_dec_takes_the_goal_only_once_the_spindle_is_stopped_on_its_way(two_comm
         simulator.AdvanceTo(0.1)
         assert dec.progress(context).index == 1
         dec.GetInputPort("contact_state").FixValue(context, [report])
-        t = 0.1
-        for _ in range(40):                                   # the spindle follows the setpoint: no stop
-            t += 0.025
-            setpoint = dec.GetOutputPort("setpoint").Eval(context)
-            dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([setpoint[:3], [x[3]]]))
-            simulator.AdvanceTo(t)
+        _follow(dec, simulator, context, x[3], 1.1)
         assert dec.outcome(context) is None
-        setpoint = dec.GetOutputPort("setpoint").Eval(context)
-        held_back = setpoint[:3] - 0.002 * timed.advance / np.linalg.norm(timed.advance * w)
-        dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([held_back, [x[3]]]))
-        simulator.AdvanceTo(t + 0.4)
+        _hold_back(dec, context, timed, rho, x[3])
+        simulator.AdvanceTo(1.5)
         assert dec.outcome(context) == "goal"
 
 
@@ -365,18 +375,10 @@ def test_dec_takes_an_event_its_push_cannot_show_once_the_spindle_is_stopped_on_
     dec.GetInputPort(f"{other}_wrench").FixValue(context, [0.0, 0.0, 0.0])
     dec.GetInputPort(f"{side}_wrench").FixValue(context, tilted)
     timed = TimedCommand.of(a, rho, guard=0.004)
-    w = np.array([1.0, 1.0, rho])
-    t = 0.0
-    for _ in range(40):                                       # the spindle follows the setpoint: no stop
-        t += 0.025
-        setpoint = dec.GetOutputPort("setpoint").Eval(context)
-        dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([setpoint[:3], [x[3]]]))
-        simulator.AdvanceTo(t)
+    _follow(dec, simulator, context, x[3], 1.0)
     assert dec.progress(context).index == 0 and dec.outcome(context) is None
-    setpoint = dec.GetOutputPort("setpoint").Eval(context)
-    held_back = setpoint[:3] - 0.002 * timed.advance / np.linalg.norm(timed.advance * w)
-    dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([held_back, [x[3]]]))
-    simulator.AdvanceTo(t + 0.4)
+    _hold_back(dec, context, timed, rho, x[3])
+    simulator.AdvanceTo(1.4)
     assert dec.progress(context).index == (1 if stall_events else 0) and dec.outcome(context) is None
     assert dec.progress(context).visited[-1] == 916              # the monitor's word is kept as it was
 
@@ -403,12 +405,7 @@ def test_dec_tries_a_guarded_command_again_across_its_way_when_nothing_is_met(tw
     x = a.position.X[0]
 
     def follow(until):
-        t = context.get_time()
-        while t < until - 1e-9:
-            t = min(until, t + 0.02)
-            setpoint = dec.GetOutputPort("setpoint").Eval(context)
-            dec.GetInputPort("measured_pose").FixValue(context, np.concatenate([setpoint[:3], [x[3]]]))
-            simulator.AdvanceTo(t)
+        _follow(dec, simulator, context, x[3], until, step=0.02)
 
     def follow_until(done, most=10.0):
         end = context.get_time() + most
