@@ -134,15 +134,7 @@ def test_execute_html_binds_loopback_while_the_replay_is_recorded(learned, tmp_p
 
 def own_listeners() -> set:
     """The inodes of the TCP sockets this process listens on."""
-    fds = Path("/proc/self/fd")
-    ours = set()
-    for fd in fds.iterdir():
-        try:
-            target = os.readlink(fd)
-        except OSError:
-            continue
-        if target.startswith("socket:["):
-            ours.add(target[len("socket:["):-1])
+    ours = _own_sockets()
     inodes = set()
     for table in ("/proc/net/tcp", "/proc/net/tcp6"):
         if Path(table).exists():
