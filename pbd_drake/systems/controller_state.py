@@ -108,7 +108,7 @@ class Progress:
         ``(Δy, Δz)`` the last try moved its command by (zeros: none): where the search met the
         contact, it stands for the displacement of that contact's support the online
         registration has not yet estimated, and moves every later command too, less what the
-        registration has estimated since along it (:meth:`..discrete_event_controller.DiscreteEventController._offset`).
+        registration has estimated since along it (:meth:`.command_search.CommandSearch.offset`).
     offset_support : int
         The support (0 left, 1 right) of the contacts the searched event makes.
     offset_base : tuple of float [m, m]

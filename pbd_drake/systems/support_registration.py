@@ -252,15 +252,16 @@ class RegistrationFilter:
             return memo
         felt, probes = memo.felt, []
         if expected is not None and (support_loads is not None or (w is not None and not labels)):
-            new = (self.felt_on_supports(labels, expected, x, support_loads, memo.mean, memo.cov)
-                   if support_loads is not None else self.felt(labels, expected, x, w))
+            # probes: felt contacts the estimate already places; they check it, never move it
+            check = self.config.reopen_after > 0
+            new, probes = (self.felt_split(labels, expected, x, support_loads, memo.mean, memo.cov, probes=check)
+                           if support_loads is not None else (self.felt(labels, expected, x, w), []))
             felt = felt + 1 if new else 0
             if felt >= self.config.felt_samples:
                 labels += new
-            if support_loads is not None and self.config.reopen_after > 0:
-                # felt contacts the estimate already places: they check it, never move it
-                probes = self.felt_on_supports(labels, expected, x, support_loads, memo.mean, memo.cov,
-                                               registered=True)
+                if support_loads is not None and check and new:   # weighed with the new ones held
+                    probes = self.felt_on_supports(labels, expected, x, support_loads, memo.mean, memo.cov,
+                                                   registered=True)
         if not labels and not probes:
             return replace(memo, felt=felt)
         return self._measure(replace(memo, felt=felt), labels, probes, x, support_loads)
@@ -378,19 +379,28 @@ class RegistrationFilter:
 
         ``registered``: instead, those felt so although the displacement already places their
         surface to within :data:`FELT_SIGMA` (the filter's consistency check, ``reopen_after``).
+        Both lists at once: :meth:`felt_split`.
         """
+        return self.felt_split(labels, expected, x, loads, mean, cov, probes=registered)[1 if registered else 0]
+
+    def felt_split(self, labels: list[str], expected: int, x, loads, mean, cov,
+                   probes: bool = True) -> tuple[list[str], list[str]]:
+        """:meth:`felt_on_supports`'s two lists from one pass over the expected constraints: those
+        felt and not yet registered along their normal, and (with ``probes``) those felt and
+        registered already."""
         ahead = [lab for lab in self.cspace.states.get(int(expected), []) if lab not in labels]
+        new, known = [], []
         if not ahead:
-            return []
+            return new, known
         x = np.atleast_2d(np.asarray(x, dtype=float))
-        out = []
         for lab in ahead:
             _, H, _ = self._linearised(lab, self._support[lab], mean, x)
-            if (float(H @ cov @ H) < FELT_SIGMA ** 2) != registered:
-                continue                          # already registered along this contact's normal (or not)
+            placed = float(H @ cov @ H) < FELT_SIGMA ** 2    # registered along this contact's normal
+            if placed and not probes:
+                continue
             if pushes_along(self.cspace, labels, lab, x, loads, self.config.felt_load, self.config.felt_angle):
-                out.append(lab)
-        return out
+                (known if placed else new).append(lab)
+        return new, known
 
     def _linearised(self, lab: str, i: int, mean, x):
         """``(φ, ∂φ/∂mean (6,), ∂φ/∂x (4,))`` of constraint ``lab`` (support ``i``) at pose ``x`` (1, 4).
