@@ -11,6 +11,7 @@ from pydrake.systems.analysis import Simulator
 from pbd_drake.learning.command_set import CommandSet
 from pbd_drake.learning.identification import label_type
 from pbd_drake.systems.controller_config import ControllerConfig
+from pbd_drake.systems.controller_state import Mode
 from pbd_drake.systems.discrete_event_controller import DiscreteEventController
 from pbd_drake.systems.timed_command import TimedCommand
 from pbd_drake.task.contact_type import ContactType
@@ -437,3 +438,35 @@ def test_dec_tries_a_guarded_command_again_across_its_way_when_nothing_is_met(tw
     dec.GetInputPort("support_displacement").FixValue(context, moved)   # read at once (the shift at the next sample)
     after = dec.GetOutputPort("setpoint").Eval(context)[:2]
     np.testing.assert_allclose(after - before, 0.0015 * across, atol=1e-12)
+
+
+def test_dec_holds_the_goal_where_it_was_taken_for_goal_settle_s_before_the_run_ends(two_commands):
+    """With ``goal_settle_s``, the goal taken is held: the setpoint stays at the pose measured when
+    it was taken, with the last command's force, whatever the spindle does after, and the run
+    ends as a goal once that time has passed. Without it (the thesis) the run ends at once."""
+    model, _, _, b = two_commands
+    x = b.position.X[-1]
+    for settle in (0.0, 0.25):
+        dec, simulator, context = make_dec(two_commands, goal_settle_s=settle)
+        dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+        simulator.AdvanceTo(0.1)
+        assert dec.progress(context).index == 1
+        dec.GetInputPort("measured_pose").FixValue(context, x)
+        dec.GetInputPort("contact_state").FixValue(context, [1.0])
+        simulator.AdvanceTo(0.2)
+        if settle == 0.0:
+            assert dec.outcome(context) == "goal"
+            continue
+        p = dec.progress(context)
+        assert dec.outcome(context) is None and p.mode is Mode.SETTLING
+        taken = p.since
+        np.testing.assert_allclose(p.held, x[:3], atol=0)
+        moved = x + [0.001, -0.001, 0.01, 0.0]                  # the spindle moves on, the monitor loses the goal
+        dec.GetInputPort("measured_pose").FixValue(context, moved)
+        dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+        simulator.AdvanceTo(taken + settle - 0.02)
+        assert dec.outcome(context) is None
+        np.testing.assert_allclose(dec.GetOutputPort("setpoint").Eval(context), np.concatenate([x[:3], b.force.F[-1]]),
+                                   atol=1e-12)
+        simulator.AdvanceTo(taken + settle + 0.02)
+        assert dec.outcome(context) == "goal"

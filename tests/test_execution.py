@@ -129,6 +129,37 @@ def test_controller_splits_force_and_position(task, skill):
     assert np.allclose(tau, np.clip(expected + residual_tilt, -cc2._limit, cc2._limit), atol=1e-9)
 
 
+def test_the_force_loop_settles_against_a_stiff_contact(task, skill):
+    """A rigid contact gives back, by the next control sample, the push the arm applied along its
+    normal (quasi-static: the wrench sensors read the contact's reaction). The loop
+    ``w ← f* + K_f (f* − w)`` then has the eigenvalue ``−K_f``: the default gain settles, as a
+    gain of 1 does not (a push that flips between two values every sample: the chatter of a
+    body vertex at the goal that let the run end on the sample the contact was lost)."""
+    arm_plant = _arm_only_plant(ExecutionConfig().arm)
+    state = next(s for s, labels in skill.cspace.states.items()
+                 if len(labels) == 1 and not ContactType.of_label(labels[0]).head)
+    x = skill.cspace.project(state, np.array([0.0, 0.0, -0.2, 0.0]))
+    rho = skill.cspace.characteristic_length
+    f = 2.0 * force_basis(skill.cspace, state, x)[:, 0] * [1, 1, rho]
+
+    def error_after(gains, samples=12):
+        cc = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=gains)
+        context = cc.CreateDefaultContext()
+        for name, value in (("measured_pose", x), ("surface_state", [float(state)]),
+                            ("setpoint", np.concatenate([x[:3], f])),
+                            ("arm_state", np.concatenate([[0.0, 0.6, -1.3, -0.87, 0.0], np.zeros(5)]))):
+            cc.GetInputPort(name).FixValue(context, value)
+        w = np.zeros(3)                      # the contact just made: nothing felt yet
+        for _ in range(samples):
+            cc.GetInputPort("measured_wrench").FixValue(context, w)
+            w = cc.planar_force(context)     # what the contact gives back at the next sample
+        return np.linalg.norm(w - f) / np.linalg.norm(f)
+
+    assert HybridGains().force < 1.0
+    assert error_after(HybridGains()) < 0.01
+    assert error_after(HybridGains(force=1.0)) > 0.99
+
+
 def test_controller_position_controls_compliant_contacts(task, skill):
     """A head constraint is held through the spring: position control along its normal, F(t) fed forward."""
     arm_plant = _arm_only_plant(ExecutionConfig().arm)

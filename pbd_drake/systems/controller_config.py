@@ -106,6 +106,11 @@ class ControllerConfig:
     search_hold_s : float [s]
     search_back : float [m]
         Arc length (C-space metric) before the command's end where a try joins it again.
+    goal_settle_s : float [s]
+        Once the goal is taken, the spindle is held this long where it was measured then, with
+        the last command's force, before the run ends (0: the run ends at once): the setpoint no
+        longer runs on past the goal's guard, so the contacts settle under the goal's own push
+        and the run ends in the formation it was recognised in.
     """
 
     speed: float = 0.01
@@ -133,6 +138,7 @@ class ControllerConfig:
     search_step: float = 0.001
     search_hold_s: float = 0.5
     search_back: float = 0.005
+    goal_settle_s: float = 0.25
 
     @classmethod
     def thesis(cls, **changes) -> ControllerConfig:
@@ -141,5 +147,6 @@ class ControllerConfig:
                     overrun=0.0, event_hold_s=0.0, approach=False, guard=0.0, guard_slow=0.25, guard_zone=0.002,
                     contact_load=0.0, confirm_load=0.0, alternates=False, made_shift=False, felt_event_s=0.0,
                     felt_load=1.0, felt_angle=float(np.radians(35.0)), goal_lag=0.0,
-                    stall_events=False, search_tries=0, search_step=0.001, search_hold_s=0.5, search_back=0.005)
+                    stall_events=False, search_tries=0, search_step=0.001, search_hold_s=0.5, search_back=0.005,
+                    goal_settle_s=0.0)
         return cls(**{**base, **changes})

@@ -20,6 +20,7 @@ class Mode(enum.Enum):
     AWAITING = "awaiting"       # a state ahead is reported or felt, and has not lasted its hold yet
     OFF_PATH = "off path"       # in a state off the path, for less than unexpected_hold_s so far
     REPLANNING = "replanning"   # a new path is asked of the event path planner (replan_from)
+    SETTLING = "settling"       # at the goal, held where it was taken for goal_settle_s
     ENDED = "ended"             # the run is over; Progress.outcome says why
 
     @staticmethod
@@ -27,6 +28,8 @@ class Mode(enum.Enum):
         """The mode of progress ``p`` with ``outcome``."""
         if outcome is not None:
             return Mode.ENDED
+        if p.held is not None:
+            return Mode.SETTLING
         if p.replan_from:
             return Mode.REPLANNING
         if p.off_path_since is not None:
@@ -116,6 +119,9 @@ class Progress:
     spent_since : float or None [s]
         Since when the current guarded command's guard has been played out, the spindle
         following it, without its event (``None``: it has not).
+    held : tuple of float or None [m, m, rad]
+        With ``goal_settle_s``: the measured ``[y, z, θ]`` where the goal was taken, the setpoint
+        while the goal settles (``None``: not at the goal).
     """
 
     mode: Mode = Mode.FOLLOWING
@@ -142,9 +148,26 @@ class Progress:
     offset_support: int = 0
     offset_base: tuple = (0.0, 0.0)
     spent_since: float | None = None
+    held: tuple | None = None
 
     def __deepcopy__(self, memo) -> "Progress":
         """Itself: every field is immutable (numbers, strings, tuples), and the controller replaces
         a progress rather than changes it, so the copy Drake makes of the abstract state at each
         update need not walk its tuples."""
         return self
+
+
+def command_key(path, w: int) -> tuple | None:
+    """``(state, incoming, outgoing)`` of the command at index ``w`` of ``path`` (``None``: the goal)."""
+    if w + 1 >= len(path):
+        return None
+    return (path[w], path[w - 1] if w > 0 else None, path[w + 1])
+
+
+def lookup_command(table: dict, key: tuple | None, replanned: bool):
+    """The command for ``key``; after a replan, else any command of that state toward the same
+    next state (sorted, so the choice is reproducible)."""
+    if key is None or key in table or not replanned:
+        return table.get(key) if key is not None else None
+    others = sorted((k for k in table if k[0] == key[0] and k[2] == key[2]), key=str)
+    return table[others[0]] if others else None

@@ -55,9 +55,10 @@ and described field by field in :class:`.controller_config.ControllerConfig`:
 The controller's :class:`.controller_state.Mode` and :class:`.controller_state.Progress` are its
 abstract state; each update dispatches on the mode and takes one transition (:meth:`_update`).
 
-It ends the run (``EventStatus.ReachedTermination``) when the goal is reached, when the
-process stays for longer than ``unexpected_hold_s`` in a state that is not on the path (nor
-the current one with a brush) and no new path is had, when a state has no command, or on a
+It ends the run (``EventStatus.ReachedTermination``) when the goal is reached (and has settled
+for ``goal_settle_s``, held where it was taken), when the process stays for longer than
+``unexpected_hold_s`` in a state that is not on the path (nor the current one with a brush)
+and no new path is had, when a state has no command, or on a
 time-out (per visit of a state). The reason is kept in its state (:meth:`outcome`).
 
 Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids),
@@ -87,7 +88,7 @@ from .contact_evidence import ContactEvidence
 from .controller_config import ControllerConfig
 from .command_search import CommandSearch
 from .command_supports import SupportShares, makes_contacts_only
-from .controller_state import Mode, Progress, Step
+from .controller_state import Mode, Progress, Step, command_key, lookup_command
 from .state_relations import StateRelations
 from .timed_command import TimedCommand
 
@@ -163,20 +164,12 @@ class DiscreteEventController(LeafSystem):
 
     def command_key(self, context) -> tuple | None:
         """``(state, incoming, outgoing)`` of the command being played out."""
-        return self.command_key_of(self._path(context), self.progress(context).index)
+        return command_key(self._path(context), self.progress(context).index)
 
     def _path(self, context, p: Progress | None = None) -> tuple:
         """The path in force: the planner's, or the one a replan put together."""
         p = self.progress(context) if p is None else p
         return p.path if p.path is not None else self._path_port.Eval(context)
-
-    def _lookup(self, table: dict, key: tuple | None, replanned: bool):
-        """The command for ``key``; after a replan, else any command of that state toward the
-        same next state (sorted, so the choice is reproducible)."""
-        if key is None or key in table or not replanned:
-            return table.get(key) if key is not None else None
-        others = sorted((k for k in table if k[0] == key[0] and k[2] == key[2]), key=str)
-        return table[others[0]] if others else None
 
     # ----- events -----------------------------------------------------------------------
     def _initialise(self, context, state):
@@ -191,6 +184,11 @@ class DiscreteEventController(LeafSystem):
         if p.mode is Mode.ENDED:
             return EventStatus.ReachedTermination(self, p.outcome)
         t = context.get_time()
+        if p.mode is Mode.SETTLING:        # the goal taken: the run ends once it has settled
+            if t - p.since < self.config.goal_settle_s - 1e-12:
+                return EventStatus.Succeeded()
+            state.get_mutable_abstract_state(self._progress).set_value(replace(p, outcome="goal", mode=Mode.ENDED))
+            return EventStatus.ReachedTermination(self, "goal")
         if p.mode is Mode.REPLANNING:
             p = self._adopt_new_path(context, p, t)
             if p.mode is Mode.ENDED:
@@ -282,7 +280,7 @@ class DiscreteEventController(LeafSystem):
         path = step.path[:slot] + (now,) + step.path[slot + 1:]
         p = replace(p, path=path, index=slot, since=step.t, joined=0.0, off_path_since=None, visited=step.visited,
                     replan_from=0, pending=0, entry=None, approach=0.0, alternates=p.alternates + 1)
-        return self._join(p, self._lookup(step.table, self.command_key_of(path, slot), step.replanned), context)
+        return self._join(p, lookup_command(step.table, command_key(path, slot), step.replanned), context)
 
     def _advance(self, context, p: Progress, step: Step, now: int) -> Progress:
         """The event: the next state, a later one when the states between were passed within a
@@ -292,8 +290,10 @@ class DiscreteEventController(LeafSystem):
         p = replace(p, index=index, since=step.t, joined=0.0, off_path_since=None, visited=step.visited,
                     replan_from=0, pending=0, entry=None, approach=0.0, felt_since=None)
         if p.index == len(path) - 1:
+            if self.config.goal_settle_s > 0:
+                return replace(p, held=tuple(self._pose_port.Eval(context)[:3]))
             return replace(p, outcome="goal")
-        timed = self._lookup(step.table, self.command_key_of(path, p.index), step.replanned)
+        timed = lookup_command(step.table, command_key(path, p.index), step.replanned)
         return self._join(p, timed, context) if timed is not None else p
 
     def _off_path(self, context, p: Progress, step: Step, now: int) -> Progress:
@@ -309,7 +309,7 @@ class DiscreteEventController(LeafSystem):
             # path planner's σ from it, so its command plays out again
             index = p.base + path[p.base:].index(now)
             p = replace(p, index=index, since=t, off_path_since=None, fallbacks=p.fallbacks + 1)
-            return self._join(p, self._lookup(step.table, self.command_key_of(path, index), step.replanned), context)
+            return self._join(p, lookup_command(step.table, command_key(path, index), step.replanned), context)
         if c.replan and p.replans < c.max_replans and now != path[-1]:
             if p.replan_from != now:     # the planner answers by the next update; its port then gives the new σ
                 p = replace(p, replan_from=now, asked=t, path=tuple(path))
@@ -322,8 +322,8 @@ class DiscreteEventController(LeafSystem):
         if outcome is None and step.t - p.since > self.config.timeout_s:
             outcome = f"time-out: {self.config.timeout_s:.0f} s in state {step.path[p.index]}"
         if outcome is None and not p.replan_from:
-            key = self.command_key_of(step.path, p.index)
-            if key is not None and self._lookup(step.table, key, step.replanned) is None:
+            key = command_key(step.path, p.index)
+            if key is not None and lookup_command(step.table, key, step.replanned) is None:
                 outcome = f"no command in state {key[0]} from {key[1]} to {key[2]}"
         return replace(p, outcome=outcome, mode=Mode.of(outcome, p))
 
@@ -342,12 +342,12 @@ class DiscreteEventController(LeafSystem):
         p = replace(p, path=path, index=p.index + 1, since=t, off_path_since=None, replan_from=0,
                     replans=p.replans + 1, base=p.index + 1, mode=Mode.FOLLOWING)
         table = context.get_abstract_parameter(self._commands).get_value()
-        timed = self._lookup(table, self.command_key_of(path, p.index), True)
+        timed = lookup_command(table, command_key(path, p.index), True)
         return self._join(p, timed, context)
 
     def _search(self, context, p: Progress, step: Step) -> Progress:
         """With ``search_tries``: the command tried again across its way (:class:`.command_search.CommandSearch`)."""
-        timed = self._lookup(step.table, self.command_key_of(step.path, p.index), step.replanned)
+        timed = lookup_command(step.table, command_key(step.path, p.index), step.replanned)
         def where():                 # asked only for a new try
             gained = sorted(self._sets.get(step.following, frozenset()) - self._sets.get(step.current, frozenset()))
             support = self._evidence.support_index.get(gained[0], 0) if gained else 0
@@ -396,28 +396,22 @@ class DiscreteEventController(LeafSystem):
         the contacts its event makes): something stops the spindle (a head sliding on toward the lip
         drags its support by friction as the lip's push does; only the stop tells them apart).
         ``unknown`` for a command that is not guarded (no such way)."""
-        timed = self._lookup(context.get_abstract_parameter(self._commands).get_value(),
-                             self.command_key_of(self._path(context, p), p.index), p.replans > 0)
+        timed = lookup_command(context.get_abstract_parameter(self._commands).get_value(),
+                             command_key(self._path(context, p), p.index), p.replans > 0)
         if timed is None or not timed.guarded:
             return unknown
         setpoint = (timed.at(self._arc(p, t, timed))[:3] + context.get_discrete_state(self._shift_state).get_value()[:3]
                     + self._offset(p, context)[:3])
         return timed.lag(setpoint, self._pose_port.Eval(context)[:3], self._rho) >= self.config.goal_lag
 
-    @staticmethod
-    def command_key_of(path, w: int) -> tuple | None:
-        if w + 1 >= len(path):
-            return None
-        return (path[w], path[w - 1] if w > 0 else None, path[w + 1])
-
     # ----- outputs ----------------------------------------------------------------------
     def _timed(self, context) -> TimedCommand | None:
         p = self.progress(context)
         path = self._path(context, p)
-        key = self.command_key_of(path, p.index)
+        key = command_key(path, p.index)
         if key is None:  # at the goal: hold the last command's end
-            key = self.command_key_of(path, p.index - 1)
-        return self._lookup(context.get_abstract_parameter(self._commands).get_value(), key, p.replans > 0)
+            key = command_key(path, p.index - 1)
+        return lookup_command(context.get_abstract_parameter(self._commands).get_value(), key, p.replans > 0)
 
     def _update_shift(self, context, discrete_state):
         discrete_state.set_value(self._shift_state, self._shift(context))
@@ -427,7 +421,7 @@ class DiscreteEventController(LeafSystem):
         out = np.zeros(6)
         if not self._shift_port.HasValue(context):
             return out
-        key = self.command_key_of(*self._path_and_index(context))
+        key = command_key(*self._path_and_index(context))
         if key is None:
             return out
         left = self._shares.left(key, lambda: self._played(context))
@@ -449,7 +443,7 @@ class DiscreteEventController(LeafSystem):
     def _path_and_index(self, context) -> tuple[tuple, int]:
         p = self.progress(context)
         path = self._path(context, p)
-        index = p.index if self.command_key_of(path, p.index) is not None else p.index - 1
+        index = p.index if command_key(path, p.index) is not None else p.index - 1
         return path, index
 
     @timed
@@ -459,6 +453,9 @@ class DiscreteEventController(LeafSystem):
             output.SetFromVector(np.full(6, np.nan))
             return
         p = self.progress(context)
+        if p.held is not None:      # the goal settling: where it was taken, with the last command's push
+            output.SetFromVector(np.concatenate([p.held, timed.at(timed.length)[3:]]))
+            return
         shift = context.get_discrete_state(self._shift_state).get_value() + self._offset(p, context)
         travelled = self.config.speed * (context.get_time() - p.since)
         if p.entry is not None and travelled < p.approach:

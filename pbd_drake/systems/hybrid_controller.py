@@ -57,7 +57,10 @@ class HybridGains:
     damping : float [N s/m]
         On the gripper's planar velocity, every direction.
     force : float
-        Proportional force-error gain ``K_f`` (dimensionless).
+        Proportional force-error gain ``K_f`` (dimensionless), below 1: a rigid contact gives back
+        by the next sample the push applied along its normal, so the sampled loop
+        ``w ← f* + K_f (f* − w)`` has the eigenvalue ``−K_f``; at 1 the push flips between two
+        values every sample and never settles (docs/guarded-transitions.md).
     height, height_damping : float [N/m], [N s/m]
         On the gripper's height.
     tilt, tilt_damping : float [N m/rad], [N m s/rad]
@@ -70,7 +73,7 @@ class HybridGains:
 
     position: float = 4000.0
     damping: float = 100.0
-    force: float = 1.0
+    force: float = 0.5
     height: float = 4000.0
     height_damping: float = 80.0
     tilt: float = 40.0
