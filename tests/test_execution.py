@@ -160,6 +160,37 @@ def test_the_force_loop_settles_against_a_stiff_contact(task, skill):
     assert error_after(HybridGains(force=1.0)) > 0.99
 
 
+def test_a_spindle_run_past_its_setpoint_along_the_push_is_pulled_back(task, skill):
+    """Along the commanded push the position is free up to ``travel`` past the setpoint (the
+    contact may be a little further than learned); beyond it the position stiffness pulls the
+    spindle back, as where the contact is not there. Short of the setpoint nothing is added."""
+    arm_plant = _arm_only_plant(ExecutionConfig().arm)
+    assert HybridGains().travel == 0.003
+    state = next(s for s, labels in skill.cspace.states.items()
+                 if len(labels) == 1 and not ContactType.of_label(labels[0]).head)
+    x = skill.cspace.project(state, np.array([0.0, 0.0, -0.2, 0.0]))
+    rho = skill.cspace.characteristic_length
+    n = force_basis(skill.cspace, state, x)[:, 0]                 # unit, dual coordinates
+    f = 2.0 * n * [1, 1, rho]
+
+    def push_at(run, gains):
+        """``u`` along ``n`` with the spindle ``run`` [m] past its setpoint along the push."""
+        cc = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=gains)
+        context = cc.CreateDefaultContext()
+        pose = x.copy()
+        pose[:3] += run * n / [1, 1, rho]
+        for name, value in (("surface_state", [float(state)]), ("measured_wrench", f), ("measured_pose", pose),
+                            ("arm_state", np.concatenate([[0.0, 0.6, -1.3, -0.87, 0.0], np.zeros(5)])),
+                            ("setpoint", np.concatenate([x[:3], f]))):
+            cc.GetInputPort(name).FixValue(context, value)
+        return (cc.planar_force(context) / [1, 1, rho]) @ n
+
+    for run in (-0.005, 0.0, 0.002, 0.0029):
+        assert push_at(run, HybridGains()) == push_at(run, HybridGains(travel=0.0))
+    pulled = push_at(0.005, HybridGains()) - push_at(0.005, HybridGains(travel=0.0))
+    assert np.isclose(pulled, -HybridGains().position * 0.002, rtol=0.01)
+
+
 def test_controller_position_controls_compliant_contacts(task, skill):
     """A head constraint is held through the spring: position control along its normal, F(t) fed forward."""
     arm_plant = _arm_only_plant(ExecutionConfig().arm)

@@ -11,12 +11,14 @@ spring's compression, so the pose is controlled there too, and the commanded for
 fed forward (it is what the spring needs at the planned pose). The planar generalized
 force the arm is to apply to the spindle is
 
-    u = P_t K_p (p* − p) − D ṗ_g + P_f (f* + K_f (f* − w)) + P_t f*
+    u = P_t K_p (p* − p) − D ṗ_g + P_f (f* + K_f (f* − w)) + P_t f* − K_p max(0, −n·(p* − p) − b) n
 
 with ``p`` the measured pose ``[y, z, ρθ]``, ``p*`` and ``f*`` the setpoint of ``u(t)``
 (``f*``, like the measured ``w``, is the push of the spindle into the supports, the wrench
 the demonstrator applied), ``ṗ_g`` the gripper's planar velocity from the arm's joints, ``P_f``
-and ``P_t = I − P_f`` the projectors. The out-of-plane freedoms (the gripper's height and
+and ``P_t = I − P_f`` the projectors, ``n`` the unit push ``P_f f*`` and ``b`` the ``travel``
+(beyond the thesis: a spindle that runs more than ``b`` past its setpoint along the push, the
+contact not there, is pulled back). The out-of-plane freedoms (the gripper's height and
 tilt) are held stiffly at the grasp. The joint torques are ``τ = Jᵀ F − τ_g`` with ``J`` the
 tool frame's spatial Jacobian and ``τ_g`` gravity (an arm-only plant, its unactuated joints,
 e.g. gear play, held at zero: the controller knows only the motor side), clipped to the
@@ -65,6 +67,12 @@ class HybridGains:
         On the gripper's height.
     tilt, tilt_damping : float [N m/rad], [N m s/rad]
         On the tool axis's tilt from the vertical.
+    travel : float [m]
+        How far (C-space metric) the spindle may run past its setpoint along the commanded push
+        before the position stiffness pulls it back. The push is toward a contact that is to be
+        there; where it is not (a state the monitor takes for another, a support further than
+        registered), the spindle would run on along the push and tip over (0: no bound, the
+        plain Raibert–Craig split).
     compliant_ratio : float
         A constraint with ``|∂φ/∂δ| ≥ compliant_ratio · |∂φ/∂(y, z, ρθ)|`` is compliant
         (module docstring); ``inf`` force-controls every constraint (the plain Raibert–Craig
@@ -79,6 +87,7 @@ class HybridGains:
     tilt: float = 40.0
     tilt_damping: float = 0.8
     compliant_ratio: float = 0.5
+    travel: float = 0.003
 
 
 class HybridForcePositionController(LeafSystem):
@@ -176,6 +185,12 @@ class HybridForcePositionController(LeafSystem):
         w = self._wrench_port.Eval(context) / scale
         v_g = self._gripper_velocity(context)[:3] * scale
         u = Pt @ (g.position * p_err + f_d) - g.damping * v_g + Pf @ (f_d + g.force * (f_d - w))
+        push = Pf @ f_d
+        if g.travel > 0 and np.linalg.norm(push) > 0:
+            n = push / np.linalg.norm(push)
+            past = -(n @ p_err) - g.travel          # how far the spindle has run past the band along the push
+            if past > 0:                            # a spring pulls it back
+                u = u - g.position * past * n
         return u * scale
 
     def _gripper_velocity(self, context) -> np.ndarray:
