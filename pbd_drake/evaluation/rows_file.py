@@ -179,8 +179,10 @@ def read_records(path: str | Path) -> list[dict]:
         try:
             # One open file, not the path: the dataset reader stats the path and opens it again, and a
             # running evaluation's rename between the two would pair the old size with the new file.
+            # No thread pools either (a rows file is small): Arrow's pool threads, still alive when the
+            # interpreter exits (e.g. on an error right after the read), can abort the process there.
             with open(path, "rb") as fh:
-                return pq.read_table(fh).to_pylist()
+                return pq.read_table(fh, use_threads=False, pre_buffer=False).to_pylist()
         except (pa.ArrowException, OSError) as exc:
             raise InputError(f"not a readable Parquet file ({exc})", source=path) from None
     from ..inputs import read_text
