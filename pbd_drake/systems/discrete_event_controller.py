@@ -58,8 +58,8 @@ abstract state; each update dispatches on the mode and takes one transition (:me
 It ends the run (``EventStatus.ReachedTermination``) when the goal is reached (and has settled
 for ``goal_settle_s``, held where it was taken), when the process stays for longer than
 ``unexpected_hold_s`` in a state that is not on the path (nor the current one with a brush)
-and no new path is had, when a state has no command, or on a
-time-out (per visit of a state). The reason is kept in its state (:meth:`outcome`).
+and no new path is had, when a state has no command, or on a time-out (per visit of a
+state). The reason is kept in its state (:meth:`outcome`).
 
 Input ports: ``contact_state`` (1), ``desired_path`` (abstract tuple of state ids),
 ``measured_pose`` (4), and, optionally, ``measured_wrench`` (3: ``[Fy, Fz, T]`` [N, N, N m]),
@@ -397,7 +397,7 @@ class DiscreteEventController(LeafSystem):
         drags its support by friction as the lip's push does; only the stop tells them apart).
         ``unknown`` for a command that is not guarded (no such way)."""
         timed = lookup_command(context.get_abstract_parameter(self._commands).get_value(),
-                             command_key(self._path(context, p), p.index), p.replans > 0)
+                               command_key(self._path(context, p), p.index), p.replans > 0)
         if timed is None or not timed.guarded:
             return unknown
         setpoint = (timed.at(self._arc(p, t, timed))[:3] + context.get_discrete_state(self._shift_state).get_value()[:3]
