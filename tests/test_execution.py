@@ -85,21 +85,39 @@ def test_backlash_is_a_play_joint_per_motor(task, skill):
         MakeExecutionDiagram(task, skill, ExecutionConfig(arm=ArmConfig(backlash=(0.001,) * 4)))
 
 
+ARM_AT_REST = np.concatenate([[0.0, 0.6, -1.3, -0.87, 0.0], np.zeros(5)])   # motor angles [rad], rates [rad/s]
+
+
+def _one_body_contact(skill):
+    """A state of one rigid body constraint (its φ does not depend on the head's compression) and
+    a configuration (4,) on its C-surface."""
+    state = next(s for s, labels in skill.cspace.states.items()
+                 if len(labels) == 1 and not ContactType.of_label(labels[0]).head)
+    return state, skill.cspace.project(state, np.array([0.0, 0.0, -0.2, 0.0]))
+
+
+def _controller(skill, gains, **ports):
+    """A hybrid controller with ``gains`` and a context with ``ports`` (name → value) fixed."""
+    cc = HybridForcePositionController(skill.cspace, _arm_only_plant(ExecutionConfig().arm), grasp_height=0.042,
+                                       gains=gains)
+    context = cc.CreateDefaultContext()
+    for name, value in ports.items():
+        cc.GetInputPort(name).FixValue(context, value)
+    return cc, context
+
+
 def test_controller_splits_force_and_position(task, skill):
     """Position error acts only in the tangent space, force only along the normals; gravity is compensated."""
     arm_plant = _arm_only_plant(ExecutionConfig().arm)
     cc = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=HybridGains())
-    # a state of one body constraint (rigid: its φ does not depend on the head's compression)
-    state = next(s for s, labels in skill.cspace.states.items()
-                 if len(labels) == 1 and not ContactType.of_label(labels[0]).head)
+    state, x = _one_body_contact(skill)
     context = cc.CreateDefaultContext()
-    x = skill.cspace.project(state, np.array([0.0, 0.0, -0.2, 0.0]))   # a configuration on its C-surface
     assert cc.rigid(skill.cspace, state, x).tolist() == [True]
     Q = force_basis(skill.cspace, state, x)
     rho = skill.cspace.characteristic_length
     cc.GetInputPort("measured_pose").FixValue(context, x)
     cc.GetInputPort("surface_state").FixValue(context, [float(state)])
-    cc.GetInputPort("arm_state").FixValue(context, np.concatenate([[0.0, 0.6, -1.3, -0.87, 0.0], np.zeros(5)]))
+    cc.GetInputPort("arm_state").FixValue(context, ARM_AT_REST)
     cc.GetInputPort("measured_wrench").FixValue(context, np.zeros(3))
     # a position error, no force: u is tangent
     cc.GetInputPort("setpoint").FixValue(context, np.concatenate([x[:3] + [0.002, -0.001, 0.01], np.zeros(3)]))
@@ -114,7 +132,7 @@ def test_controller_splits_force_and_position(task, skill):
     cc.GetInputPort("setpoint").FixValue(context, np.concatenate([x[:3], np.zeros(3)]))
     pc = arm_plant.CreateDefaultContext()
     motors = [arm_plant.GetJointByName(n) for n in ARM_JOINTS]
-    for joint, q in zip(motors, [0.0, 0.6, -1.3, -0.87, 0.0], strict=True):     # the gear play at 0
+    for joint, q in zip(motors, ARM_AT_REST[:5], strict=True):     # the gear play at 0
         joint.set_angle(pc, q)
     height = cc._tool.CalcPoseInWorld(pc).translation()[2]
     cc2 = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=height, gains=HybridGains())
@@ -135,20 +153,13 @@ def test_the_force_loop_settles_against_a_stiff_contact(task, skill):
     ``w ← f* + K_f (f* − w)`` then has the eigenvalue ``−K_f``: the default gain settles, as a
     gain of 1 does not (a push that flips between two values every sample: the chatter of a
     body vertex at the goal that let the run end on the sample the contact was lost)."""
-    arm_plant = _arm_only_plant(ExecutionConfig().arm)
-    state = next(s for s, labels in skill.cspace.states.items()
-                 if len(labels) == 1 and not ContactType.of_label(labels[0]).head)
-    x = skill.cspace.project(state, np.array([0.0, 0.0, -0.2, 0.0]))
+    state, x = _one_body_contact(skill)
     rho = skill.cspace.characteristic_length
     f = 2.0 * force_basis(skill.cspace, state, x)[:, 0] * [1, 1, rho]
 
     def error_after(gains, samples=12):
-        cc = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=gains)
-        context = cc.CreateDefaultContext()
-        for name, value in (("measured_pose", x), ("surface_state", [float(state)]),
-                            ("setpoint", np.concatenate([x[:3], f])),
-                            ("arm_state", np.concatenate([[0.0, 0.6, -1.3, -0.87, 0.0], np.zeros(5)]))):
-            cc.GetInputPort(name).FixValue(context, value)
+        cc, context = _controller(skill, gains, measured_pose=x, surface_state=[float(state)],
+                                  setpoint=np.concatenate([x[:3], f]), arm_state=ARM_AT_REST)
         w = np.zeros(3)                      # the contact just made: nothing felt yet
         for _ in range(samples):
             cc.GetInputPort("measured_wrench").FixValue(context, w)
@@ -164,25 +175,18 @@ def test_a_spindle_run_past_its_setpoint_along_the_push_is_pulled_back(task, ski
     """Along the commanded push the position is free up to ``travel`` past the setpoint (the
     contact may be a little further than learned); beyond it the position stiffness pulls the
     spindle back, as where the contact is not there. Short of the setpoint nothing is added."""
-    arm_plant = _arm_only_plant(ExecutionConfig().arm)
     assert HybridGains().travel == 0.003
-    state = next(s for s, labels in skill.cspace.states.items()
-                 if len(labels) == 1 and not ContactType.of_label(labels[0]).head)
-    x = skill.cspace.project(state, np.array([0.0, 0.0, -0.2, 0.0]))
+    state, x = _one_body_contact(skill)
     rho = skill.cspace.characteristic_length
     n = force_basis(skill.cspace, state, x)[:, 0]                 # unit, dual coordinates
     f = 2.0 * n * [1, 1, rho]
 
     def push_at(run, gains):
         """``u`` along ``n`` with the spindle ``run`` [m] past its setpoint along the push."""
-        cc = HybridForcePositionController(skill.cspace, arm_plant, grasp_height=0.042, gains=gains)
-        context = cc.CreateDefaultContext()
         pose = x.copy()
         pose[:3] += run * n / [1, 1, rho]
-        for name, value in (("surface_state", [float(state)]), ("measured_wrench", f), ("measured_pose", pose),
-                            ("arm_state", np.concatenate([[0.0, 0.6, -1.3, -0.87, 0.0], np.zeros(5)])),
-                            ("setpoint", np.concatenate([x[:3], f]))):
-            cc.GetInputPort(name).FixValue(context, value)
+        cc, context = _controller(skill, gains, surface_state=[float(state)], measured_wrench=f, measured_pose=pose,
+                                  arm_state=ARM_AT_REST, setpoint=np.concatenate([x[:3], f]))
         return (cc.planar_force(context) / [1, 1, rho]) @ n
 
     for run in (-0.005, 0.0, 0.002, 0.0029):
@@ -204,7 +208,7 @@ def test_controller_position_controls_compliant_contacts(task, skill):
     assert np.allclose(Pf, 0) and np.allclose(Pt, np.eye(3))
     context = cc.CreateDefaultContext()
     for name, value in (("measured_pose", x), ("surface_state", [13.0]), ("measured_wrench", np.zeros(3)),
-                        ("arm_state", np.concatenate([[0.0, 0.6, -1.3, -0.87, 0.0], np.zeros(5)]))):
+                        ("arm_state", ARM_AT_REST)):
         cc.GetInputPort(name).FixValue(context, value)
     rho = skill.cspace.characteristic_length
     error, f = np.array([0.001, -0.002, 0.01]), np.array([0.3, 2.0, 0.02])

@@ -186,8 +186,9 @@ class HybridForcePositionController(LeafSystem):
         v_g = self._gripper_velocity(context)[:3] * scale
         u = Pt @ (g.position * p_err + f_d) - g.damping * v_g + Pf @ (f_d + g.force * (f_d - w))
         push = Pf @ f_d
-        if g.travel > 0 and np.linalg.norm(push) > 0:
-            n = push / np.linalg.norm(push)
+        size = np.linalg.norm(push)
+        if g.travel > 0 and size > 0:
+            n = push / size
             past = -(n @ p_err) - g.travel          # how far the spindle has run past the band along the push
             if past > 0:                            # a spring pulls it back
                 u = u - g.position * past * n
