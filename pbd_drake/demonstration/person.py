@@ -16,7 +16,8 @@ person takes hold again and re-seats it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import copy
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -150,6 +151,21 @@ class Person:
         self._segment = _Segment(0.0, 0.0, q, q, 1.0, 1.0, None, "start")
         self.finished = False
         self.finished_at: float | None = None
+
+    def __deepcopy__(self, memo) -> "Person":
+        """A copy that owns all the person changes while acting (the random stream, the plan's
+        progress and the history) and shares what the person only reads (the true and remembered
+        features, the configuration, the phases' waypoints and checks). The simulator copies its
+        state twice per update; a whole deep copy of the features made that a third of a
+        demonstration's wall time, for the same copy."""
+        new = copy.copy(self)
+        new.rng = copy.deepcopy(self.rng, memo)
+        new.history = [replace(record) for record in self.history]   # a record's tries change in place
+        for name in ("_keys", "_phases", "_queue", "_pending", "_phase_retreat"):
+            if name in self.__dict__:
+                setattr(new, name, list(getattr(self, name)))
+        new._looped = set(self._looped)
+        return new
 
     # ----- hand targets ---------------------------------------------------------------
     def _target_of(self, x, push: bool = True) -> np.ndarray:
