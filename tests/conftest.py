@@ -7,6 +7,7 @@ import sys
 
 import numpy as np
 import pytest
+from filelock import FileLock
 
 from pbd_drake.task import load_task
 
@@ -37,17 +38,35 @@ def task():
     return load_task()
 
 
-@pytest.fixture(scope="session")
-def learned(tmp_path_factory):
-    """One `pbd-drake learn --out FILE --weights 1,1,0,0 --json` run on the bundled demonstrations.
-
-    Returns ``(skill path, the JSON report, stderr)``.
-    """
-    folder = tmp_path_factory.mktemp("skill")
+def _learn(folder):
+    """``pbd-drake learn --out FOLDER/skill --weights 1,1,0,0 --json``; the JSON report is also
+    kept as ``FOLDER/learn.json`` and stderr as ``FOLDER/learn.err``."""
     out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "learn", "--out", str(folder / "skill"),
                           "--weights", "1,1,0,0", "--json"], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
-    return folder / "skill", json.loads(out.stdout), out.stderr
+    (folder / "learn.err").write_text(out.stderr)
+    (folder / "learn.json").write_text(out.stdout)      # last: its presence says the skill is whole
+
+
+@pytest.fixture(scope="session")
+def learned(tmp_path_factory, worker_id):
+    """One `pbd-drake learn --out FILE --weights 1,1,0,0 --json` run on the bundled demonstrations
+    per test run: under pytest-xdist the first worker to ask learns it (with both cores, the
+    monitor's stage in its second process) while the others wait on a file lock, and all read the
+    same files (pytest-xdist's recipe for a session fixture made once).
+
+    Returns ``(skill path, the JSON report, stderr)``.
+    """
+    if worker_id == "master":                            # no xdist: this process alone
+        folder = tmp_path_factory.mktemp("skill")
+        _learn(folder)
+    else:                                                # the run's base folder, shared by its workers
+        folder = tmp_path_factory.getbasetemp().parent / "learned-skill"
+        with FileLock(str(folder) + ".lock"):
+            if not (folder / "learn.json").is_file():
+                folder.mkdir(exist_ok=True)
+                _learn(folder)
+    return folder / "skill", json.loads((folder / "learn.json").read_text()), (folder / "learn.err").read_text()
 
 
 # the HDS systems' tests (test_hds_systems.py, test_dec_force_evidence.py; tests/hds_fixtures.py)
