@@ -41,6 +41,8 @@ from ..systems.discrete_event_controller import DiscreteEventController
 from ..systems.event_path_planner import EventPathPlanner
 from ..systems.hybrid_controller import HybridForcePositionController
 from ..systems.process_monitor import ProcessMonitor
+from ..systems.skill_vocabulary import SkillVocabulary
+from ..systems.state_relations import StateSets
 from ..systems.support_registration import SupportRegistration
 from .arm import AddArm, ArmModels, ArmOnlyPlant, motor_state_selector
 from .config import ExecutionConfig
@@ -152,12 +154,15 @@ def AddHdsController(builder, cell, skill, config: ExecutionConfig, task) -> dic
     def out(name):
         return cell.GetOutputPort(name)
 
+    sets = skill.cspace.states
     if config.monitor == "learned":
         pm = add(ProcessMonitor.learned(skill.cspace, skill.process_monitor, rate=rig.sample_rate), "process_monitor")
         builder.Connect(out("measured_pose"), pm.GetInputPort("pose"))
-    else:
+    else:  # the truth in the skill's words: the DEC reads the sets of states it never learned too
+        vocabulary = SkillVocabulary(task.oracle, skill.cspace.states)
+        sets = StateSets(skill.cspace.states, vocabulary.decode)
         pm = add(ProcessMonitor.oracle(task.oracle, skill.cspace.free_state, debounce=rig.pm_debounce,
-                                       rate=rig.sample_rate), "process_monitor")
+                                       rate=rig.sample_rate, vocabulary=vocabulary), "process_monitor")
         builder.Connect(out("configuration"), pm.GetInputPort("pose"))
     builder.Connect(out("measured_wrench"), pm.GetInputPort("wrench"))
     weights = skill.weights_of(config.preset)
@@ -166,7 +171,7 @@ def AddHdsController(builder, cell, skill, config: ExecutionConfig, task) -> dic
               EventPathPlanner.fixed(skill.automaton, skill.path(config.preset).states, commanded),
               "event_path_planner")
     dec = add(DiscreteEventController(skill.commands, skill.cspace.characteristic_length, config.controller,
-                                      rate=rig.sample_rate, constraint_sets=skill.cspace.states,
+                                      rate=rig.sample_rate, constraint_sets=sets,
                                       contact_normals=contact_normals_of(skill.cspace, skill.commands),
                                       cspace=skill.cspace),
               "discrete_event_controller")

@@ -89,7 +89,7 @@ from .controller_config import ControllerConfig
 from .command_search import CommandSearch
 from .command_supports import SupportShares, makes_contacts_only
 from .controller_state import Mode, Progress, Step, command_key, lookup_command
-from .state_relations import StateRelations
+from .state_relations import StateRelations, StateSets
 from .timed_command import TimedCommand
 
 
@@ -105,9 +105,10 @@ class DiscreteEventController(LeafSystem):
         The options (:class:`.controller_config.ControllerConfig`; ``None``: the thesis's
         controller, :meth:`~.controller_config.ControllerConfig.thesis`).
     rate : float [Hz]
-    constraint_sets : dict of int → collection of str, optional
+    constraint_sets : dict of int → collection of str, or StateSets, optional
         The learned constraint labels of each state (``CSpaceModel.states``), for accepting a
-        state that contains the next one's contacts (module docstring).
+        state that contains the next one's contacts (module docstring); a
+        :class:`.state_relations.StateSets` also names the monitor's states the skill never learned.
     contact_normals : dict of key → ndarray (k, 3), optional
         Per command whose event only makes contacts, ``∇φ`` of those contacts at its end
         (:func:`.command_supports.contact_normals_of`): a guarded command goes on along their normals.
@@ -122,7 +123,7 @@ class DiscreteEventController(LeafSystem):
         super().__init__()
         c = self.config = ControllerConfig.thesis() if config is None else config
         self._cspace = cspace
-        self._sets = {int(k): frozenset(v) for k, v in (constraint_sets or {}).items()}
+        self._sets = constraint_sets if isinstance(constraint_sets, StateSets) else StateSets(constraint_sets)
         self._evidence = ContactEvidence(self._sets, cspace, c)
         self._relations = StateRelations(self._sets, c)
         self._searcher = CommandSearch(c, characteristic_length)

@@ -11,7 +11,8 @@ Two classifiers:
 - :class:`LearnedClassifier` (the default): the process monitor of the skill file
   (:class:`..learning.process_monitor.ProcessMonitorModel`) on the learned C-space;
 - :class:`OracleClassifier`: the true geometry's contact oracle with the rig's debounce, for
-  diagnosis (wire the true pose to its ``pose`` port).
+  diagnosis (wire the true pose to its ``pose`` port); in the execution diagram it speaks the
+  skill's words (:mod:`.skill_vocabulary`).
 
 Input ports: ``pose`` (4: ``[y, z, θ, δ]`` [m, m, rad, m]), ``wrench`` (3: ``[Fy, Fz, T]``
 [N, N, N m]), and, optionally, ``support_displacement`` (6: the online registration's
@@ -95,10 +96,12 @@ class LearnedClassifier:
 
 
 class OracleClassifier:
-    """The contact oracle of the true geometry with the rig's debounce (stateless, like the above)."""
+    """The contact oracle of the true geometry with the rig's debounce (stateless, like the above).
+    With a ``vocabulary`` (:class:`.skill_vocabulary.SkillVocabulary`) it reports each state as
+    the skill names it (:meth:`~.skill_vocabulary.SkillVocabulary.report`)."""
 
-    def __init__(self, oracle, debounce: int = 3):
-        self.oracle, self.debounce = oracle, debounce
+    def __init__(self, oracle, debounce: int = 3, vocabulary=None):
+        self.oracle, self.debounce, self.vocabulary = oracle, debounce, vocabulary
 
     def start(self, state: int):
         from ..task.oracle import Debouncer
@@ -109,7 +112,8 @@ class OracleClassifier:
         """As :meth:`LearnedClassifier.push`; the truth needs no registration (``shift`` unused)."""
         memo = copy.deepcopy(memo)
         reported, _ = memo.push(self.oracle.active_contacts(np.asarray(x, dtype=float)))
-        return memo, int(self.oracle.state_id(reported))
+        state = int(self.oracle.state_id(reported))
+        return memo, state if self.vocabulary is None else self.vocabulary.report(state)
 
     def constraints(self, state: int) -> dict[str, str]:
         return {c: self.oracle.type_of(c) for c in self.oracle.contacts_of_state(state)}
@@ -159,8 +163,9 @@ class ProcessMonitor(LeafSystem):
         return cls(LearnedClassifier(cspace, monitor), cspace.free_state, rate)
 
     @classmethod
-    def oracle(cls, oracle, start_state: int, debounce: int = 3, rate: float = 120.0) -> ProcessMonitor:
-        return cls(OracleClassifier(oracle, debounce), start_state, rate)
+    def oracle(cls, oracle, start_state: int, debounce: int = 3, rate: float = 120.0,
+               vocabulary=None) -> ProcessMonitor:
+        return cls(OracleClassifier(oracle, debounce, vocabulary), start_state, rate)
 
     def _classifier(self, context):
         return context.get_abstract_parameter(self._classifier_param).get_value()

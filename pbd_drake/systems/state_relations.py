@@ -16,6 +16,34 @@ from .controller_config import ControllerConfig
 from .controller_state import Progress
 
 
+class StateSets(dict):
+    """State → frozenset of learned constraint labels: the skill's states (``sets``,
+    ``CSpaceModel.states``) and, with ``decode`` (state → frozenset, or ``None`` for a state it
+    cannot name), the states the skill never learned that the monitor reports in its words (the
+    oracle monitor's, :meth:`.skill_vocabulary.SkillVocabulary.decode`). ``in``, ``get`` and
+    indexing ask ``decode`` for a state not among ``sets`` (and keep its answer)."""
+
+    def __init__(self, sets: dict | None = None, decode=None):
+        super().__init__({int(k): frozenset(v) for k, v in (sets or {}).items()})
+        self.decode = decode
+
+    def __missing__(self, state):
+        value = None if self.decode is None else self.decode(int(state))
+        if value is None:
+            raise KeyError(state)
+        self[state] = value = frozenset(value)
+        return value
+
+    def __contains__(self, state) -> bool:
+        return self.get(state) is not None
+
+    def get(self, state, default=None):
+        try:
+            return self[state]
+        except KeyError:
+            return default
+
+
 class StateRelations:
     """The relations of one controller: its states' learned constraint ``sets`` (state → frozenset
     of labels) and its ``config`` (``alternates``, ``max_replans``, ``confirm_load``)."""
