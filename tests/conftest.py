@@ -2,6 +2,7 @@
 check that a recording reproduces another."""
 
 import json
+import os
 import subprocess
 import sys
 
@@ -31,6 +32,55 @@ def assert_reproduces(rec, ref):
                                        err_msg=key)
         else:
             np.testing.assert_array_equal(mine[key], value, err_msg=key)
+
+
+#: About how long the session's `learned` fixture takes beside another worker [s].
+LEARN_SECONDS = 45.0
+
+
+def _weight(item) -> float:
+    """The ``seconds`` of an item's ``slow`` marker (about how long it takes beside another worker), else 0."""
+    mark = item.get_closest_marker("slow")
+    return float(mark.kwargs.get("seconds", 60.0)) if mark is not None else 0.0
+
+
+def pytest_collection_modifyitems(config, items):
+    """Order the tests for pytest-xdist's work stealing (`make test`: ``-n auto --dist worksteal``).
+
+    Each worker is first sent an equal share of the list, in order, and then takes from the tail
+    of the longest queue. The ``slow`` tests (a few minutes of the suite's ten) are dealt out to
+    the workers' shares by module, the longest first, each to the share with the least so far,
+    and run at the head of their share (the first share begins with a quick test that makes the
+    session's learned skill); the quick ones fill the shares up and are stolen back and forth at
+    the end. Without xdist the order is pytest's."""
+    workers = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if workers < 2:
+        return
+    modules: dict[str, list] = {}
+    for item in items:
+        if _weight(item) > 0:
+            modules.setdefault(item.module.__name__, []).append(item)
+    shares = [[] for _ in range(workers)]
+    loads = [0.0] * workers
+    # the session's learned skill (made once, under a lock): learned first on one worker while
+    # the others run slow tests, not by all of them at once when their slow tests end
+    first = next((item for item in items if _weight(item) == 0 and "learned" in item.fixturenames), None)
+    if first is not None:
+        shares[0].append(first)
+        loads[0] += LEARN_SECONDS
+    for group in sorted(modules.values(), key=lambda g: -sum(map(_weight, g))):
+        i = loads.index(min(loads))
+        shares[i].extend(group)
+        loads[i] += sum(map(_weight, group))
+    quick = [item for item in items if _weight(item) == 0 and item is not first]
+    ordered, left = [], len(items)
+    for i, share in enumerate(shares):          # the scheduler's split: len(pending) // workers left
+        size = max(left // (workers - i), len(share))
+        take = size - len(share)
+        ordered += share + quick[:take]
+        quick = quick[take:]
+        left -= size
+    items[:] = ordered + quick
 
 
 @pytest.fixture(scope="session")

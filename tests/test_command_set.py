@@ -77,7 +77,7 @@ def test_bad_files(tmp_path, command_set):
             CommandSet.load(path)
 
 
-@pytest.mark.slow
+@pytest.mark.slow(seconds=45)
 def test_learn_commands_json(tmp_path):
     out = subprocess.run([sys.executable, "-m", "pbd_drake.cli", "learn", "--stage", "commands", "--pairs",
                           "demonstrated", "--json", "--plots", str(tmp_path), "--commands",

@@ -115,7 +115,7 @@ def test_friction_shows_while_sliding(task, bundled):
     assert 0.15 < np.median(ratios) < 0.6
 
 
-@pytest.mark.slow
+@pytest.mark.slow(seconds=15)
 @pytest.mark.parametrize("index", range(6))  # the whole bundled set: code and data stay in step
 def test_a_bundled_demonstration_reproduces_exactly(task, bundled, index):
     rec, info = run_demonstration(task, BUNDLED_SET[index], demonstration_seed(DEFAULT_SEED, index))

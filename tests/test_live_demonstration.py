@@ -176,7 +176,7 @@ def _argv(tmp_path, *extra):
     return ["--live", "--out", str(tmp_path / "L1.npz"), "--seed", "1", "--json", *map(str, extra)]
 
 
-@pytest.mark.slow
+@pytest.mark.slow(seconds=70)
 def test_a_scripted_live_demonstration_reaches_the_goal_and_learns_with_the_bundled_set(tmp_path):
     """The whole live path, CLI included, with key presses in place of the person."""
     code, out, err = isolated(_live_cli, _argv(tmp_path), ("keys", "direct-head", "direct-body", 1))

@@ -13,7 +13,7 @@ import sys
 
 import pytest
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.slow(seconds=65)   # the module's fixture demonstrates and learns: 130 s for both
 
 
 def cli(*args, timeout=900):

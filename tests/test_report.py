@@ -173,7 +173,7 @@ def test_report_refuses_bad_trial_files(tmp_path):
     assert not (tmp_path / "r").exists()                               # nothing half-written
 
 
-@pytest.mark.slow
+@pytest.mark.slow(seconds=190)
 def test_the_main_job_runs_end_to_end(tmp_path):
     """`pbd-drake run` with one trial per path: every file, every table and figure of the report."""
     out = _cli("run", "--out", str(tmp_path), "--trials", "1", "--json")
