@@ -90,3 +90,29 @@ def test_hidden_head_features_are_not_candidates(task):
     assert not any(lab.startswith(("c-", "d-")) for lab in labels)
     assert not any(lab.endswith("-3") for lab in labels)
     assert "a-11" in labels and "b-9" in labels
+
+
+def test_a_states_gradient_at_one_configuration_is_phi_gradient_to_the_bit(task):
+    """``CSpaceModel.gradient`` (the controllers' call at every update, on floats) gives
+    :func:`phi_gradient`'s rows exactly, every type, signed zeros included; a changed parameter
+    is seen."""
+    from dataclasses import replace
+
+    from pbd_drake.learning.cspace import CSpaceModel, LearnedConstraint
+
+    g = task.geometry
+    pairs = task.oracle.pairs
+    cons = {p.label: LearnedConstraint(p.label, true_parameters(g, p), 1e-4, 10, 1.0) for p in pairs}
+    labels = sorted(cons)
+    states = {i + 10: labels[i:i + 3] for i in range(0, len(labels), 3)} | {2: []}
+    model = CSpaceModel(cons, states)
+    for x in _random_configs(20, seed=6):
+        for s, labs in states.items():
+            expected = (np.vstack([phi_gradient(cons[lab].params, np.atleast_2d(x))[0] for lab in labs])
+                        if labs else np.zeros((0, 4)))
+            assert model.gradient(s, x).tobytes() == expected.tobytes(), (s, x)
+    lab = states[10][0]
+    moved = replace(cons[lab].params, e=-cons[lab].params.e)
+    model.constraints[lab] = replace(cons[lab], params=moved)
+    x = _random_configs(1, seed=7)[0]
+    np.testing.assert_array_equal(model.gradient(10, x)[0], phi_gradient(moved, np.atleast_2d(x))[0])

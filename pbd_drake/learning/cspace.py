@@ -86,10 +86,40 @@ class CSpaceModel:
         return np.column_stack([phi(self.constraints[lab].params, X) for lab in labels])
 
     def gradient(self, state: int, x) -> np.ndarray:
-        """``∇φ_k`` at one configuration ``x``, shape ``(k, 4)``."""
+        """``∇φ_k`` at one configuration ``x``, shape ``(k, 4)``: :func:`..task.contacts.phi_gradient`'s
+        formulas, operation for operation, on the floats of one configuration (the controllers call
+        this at every update, where numpy's per-call overhead on arrays of one row is most of the cost)."""
+        surfaces = self._state_surfaces(state)
+        if not surfaces:
+            return np.zeros((0, 4))
+        X = np.atleast_2d(np.asarray(x, dtype=float))
+        y, z, dl = float(X[0, 0]), float(X[0, 1]), float(X[0, 3])
+        ct, st = float(np.cos(X[:, 2])[0]), float(np.sin(X[:, 2])[0])
+        rows = []
+        for ve, head, c, d, e, f in surfaces:
+            if ve:
+                qz = d + (-dl if head else 0.0)
+                rows.append((e, f, e * (-st * c - ct * qz) + f * (ct * c - st * qz), e * st - f * ct if head else 0.0))
+            else:
+                ry, rz = c - y, d - z
+                rows.append((-(e * ct - f * st), -(e * st + f * ct),
+                             e * (-st * ry + ct * rz) + f * (-ct * ry - st * rz), f if head else 0.0))
+        return np.array(rows)
+
+    def _state_surfaces(self, state: int) -> list:
+        """``[(ve, head, c, d, e, f)]`` of the state's constraints, in its labels' order; kept while
+        its labels and their parameters stay the same objects."""
         labels = self.states[state]
-        return np.vstack([phi_gradient(self.constraints[lab].params, np.atleast_2d(x))[0] for lab in labels]) \
-            if labels else np.zeros((0, 4))
+        cache = self.__dict__.setdefault("_surfaces_cache", {})
+        entry = cache.get(state)
+        if (entry is None or entry[0] != labels
+                or any(p is not self.constraints[lab].params for p, lab in zip(entry[1], labels, strict=True))):
+            params = [self.constraints[lab].params for lab in labels]
+            types = [ContactType.parse(p.type, any_suffix=True) for p in params]
+            entry = cache[state] = (list(labels), params,
+                                    [(t.kind == "ve", t.head, float(p.c), float(p.d), float(p.e), float(p.f))
+                                     for t, p in zip(types, params, strict=True)])
+        return entry[2]
 
     def dof(self, state: int, X=None) -> int:
         """The state's degrees of freedom: ``n − rank`` of its constraints' gradients, in ``[0, n]``.

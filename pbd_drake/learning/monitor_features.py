@@ -14,7 +14,7 @@ from ..task.contacts import phi_and_gradients, support_of_type
 from ..task.metric import weights
 from .cspace import CSpaceModel
 from .monitor_config import MonitorConfig
-from .support_extent import nearest_support
+from .support_extent import nearest_support_array
 
 FEATURES = ("residual", "unexplained", "force_residual", "pulling", "unloaded", "size", "extent")
 
@@ -49,6 +49,39 @@ def _prepared(model: CSpaceModel):
     return entry[1:]
 
 
+#: Per model object and tuple of candidate states: their groups of equal constraint count.
+_GROUPS: dict = {}
+
+_RIDGES: dict[int, np.ndarray] = {}
+
+
+def _groups(model: CSpaceModel, states, index: dict) -> list:
+    """``[(k, J (m,), KS (m, k))]``: the candidate ``states`` with ``k`` constraints each, their
+    columns ``J`` in the output and their constraints' columns ``KS``, scored together; once per
+    model and tuple of states (the online monitor's beam keeps few distinct ones)."""
+    key = (id(model), tuple(states))
+    entry = _GROUPS.get(key)
+    if entry is None or entry[0] is not model:
+        by_count: dict[int, list] = {}
+        for j, s in enumerate(states):
+            by_count.setdefault(len(model.states[s]), []).append((j, [index[lab] for lab in model.states[s]]))
+        groups = [(k, np.array([j for j, _ in members]),
+                   np.array([ks for _, ks in members], dtype=int).reshape(len(members), k))
+                  for k, members in by_count.items()]
+        if len(_GROUPS) > 4096:
+            _GROUPS.clear()
+        entry = _GROUPS[key] = (model, groups)
+    return entry[1]
+
+
+def _ridge(k: int) -> np.ndarray:
+    """``1e-9 I_k``: what keeps each state's normal equations solvable."""
+    ridge = _RIDGES.get(k)
+    if ridge is None:
+        ridge = _RIDGES[k] = 1e-9 * np.eye(k)
+    return ridge
+
+
 def log_sum_exp(a, axis=None):
     """``log Σ exp(a)`` (plain numpy: scipy's carries an overhead per call that the filter's one
     call per sample and the training's one per objective evaluation paid many times over)."""
@@ -64,12 +97,15 @@ def support_shifts(model: CSpaceModel, shift: dict | None):
     standard deviations.)"""
     if not shift:
         return None
-    _, _, _, params = _prepared(model)
-    names = _SIDES.get(id(model))
-    if names is None or names[0] is not model:
-        names = _SIDES[id(model)] = (model, [support_of_type(p.type) for p in params])
+    entry = _SIDES.get(id(model))
+    if entry is None or entry[0] is not model:
+        _, _, _, params = _prepared(model)
+        names = [support_of_type(p.type) for p in params]
+        sides = sorted(set(names), key=str)
+        entry = _SIDES[id(model)] = (model, sides, np.array([sides.index(n) for n in names], dtype=int))
+    _, sides, owner = entry
     zero = np.zeros(2)
-    return np.array([np.asarray(shift.get(name, zero), dtype=float)[:2] for name in names[1]])
+    return np.array([np.asarray(shift.get(name, zero), dtype=float)[:2] for name in sides])[owner]
 
 
 def effective_sigma(sigma: np.ndarray, G: np.ndarray, shift_sigma: np.ndarray | None) -> np.ndarray:
@@ -116,7 +152,8 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
     Z = Z / spread
     G[:, :, 2] /= rho
     Wd = -W * (1.0 / weights(rho)[:3])   # the supports' reaction: the recordings hold the push
-    sw = float(np.mean(np.asarray(wrench_noise, dtype=float)[:2]))
+    noise = np.asarray(wrench_noise, dtype=float)
+    sw = (float(noise[0]) + float(noise[1])) / 2.0    # the mean of the two force noises
     k_sw = config.noise_sigmas * sw
     scale2 = (Wd ** 2).sum(axis=1) + k_sw ** 2                 # |w̃|² + (k σ_w)², per sample
     load0 = np.maximum(config.load_fraction * np.sqrt(scale2), k_sw)   # a contact's share of the load, above the noise
@@ -128,24 +165,25 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
         used = {lab for s in states for lab in model.states[s]}   # the candidates' own constraints,
         close = {labels[k] for k in np.flatnonzero((near > config.near_threshold).any(axis=0))}  # and those near
         wanted = sorted((used | close) & set(trees))
-        offsets = None if shifts is None else {lab: np.array([*shifts[index[lab]], 0.0, 0.0]) for lab in wanted}
-        for lab, d in nearest_support(trees, wanted, Xw, offsets).items():
-            far[:, index[lab]] = np.minimum((d / config.extent_scale) ** 2, config.cap)
+        columns = np.array([index[lab] for lab in wanted], dtype=int)
+        offsets = None
+        if shifts is not None:
+            offsets = np.zeros((len(wanted), 4))
+            offsets[:, :2] = shifts[columns]
+        d = nearest_support_array(trees, wanted, Xw, offsets)                   # (N, len(wanted))
+        far[:, columns] = np.minimum((d / config.extent_scale) ** 2, config.cap)
     near = near * np.exp(-far)    # on a C-surface far from where its contact was seen is little evidence of it
     out = np.zeros((len(X), len(states), len(FEATURES)))
     near_all = near.sum(axis=1)
-    by_count: dict[int, list] = {}        # the states with k constraints, scored together: (N, m, k, ...)
-    for j, s in enumerate(states):
-        by_count.setdefault(len(model.states[s]), []).append((j, [index[lab] for lab in model.states[s]]))
-    for k, members in by_count.items():
-        J = np.array([j for j, _ in members])                       # (m,) columns of out
-        KS = np.array([ks for _, ks in members], dtype=int).reshape(len(members), k)
+    for k, J, KS in _groups(model, states, index):
         out[:, J, 0] = -sq[:, KS].sum(axis=2)
         out[:, J, 1] = -(near_all[:, None] - near[:, KS].sum(axis=2))
         if k:
             N = G[:, KS, :]                                         # (N, m, k, 3)
-            A = N @ np.swapaxes(N, 2, 3) + 1e-9 * np.eye(k)
-            lam = np.linalg.solve(A, np.einsum("nmkj,nj->nmk", N, Wd)[..., None])[..., 0]  # (N, m, k)
+            A = N @ np.swapaxes(N, 2, 3) + _ridge(k)
+            b = np.einsum("nmkj,nj->nmk", N, Wd)[..., None]
+            # one constraint: the solve is the division (LAPACK's 1 x 1 solve gives the same bits)
+            lam = (b / A if k == 1 else np.linalg.solve(A, b))[..., 0]     # (N, m, k)
             norm = np.linalg.norm(N, axis=3)
             lam *= norm                                             # load along each unit normal [N]
             res = Wd[:, None, :] - np.einsum("nmkj,nmk->nmj", N, lam / norm)

@@ -35,15 +35,25 @@ def nearest_support(trees: dict, labels, Xw: np.ndarray, offsets: dict | None = 
     configurations) to the nearest point of ``trees[label]`` (a KD-tree of that constraint's
     support points), for each of ``labels``. ``offsets``: label → ``(4,)``, the support moved by
     that much (the configuration taken that much back)."""
+    labels = tuple(labels)
     offsets = offsets or {}
-    if len(Xw) > FEW_SAMPLES:
-        return {lab: trees[lab].query(Xw - offsets[lab] if lab in offsets else Xw)[0] for lab in labels}
+    moved = np.array([offsets.get(lab, np.zeros(4)) for lab in labels]).reshape(len(labels), 4) if offsets else None
+    nearest = nearest_support_array(trees, labels, Xw, moved)
+    return {lab: nearest[:, i] for i, lab in enumerate(labels)}
+
+
+def nearest_support_array(trees: dict, labels, Xw: np.ndarray, offsets: np.ndarray | None = None) -> np.ndarray:
+    """:func:`nearest_support` as one array ``(N, len(labels))``, ``offsets`` ``(len(labels), 4)``
+    or ``None`` (the process monitor's call at every sample)."""
     labels = tuple(labels)
     if not labels:
-        return {}
+        return np.zeros((len(Xw), 0))
+    if len(Xw) > FEW_SAMPLES:
+        return np.column_stack([trees[lab].query(Xw if offsets is None else Xw - offsets[i])[0]
+                                for i, lab in enumerate(labels)])
     points, starts, owner = _stacked(trees, labels)
     at = np.broadcast_to(Xw[:, None, :], (len(Xw), len(points), 4))
-    if offsets:
-        at = at - np.array([offsets.get(lab, np.zeros(4)) for lab in labels])[owner]
-    nearest = np.minimum.reduceat(np.sqrt(((points - at) ** 2).sum(axis=2)), starts, axis=1)   # (N, labels)
-    return {lab: nearest[:, i] for i, lab in enumerate(labels)}
+    if offsets is not None:
+        at = at - offsets[owner]
+    # the square root of the least square distance: the least distance to the bit (a root is monotone)
+    return np.sqrt(np.minimum.reduceat(((points - at) ** 2).sum(axis=2), starts, axis=1))   # (N, labels)

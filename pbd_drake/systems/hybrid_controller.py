@@ -42,7 +42,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from ..configuration import yaml_schema
 from ..learning.cspace import CSpaceModel
 from ..learning.force_commands import span_basis
-from ..task.coordinates import FORCE, POSE, Configuration, Setpoint
+from ..task.coordinates import FORCE, POSE
 from ..task.metric import weights
 from . import timed
 
@@ -171,15 +171,14 @@ class HybridForcePositionController(LeafSystem):
     def planar_force(self, context) -> np.ndarray:
         """``u`` of the module docstring in physical units ``[Fy, Fz, T]`` [N, N, N m]."""
         cspace = context.get_abstract_parameter(self._cspace).get_value()
-        rho = cspace.characteristic_length
-        scale = weights(rho)[:3]
-        x = Configuration(self._pose_port.Eval(context))
-        sp = Setpoint(self._setpoint_port.Eval(context))
+        scale = weights(cspace.characteristic_length)[:3]
+        x = self._pose_port.Eval(context)
+        sp = self._setpoint_port.Eval(context)
         state = int(round(self._surface_port.Eval(context)[0]))
         g = self._gains
-        if not np.all(np.isfinite(sp[:])):
-            sp = Setpoint(np.concatenate([x[POSE], np.zeros(3)]))     # no command: hold still
-        Pf, Pt = self.projectors(cspace, state, x[:])
+        if not np.isfinite(sp).all():
+            sp = np.concatenate([x[POSE], np.zeros(3)])     # no command: hold still
+        Pf, Pt = self.projectors(cspace, state, x)
         p_err = (sp[POSE] - x[POSE]) * scale
         f_d = sp[FORCE] / scale
         w = self._wrench_port.Eval(context) / scale
@@ -231,7 +230,7 @@ class HybridForcePositionController(LeafSystem):
         u = self.planar_force(context)
         J, V, X_WG, gravity = self._kinematics.Eval(context)
         axis = X_WG.rotation().matrix()[:, 0]           # the tool axis, wanted along -Z
-        tilt = np.cross(axis, [0.0, 0.0, -1.0])         # rotation taking it there (small angles)
+        tilt = (-axis[1], axis[0])                      # axis × (0, 0, -1): the rotation taking it there (small angles)
         torque = np.array([g.tilt * tilt[0] - g.tilt_damping * V[0], g.tilt * tilt[1] - g.tilt_damping * V[1], u[2]])
         force = np.array([u[0], u[1], g.height * (self._height - X_WG.translation()[2]) - g.height_damping * V[5]])
         tau = J.T @ np.concatenate([torque, force]) - gravity
