@@ -185,3 +185,53 @@ def test_penetration_many_matches_penetration(task):
     assert (one > 0).sum() > 100 and (one == 0).sum() > 100  # both cases exercised
     np.testing.assert_allclose(many, one, atol=1e-15)
     assert task.oracle.penetration_many(np.zeros((0, 4))).shape == (0,)
+
+
+def _contacts_one_group_at_a_time(oracle, x, tolerance=None):
+    """The oracle's rule pair group by pair group (vertex body, edge body), as it was written first:
+    the reference for the batched form."""
+    placed = oracle.geometry.placed_all(x)
+    tol = oracle.tolerance if tolerance is None else tolerance
+    active = []
+    for vb, eb, ks, vis, eis, convex, k_edges in oracle._groups:
+        V, E = placed[vb][vis], placed[eb]
+        P, Q = E[eis], E[(eis + 1) % k_edges]
+        D = Q - P
+        L = np.linalg.norm(D, axis=1)
+        T = D / L[:, None]
+        N = np.column_stack([T[:, 1], -T[:, 0]])
+        s, u = np.einsum("ij,ij->i", N, V - P), np.einsum("ij,ij->i", T, V - P)
+        hit = (np.abs(s) <= tol) & (u >= 0.0) & (u <= L)
+        chosen = {}
+        for k, vi, ei, si in zip(ks[hit], vis[hit], eis[hit], s[hit], strict=True):
+            chosen.setdefault(vi, []).append((ei, si, k))
+        for rows in chosen.values():
+            keep = {k for _, _, k in rows}
+            for ei, si, k in rows:
+                for ej, sj, _ in rows:
+                    corner = (ei + 1) % k_edges if ej == (ei + 1) % k_edges else (
+                        ei if ej == (ei - 1) % k_edges else None)
+                    if corner is not None and convex[corner] and sj > si:
+                        keep.discard(k)
+            active.extend(keep)
+    return frozenset(oracle.pairs[k].label for k in active)
+
+
+def test_all_pairs_at_once_find_what_one_group_at_a_time_finds(task):
+    """The batched contact test gives the group-by-group sets on a demonstration's poses (contacts
+    of every kind, corners included) and on random configurations, at the file's tolerance and a
+    wider one."""
+    from pbd_drake.demonstration.recording import load_recordings
+
+    oracle = task.oracle
+    poses = load_recordings()[4].pose[::3]
+    rng = np.random.default_rng(0)
+    shuffled = np.column_stack([rng.uniform(-0.05, 0.08, 500), rng.uniform(-0.05, 0.05, 500),
+                                rng.uniform(-0.6, 0.6, 500), rng.uniform(0.0, 0.036, 500)])
+    seen = set()
+    for x in np.vstack([poses, shuffled]):
+        for tol in (None, 1e-3):
+            contacts = oracle.active_contacts(x, tol)
+            assert contacts == _contacts_one_group_at_a_time(oracle, x, tol), (x, tol)
+            seen |= contacts
+    assert len(seen) > 10

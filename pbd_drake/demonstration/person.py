@@ -106,6 +106,14 @@ class PhaseRecord:
     succeeded: bool = False
 
 
+def _copied_generator(rng: np.random.Generator) -> np.random.Generator:
+    """A generator that draws what ``rng`` would from here on: its bit generator's state copied
+    (a third of what ``copy.deepcopy`` of a generator costs, for the same stream)."""
+    bits = type(rng.bit_generator)(0)
+    bits.state = rng.bit_generator.state
+    return np.random.Generator(bits)
+
+
 @dataclass
 class Person:
     """The demonstrator's mind: the plan, the current move, and the noise of doing it.
@@ -159,7 +167,7 @@ class Person:
         state twice per update; a whole deep copy of the features made that a third of a
         demonstration's wall time, for the same copy."""
         new = copy.copy(self)
-        new.rng = copy.deepcopy(self.rng, memo)
+        new.rng = _copied_generator(self.rng)
         new.history = [replace(record) for record in self.history]   # a record's tries change in place
         for name in ("_keys", "_phases", "_queue", "_pending", "_phase_retreat"):
             if name in self.__dict__:

@@ -51,6 +51,9 @@ class PMTriple:
     gl: int
     ct: str
 
+    def __deepcopy__(self, memo) -> PMTriple:
+        return self          # frozen, of immutable fields: the copy Drake makes at each update is itself
+
 
 @dataclass(frozen=True)
 class MonitorMemo:

@@ -19,6 +19,7 @@ alone, never on history, and :meth:`ContactOracle.contacts_of_state` inverts it.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from math import comb
 
@@ -110,45 +111,55 @@ class ContactOracle:
             poly = g.polygons[eb].vertices
             convex = pg.convex_vertices(poly)
             self._groups.append((vb, eb, arr[:, 0], arr[:, 1], arr[:, 2], convex, len(poly)))
+        # every group's rows at once, as rows of the bodies' placed vertices stacked in BODY_ORDER:
+        # each pair's vertex, its edge's two ends, its group
+        self._bodies = list(g.polygons)
+        starts = dict(zip(self._bodies, np.cumsum([0] + [len(g.polygons[b].vertices) for b in self._bodies]),
+                          strict=False))
+        self._rows_v = np.concatenate([starts[vb] + vis for vb, _, _, vis, _, _, _ in self._groups])
+        self._rows_p = np.concatenate([starts[eb] + eis for _, eb, _, _, eis, _, _ in self._groups])
+        self._rows_q = np.concatenate([starts[eb] + (eis + 1) % n for _, eb, _, _, eis, _, n in self._groups])
+        self._row_group = np.concatenate([np.full(len(ks), i) for i, (_, _, ks, *_) in enumerate(self._groups)])
+        self._row_pair = np.concatenate([ks for _, _, ks, *_ in self._groups])
+        self._row_vertex = np.concatenate([vis for _, _, _, vis, _, _, _ in self._groups])
+        self._row_edge = np.concatenate([eis for _, _, _, _, eis, _, _ in self._groups])
+        self._static = {b: g.placed(b, np.zeros(4)) for b in SUPPORTS}   # the supports do not move
 
     # ----- single configurations ----------------------------------------------------
     def active_contacts(self, x, tolerance: float | None = None) -> frozenset[str]:
         """Labels of the vertex–edge contacts active at ``x`` (shape ``(4,)``).
 
-        ``tolerance`` [m] overrides the geometry file's contact tolerance.
+        ``tolerance`` [m] overrides the geometry file's contact tolerance. Every candidate pair
+        is measured at once (the same arithmetic, row for row, as one group of pairs at a time).
         """
         g = self.geometry
-        placed = g.placed_all(x)
         tol = self.tolerance if tolerance is None else tolerance
+        placed = np.concatenate([self._static[b] if b in self._static else g.placed(b, x) for b in self._bodies])
+        V, P, Q = placed[self._rows_v], placed[self._rows_p], placed[self._rows_q]
+        D = Q - P
+        L = np.linalg.norm(D, axis=1)
+        T = D / L[:, None]
+        N = np.column_stack([T[:, 1], -T[:, 0]])
+        rel = V - P
+        s = np.einsum("ij,ij->i", N, rel)
+        u = np.einsum("ij,ij->i", T, rel)
+        hit = np.flatnonzero((np.abs(s) <= tol) & (u >= 0.0) & (u <= L))
         active: list[int] = []
-        for vb, eb, ks, vis, eis, convex, k_edges in self._groups:
-            V = placed[vb][vis]
-            E = placed[eb]
-            P = E[eis]
-            Q = E[(eis + 1) % k_edges]
-            D = Q - P
-            L = np.linalg.norm(D, axis=1)
-            T = D / L[:, None]
-            N = np.column_stack([T[:, 1], -T[:, 0]])
-            rel = V - P
-            s = np.einsum("ij,ij->i", N, rel)
-            u = np.einsum("ij,ij->i", T, rel)
-            hit = (np.abs(s) <= tol) & (u >= 0.0) & (u <= L)
-            if not hit.any():
-                continue
-            # Convex-corner rule: a vertex touching both edges at a convex corner keeps one.
-            chosen = {}
-            for k, vi, ei, si in zip(ks[hit], vis[hit], eis[hit], s[hit], strict=True):
-                chosen.setdefault(vi, []).append((ei, si, k))
-            for rows in chosen.values():
-                keep = {k for _, _, k in rows}
-                for ei, si, k in rows:
-                    for ej, sj, _ in rows:
-                        corner = (ei + 1) % k_edges if ej == (ei + 1) % k_edges else (
-                            ei if ej == (ei - 1) % k_edges else None)
-                        if corner is not None and convex[corner] and sj > si:
-                            keep.discard(k)
-                active.extend(keep)
+        # Convex-corner rule: a vertex touching both edges at a convex corner keeps one.
+        chosen: dict[tuple[int, int], list] = {}
+        for r in hit:
+            chosen.setdefault((int(self._row_group[r]), int(self._row_vertex[r])), []).append(
+                (int(self._row_edge[r]), float(s[r]), int(self._row_pair[r])))
+        for (group, _), rows in chosen.items():
+            convex, k_edges = self._groups[group][5], self._groups[group][6]
+            keep = {k for _, _, k in rows}
+            for ei, si, k in rows:
+                for ej, sj, _ in rows:
+                    corner = (ei + 1) % k_edges if ej == (ei + 1) % k_edges else (
+                        ei if ej == (ei - 1) % k_edges else None)
+                    if corner is not None and convex[corner] and sj > si:
+                        keep.discard(k)
+            active.extend(keep)
         return frozenset(self.pairs[k].label for k in active)
 
     def penetration(self, x) -> float:
@@ -330,6 +341,11 @@ class Debouncer:
         self._start = 0
         self._run = 0
         self._index = 0
+
+    def __deepcopy__(self, memo) -> Debouncer:
+        """A shallow copy: every attribute is immutable (counts and frozen sets) and :meth:`push`
+        rebinds them; the rig's live monitor is copied with its state at every update."""
+        return copy.copy(self)
 
     def push(self, raw: frozenset[str]) -> tuple[frozenset[str], int | None]:
         self._index += 1
