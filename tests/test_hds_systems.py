@@ -288,6 +288,27 @@ def test_dec_ends_on_an_unexpected_state_only_if_it_persists(two_commands):
     assert status.FormatMessage().find("unexpected state 999") >= 0
 
 
+def test_dec_holds_an_unexpected_state_longer_on_the_approach(two_commands):
+    """With ``approach_hold_s``, an unexpected state in the path's first state (the approach) ends
+    the run only once it has lasted that long; after the first event, ``unexpected_hold_s`` does."""
+    dec, simulator, context = make_dec(two_commands, unexpected_hold_s=0.1, approach_hold_s=0.5)
+    dec.GetInputPort("contact_state").FixValue(context, [999.0])
+    simulator.AdvanceTo(0.3)                                     # a brush on the approach: held
+    assert dec.outcome(context) is None and dec.progress(context).index == 0
+    simulator.AdvanceTo(1.0)
+    assert dec.outcome(context).startswith("unexpected state 999 in state 916")
+    assert 0.5 - 1e-9 <= context.get_time() <= 0.52
+
+    dec, simulator, context = make_dec(two_commands, unexpected_hold_s=0.1, approach_hold_s=0.5)
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])
+    simulator.AdvanceTo(0.1)
+    assert dec.progress(context).index == 1                      # the first event: past the approach
+    dec.GetInputPort("contact_state").FixValue(context, [999.0])
+    simulator.AdvanceTo(1.0)
+    assert dec.outcome(context).startswith("unexpected state 999 in state 36634")
+    assert context.get_time() <= 0.25
+
+
 def test_dec_times_out(two_commands):
     dec, simulator, context = make_dec(two_commands, timeout_s=0.5)
     status = simulator.AdvanceTo(2.0)

@@ -32,6 +32,10 @@ class ControllerConfig:
         Longest time in one state.
     unexpected_hold_s : float [s]
         How long an off-path state must persist to end the run (or to fall back or replan).
+    approach_hold_s : float [s]
+        The same while the process is still in the path's first state, the free approach: a
+        contact the approach brushes on a moved support (the head's side on the left lip's
+        corner) that the command carries the spindle past (0: ``unexpected_hold_s`` there too).
     fall_back : bool
         Go back to an earlier state of the path when the process returns there for
         ``unexpected_hold_s``, rather than end the run.
@@ -116,6 +120,7 @@ class ControllerConfig:
     speed: float = 0.01
     timeout_s: float = 15.0
     unexpected_hold_s: float = 0.1
+    approach_hold_s: float = 1.0
     fall_back: bool = True
     replan: bool = False
     max_replans: int = 3
@@ -143,7 +148,8 @@ class ControllerConfig:
     @classmethod
     def thesis(cls, **changes) -> ControllerConfig:
         """The thesis's controller (every option beyond it off, a 20 s time-out), with ``changes``."""
-        base = dict(speed=0.01, timeout_s=20.0, unexpected_hold_s=0.1, fall_back=True, replan=False, max_replans=3,
+        base = dict(speed=0.01, timeout_s=20.0, unexpected_hold_s=0.1, approach_hold_s=0.0, fall_back=True,
+                    replan=False, max_replans=3,
                     overrun=0.0, event_hold_s=0.0, approach=False, guard=0.0, guard_slow=0.25, guard_zone=0.002,
                     contact_load=0.0, confirm_load=0.0, alternates=False, made_shift=False, felt_event_s=0.0,
                     felt_load=1.0, felt_angle=float(np.radians(35.0)), goal_lag=0.0,

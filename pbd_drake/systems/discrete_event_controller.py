@@ -303,7 +303,8 @@ class DiscreteEventController(LeafSystem):
         c, t, path = self.config, step.t, step.path
         since = p.off_path_since if p.off_path_since is not None else t
         p = replace(p, off_path_since=since, visited=step.visited)
-        if t - since < c.unexpected_hold_s - 1e-12:
+        hold = c.approach_hold_s if c.approach_hold_s > 0 and step.current == path[0] else c.unexpected_hold_s
+        if t - since < hold - 1e-12:
             return p
         if c.fall_back and now in path[p.base:p.index]:
             # back in an earlier state of the path: the rest of the path from there is the event
