@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pbd_drake.task.contacts import phi, true_parameters
-from pbd_drake.task.oracle import FREE_STATE, GOAL_STATE
+from pbd_drake.task.oracle import FREE_STATE, GOAL_STATE, corner_rule
 
 # Each: configuration, expected contacts, and why (worked out from the vertex table of
 # `pbd-drake task`; the spindle body spans z_B = ±67.5 mm, y_B = ±11 mm; the head tip is at
@@ -188,8 +188,8 @@ def test_penetration_many_matches_penetration(task):
 
 
 def _contacts_one_group_at_a_time(oracle, x, tolerance=None):
-    """The oracle's rule pair group by pair group (vertex body, edge body), as it was written first:
-    the reference for the batched form."""
+    """The oracle's measurement pair group by pair group (vertex body, edge body), as it was written
+    first, with the same corner rule: the reference for the batched form."""
     placed = oracle.geometry.placed_all(x)
     tol = oracle.tolerance if tolerance is None else tolerance
     active = []
@@ -206,14 +206,7 @@ def _contacts_one_group_at_a_time(oracle, x, tolerance=None):
         for k, vi, ei, si in zip(ks[hit], vis[hit], eis[hit], s[hit], strict=True):
             chosen.setdefault(vi, []).append((ei, si, k))
         for rows in chosen.values():
-            keep = {k for _, _, k in rows}
-            for ei, si, k in rows:
-                for ej, sj, _ in rows:
-                    corner = (ei + 1) % k_edges if ej == (ei + 1) % k_edges else (
-                        ei if ej == (ei - 1) % k_edges else None)
-                    if corner is not None and convex[corner] and sj > si:
-                        keep.discard(k)
-            active.extend(keep)
+            active.extend(corner_rule(rows, convex, k_edges))
     return frozenset(oracle.pairs[k].label for k in active)
 
 

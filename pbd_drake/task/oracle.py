@@ -74,6 +74,20 @@ class Reading:
         return self.penetration > 0.0
 
 
+def corner_rule(rows, convex, k_edges: int) -> set[int]:
+    """The convex-corner rule for one vertex's hits ``rows`` ``[(edge, s, pair)]`` on one polygon of
+    ``k_edges`` edges (``convex``: which of its vertices are convex): of two hit edges meeting at a
+    convex corner, the one the vertex lies further outside of (larger ``s``) is dropped. Returns
+    the pairs kept."""
+    keep = {k for _, _, k in rows}
+    for ei, si, k in rows:
+        for ej, sj, _ in rows:
+            corner = (ei + 1) % k_edges if ej == (ei + 1) % k_edges else (ei if ej == (ei - 1) % k_edges else None)
+            if corner is not None and convex[corner] and sj > si:
+                keep.discard(k)
+    return keep
+
+
 class ContactOracle:
     """Ground-truth contact states of a task geometry.
 
@@ -151,15 +165,7 @@ class ContactOracle:
             chosen.setdefault((int(self._row_group[r]), int(self._row_vertex[r])), []).append(
                 (int(self._row_edge[r]), float(s[r]), int(self._row_pair[r])))
         for (group, _), rows in chosen.items():
-            convex, k_edges = self._groups[group][5], self._groups[group][6]
-            keep = {k for _, _, k in rows}
-            for ei, si, k in rows:
-                for ej, sj, _ in rows:
-                    corner = (ei + 1) % k_edges if ej == (ei + 1) % k_edges else (
-                        ei if ej == (ei - 1) % k_edges else None)
-                    if corner is not None and convex[corner] and sj > si:
-                        keep.discard(k)
-            active.extend(keep)
+            active.extend(corner_rule(rows, self._groups[group][5], self._groups[group][6]))
         return frozenset(self.pairs[k].label for k in active)
 
     def penetration(self, x) -> float:
