@@ -21,7 +21,7 @@ from ..errors import InputError
 from ..inputs import Fields, finite_float, integer
 from ..jsonfile import check_format, read_json, write_json
 from ..task.contact_type import ContactType
-from ..task.contacts import CSurfaceParams, phi, phi_gradient
+from ..task.contacts import CSurfaceParams, _gradient_ev, _gradient_ve, phi, phi_gradient
 from ..task.metric import weights
 
 FORMAT = "pbd_drake.cspace"
@@ -87,8 +87,8 @@ class CSpaceModel:
 
     def gradient(self, state: int, x) -> np.ndarray:
         """``∇φ_k`` at one configuration ``x``, shape ``(k, 4)``: :func:`..task.contacts.phi_gradient`'s
-        formulas, operation for operation, on the floats of one configuration (the controllers call
-        this at every update, where numpy's per-call overhead on arrays of one row is most of the cost)."""
+        formulas on the floats of one configuration (the controllers call this at every update,
+        where numpy's per-call overhead on arrays of one row is most of the cost)."""
         surfaces = self._state_surfaces(state)
         if not surfaces:
             return np.zeros((0, 4))
@@ -97,13 +97,9 @@ class CSpaceModel:
         ct, st = float(np.cos(X[:, 2])[0]), float(np.sin(X[:, 2])[0])
         rows = []
         for ve, head, c, d, e, f in surfaces:
-            if ve:
-                qz = d + (-dl if head else 0.0)
-                rows.append((e, f, e * (-st * c - ct * qz) + f * (ct * c - st * qz), e * st - f * ct if head else 0.0))
-            else:
-                ry, rz = c - y, d - z
-                rows.append((-(e * ct - f * st), -(e * st + f * ct),
-                             e * (-st * ry + ct * rz) + f * (-ct * ry - st * rz), f if head else 0.0))
+            g = (_gradient_ve(ct, st, d + (-dl if head else 0.0), c, e, f) if ve
+                 else _gradient_ev(y, z, ct, st, c, d, e, f))
+            rows.append((g[0], g[1], g[2], g[3] if head else 0.0))
         return np.array(rows)
 
     def _state_surfaces(self, state: int) -> list:

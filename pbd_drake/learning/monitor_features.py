@@ -14,7 +14,7 @@ from ..task.contacts import phi_and_gradients, support_of_type
 from ..task.metric import weights
 from .cspace import CSpaceModel
 from .monitor_config import MonitorConfig
-from .support_extent import nearest_support_array
+from .support_extent import nearest_support
 
 FEATURES = ("residual", "unexplained", "force_residual", "pulling", "unloaded", "size", "extent")
 
@@ -170,7 +170,7 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
         if shifts is not None:
             offsets = np.zeros((len(wanted), 4))
             offsets[:, :2] = shifts[columns]
-        d = nearest_support_array(trees, wanted, Xw, offsets)                   # (N, len(wanted))
+        d = nearest_support(trees, wanted, Xw, offsets)                   # (N, len(wanted))
         far[:, columns] = np.minimum((d / config.extent_scale) ** 2, config.cap)
     near = near * np.exp(-far)    # on a C-surface far from where its contact was seen is little evidence of it
     out = np.zeros((len(X), len(states), len(FEATURES)))

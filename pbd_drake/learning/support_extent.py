@@ -30,21 +30,11 @@ def _stacked(trees: dict, labels: tuple) -> tuple:
     return entry[1:]
 
 
-def nearest_support(trees: dict, labels, Xw: np.ndarray, offsets: dict | None = None) -> dict:
-    """Label → distance ``(N,)`` [m, metric] from each row of ``Xw`` ``(N, 4)`` (metric-scaled
+def nearest_support(trees: dict, labels, Xw: np.ndarray, offsets: np.ndarray | None = None) -> np.ndarray:
+    """Distances ``(N, len(labels))`` [m, metric] from each row of ``Xw`` ``(N, 4)`` (metric-scaled
     configurations) to the nearest point of ``trees[label]`` (a KD-tree of that constraint's
-    support points), for each of ``labels``. ``offsets``: label → ``(4,)``, the support moved by
-    that much (the configuration taken that much back)."""
-    labels = tuple(labels)
-    offsets = offsets or {}
-    moved = np.array([offsets.get(lab, np.zeros(4)) for lab in labels]).reshape(len(labels), 4) if offsets else None
-    nearest = nearest_support_array(trees, labels, Xw, moved)
-    return {lab: nearest[:, i] for i, lab in enumerate(labels)}
-
-
-def nearest_support_array(trees: dict, labels, Xw: np.ndarray, offsets: np.ndarray | None = None) -> np.ndarray:
-    """:func:`nearest_support` as one array ``(N, len(labels))``, ``offsets`` ``(len(labels), 4)``
-    or ``None`` (the process monitor's call at every sample)."""
+    support points), a column per label. ``offsets`` ``(len(labels), 4)``: each label's support
+    moved by that much (the configuration taken that much back); ``None``: none moved."""
     labels = tuple(labels)
     if not labels:
         return np.zeros((len(Xw), 0))

@@ -256,7 +256,7 @@ def _surface_arrays(params) -> tuple:
         entry = (params, np.array([t.kind == "ve" for t in types], dtype=bool),
                  np.array([t.head for t in types], dtype=bool),
                  *(np.array([getattr(p, key) for p in params], dtype=float) for key in "cdefb"))
-        if len(_SURFACES) > 1024:
+        if len(_SURFACES) > 64:
             _SURFACES.clear()
         _SURFACES[id(params)] = entry
     return entry[1:]
