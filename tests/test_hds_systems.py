@@ -180,6 +180,58 @@ def test_dec_lifts_off_past_the_end_of_a_command_whose_event_leaves_contacts(two
         np.testing.assert_allclose(P[3:], command.force.F[-1], atol=1e-12)
 
 
+def test_dec_lifts_on_slowly_past_the_overrun_with_a_lift_guard(two_commands):
+    """With ``lift_guard``, a lift whose event has not happened waits at the overrun for
+    ``lift_hold_s`` and then goes on along the lift at ``guard_slow`` times the speed for at most
+    ``lift_guard`` more, still on the next state's surface; the event then ends it as ever."""
+    import copy
+
+    model, learned, a, b = two_commands
+    lifted = copy.deepcopy(a)
+    lifted.position.lift = np.array([0.0, 1.0, 0.0])
+    speed, overrun, more, slow, hold = 0.01, 0.002, 0.003, 0.25, 0.5
+    cs = CommandSet({(916, None, 36634): lifted, (36634, 916, 1): b}, {}, learned.position_parameters,
+                    learned.force_parameters, learned.seed)
+    dec, simulator, context = make_dec(two_commands, commands=cs, speed=speed, overrun=overrun, lift_guard=more,
+                                       guard_slow=slow, lift_hold_s=hold)
+    timed = TimedCommand.of(lifted, model.characteristic_length, overrun, slow=slow, lift_guard=more,
+                            lift_wait=hold * speed)
+    assert timed.lifts and timed.lift_guard == more and not timed.guarded
+    at_overrun = (timed.s[-1] + overrun) / speed
+    simulator.AdvanceTo(at_overrun + 0.4)                     # waiting at the overrun
+    P = dec.GetOutputPort("setpoint").Eval(context)
+    np.testing.assert_allclose(P[:3], lifted.position.X[-1, :3] + [0, overrun, 0], atol=1e-12)
+    simulator.AdvanceTo(at_overrun + hold + 0.4)              # 0.4 s past the wait, a quarter as fast
+    P = dec.GetOutputPort("setpoint").Eval(context)
+    rise = overrun + slow * speed * (context.get_time() - at_overrun - hold)
+    np.testing.assert_allclose(P[:3], lifted.position.X[-1, :3] + [0, rise, 0], atol=slow * speed / RATE + 1e-9)
+    assert overrun < rise < overrun + more
+    assert dec.GetOutputPort("surface_state").Eval(context)[0] == 36634
+    simulator.AdvanceTo(at_overrun + 5.0)                     # at most the overrun and the lift guard
+    P = dec.GetOutputPort("setpoint").Eval(context)
+    np.testing.assert_allclose(P[:3], lifted.position.X[-1, :3] + [0, overrun + more, 0], atol=1e-12)
+    dec.GetInputPort("contact_state").FixValue(context, [36634.0])   # the event: the next command plays
+    simulator.AdvanceTo(context.get_time() + 0.2)
+    assert dec.progress(context).index == 1
+
+
+def test_a_lift_guard_needs_a_lift_and_an_overrun():
+    """``TimedCommand.of`` keeps ``lift_guard`` (and its wait) only for a command that lifts with an
+    overrun; ``arc`` waits at the overrun and then slows only there."""
+    X = np.zeros((11, 4))
+    X[:, 0] = np.linspace(0.0, 0.01, 11)
+    lift = np.array([0.0, 1.0, 0.0])
+    command = SimpleNamespace(position=SimpleNamespace(X=X, lift=lift), force=SimpleNamespace(F=np.zeros((11, 3))))
+    timed = TimedCommand.of(command, 0.02, 0.002, slow=0.25, lift_guard=0.003, lift_wait=0.005)
+    assert timed.arc(0.0, 0.011) == pytest.approx(0.011)
+    assert timed.arc(0.0, 0.016) == pytest.approx(0.012)                 # waiting
+    assert timed.arc(0.0, 0.021) == pytest.approx(0.012 + 0.25 * 0.004)
+    np.testing.assert_allclose(timed.at(0.1)[:3], [0.01, 0.005, 0.0])
+    assert TimedCommand.of(command, 0.02, 0.0, slow=0.25, lift_guard=0.003).lift_guard == 0.0
+    flat = SimpleNamespace(position=SimpleNamespace(X=X, lift=np.zeros(3)), force=command.force)
+    assert TimedCommand.of(flat, 0.02, 0.002, slow=0.25, lift_guard=0.003).lift_guard == 0.0
+
+
 def test_dec_guards_a_command_whose_event_only_makes_contacts(two_commands):
     """916 → 36634 makes a contact and breaks none: past the command's end the setpoint goes on
     along the command's last direction, at the guard's share of the speed, for at most the

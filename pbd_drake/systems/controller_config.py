@@ -48,6 +48,14 @@ class ControllerConfig:
         How far past a command's end the setpoint goes off the contacts its event leaves while
         the event has not happened (:class:`.timed_command.TimedCommand`; 0: held at
         the end, as the thesis's robot did; the CLI's ``--lift-off``).
+    lift_guard : float [m]
+        How much further than ``overrun`` the setpoint goes on off those contacts, at
+        ``guard_slow``, once it has waited ``lift_hold_s`` at the overrun without the event: a
+        support turned by a degree keeps the head's vertex within the contact tolerance of its
+        rebate bottom after the demonstrated lift (0: ``overrun`` alone).
+    lift_hold_s : float [s]
+        That wait; a run whose event comes during it takes the course it takes without
+        ``lift_guard``.
     event_hold_s : float [s]
         How long the process monitor must report a state ahead on the path before the
         controller takes the event (0: at once, as in the thesis).
@@ -125,6 +133,8 @@ class ControllerConfig:
     replan: bool = False
     max_replans: int = 3
     overrun: float = 0.003
+    lift_guard: float = 0.003
+    lift_hold_s: float = 1.0
     event_hold_s: float = 0.05
     approach: bool = True
     guard: float = 0.004
@@ -149,8 +159,8 @@ class ControllerConfig:
     def thesis(cls, **changes) -> ControllerConfig:
         """The thesis's controller (every option beyond it off, a 20 s time-out), with ``changes``."""
         base = dict(speed=0.01, timeout_s=20.0, unexpected_hold_s=0.1, approach_hold_s=0.0, fall_back=True,
-                    replan=False, max_replans=3,
-                    overrun=0.0, event_hold_s=0.0, approach=False, guard=0.0, guard_slow=0.25, guard_zone=0.002,
+                    replan=False, max_replans=3, overrun=0.0, lift_guard=0.0, lift_hold_s=1.0,
+                    event_hold_s=0.0, approach=False, guard=0.0, guard_slow=0.25, guard_zone=0.002,
                     contact_load=0.0, confirm_load=0.0, alternates=False, made_shift=False, felt_event_s=0.0,
                     felt_load=1.0, felt_angle=float(np.radians(35.0)), goal_lag=0.0,
                     stall_events=False, search_tries=0, search_step=0.001, search_hold_s=0.5, search_back=0.005,

@@ -131,7 +131,8 @@ class DiscreteEventController(LeafSystem):
         normals = contact_normals or {}
         timed = {key: TimedCommand.of(command, characteristic_length, c.overrun,
                                       guard=c.guard if makes_contacts_only(self._sets, key) else 0.0,
-                                      slow=c.guard_slow, slow_zone=c.guard_zone, normals=normals.get(key))
+                                      slow=c.guard_slow, slow_zone=c.guard_zone, normals=normals.get(key),
+                                      lift_guard=c.lift_guard, lift_wait=c.lift_hold_s * c.speed)
                  for key, command in commands.commands.items()}
         self._commands = self.DeclareAbstractParameter(AbstractValue.Make(timed))
         self._rho = float(characteristic_length)

@@ -22,7 +22,12 @@ class TimedCommand:
     When its event leaves contacts (``lift``, :attr:`..learning.position_commands.PositionCommand.lift`,
     non-zero), the setpoint goes on past the end for at most ``overrun`` metres along ``lift``,
     off the contacts to be left, ``F`` held: the end is where a demonstrator let go of them,
-    and holding the pose there keeps the contact made (``overrun`` 0: held at the end).
+    and holding the pose there keeps the contact made (``overrun`` 0: held at the end). With
+    ``lift_guard``, a lift still without its event once the setpoint has waited at the overrun
+    for ``lift_wait`` (metres of travel at the command speed) goes on for at most ``lift_guard``
+    further, ``slow`` times as fast: a support turned by a degree keeps a vertex within the
+    contact tolerance of its edge after the demonstrated lift. Up to then the setpoint is the
+    one without it.
 
     When its event only makes contacts (``guard`` > 0), the command is guarded: the last
     ``slow_zone`` metres before its end and the stretch past it are played ``slow`` times as
@@ -43,6 +48,8 @@ class TimedCommand:
     guard: float = 0.0    # [m]
     slow: float = 1.0     # speed factor near and past a guarded end
     slow_zone: float = 0.0  # [m] before the end
+    lift_guard: float = 0.0  # [m] past ``overrun``, at ``slow``
+    lift_wait: float = 0.0   # [m] of travel at the command speed, at ``overrun`` before ``lift_guard``
     _PF: np.ndarray = field(init=False, repr=False, compare=False)   # (N, 6) [P F], for :meth:`at`
 
     def __post_init__(self):
@@ -50,13 +57,15 @@ class TimedCommand:
 
     @classmethod
     def of(cls, command, characteristic_length: float, overrun: float = 0.0, *, guard: float = 0.0,
-           slow: float = 1.0, slow_zone: float = 0.0, normals=None) -> TimedCommand:
-        """``command`` timed; ``overrun`` applies when it has a ``lift``, ``guard`` (with ``slow``
-        and ``slow_zone``) when it has none: the caller passes ``guard`` > 0 for a command whose
-        event only makes contacts. With ``normals`` ``(k, 3)`` (``∇φ`` in ``(y, z, θ)`` of the
-        contacts the event makes, at the command's end), ``advance`` is the last direction's
-        part along them: toward those contacts' surfaces as the demonstrator went, without
-        going on sideways (e.g. down onto a lip beside the wall the head is to meet)."""
+           slow: float = 1.0, slow_zone: float = 0.0, normals=None, lift_guard: float = 0.0,
+           lift_wait: float = 0.0) -> TimedCommand:
+        """``command`` timed; ``overrun`` (and ``lift_guard`` after ``lift_wait``, at ``slow``)
+        applies when it has a ``lift``, ``guard`` (with ``slow`` and ``slow_zone``) when it has none: the caller passes
+        ``guard`` > 0 for a command whose event only makes contacts. With ``normals`` ``(k, 3)``
+        (``∇φ`` in ``(y, z, θ)`` of the contacts the event makes, at the command's end),
+        ``advance`` is the last direction's part along them: toward those contacts' surfaces as
+        the demonstrator went, without going on sideways (e.g. down onto a lip beside the wall
+        the head is to meet)."""
         X = command.position.X
         steps = np.linalg.norm(np.diff(X, axis=0) * metric_weights(characteristic_length), axis=1)
         s = np.concatenate([[0.0], np.cumsum(steps)])
@@ -66,9 +75,10 @@ class TimedCommand:
         if normals is not None and np.any(advance):
             advance = _along(advance, np.atleast_2d(normals), characteristic_length)
         guarded = bool(np.any(advance))
+        lift_guard = float(lift_guard) if lifts and overrun > 0 else 0.0
         return cls(X[:, :3].copy(), command.force.F.copy(), s, lift.copy(), float(overrun) if lifts else 0.0,
-                   advance, float(guard) if guarded else 0.0, float(slow) if guarded else 1.0,
-                   float(slow_zone) if guarded else 0.0)
+                   advance, float(guard) if guarded else 0.0, float(slow) if guarded or lift_guard > 0 else 1.0,
+                   float(slow_zone) if guarded else 0.0, lift_guard, float(lift_wait) if lift_guard > 0 else 0.0)
 
     @property
     def lifts(self) -> bool:
@@ -87,8 +97,13 @@ class TimedCommand:
 
     def arc(self, joined: float, travelled: float) -> float:
         """Arc length [m] reached ``travelled`` metres at the command speed after joining at
-        ``joined``: slowed by ``slow`` from ``slow_zone`` before a guarded end on."""
+        ``joined``: slowed by ``slow`` from ``slow_zone`` before a guarded end on; past a lifting
+        one's ``overrun``, held for ``lift_wait`` and then slowed by ``slow``."""
         s = joined + travelled
+        if self.lift_guard > 0:
+            start = max(joined, self.length + self.overrun)
+            past = s - start - self.lift_wait
+            return s if s <= start else start if past <= 0 else start + self.slow * past
         if not self.guarded:
             return s
         start = max(joined, self.length - self.slow_zone)
@@ -110,7 +125,7 @@ class TimedCommand:
         guarded on)."""
         end = self.length
         if s > end and self.lifts:
-            return np.concatenate([self.P[-1] + min(s - end, self.overrun) * self.lift, self.F[-1]])
+            return np.concatenate([self.P[-1] + min(s - end, self.overrun + self.lift_guard) * self.lift, self.F[-1]])
         if s > end and self.guarded:
             return np.concatenate([self.P[-1] + min(s - end, self.guard) * self.advance, self.F[-1]])
         if len(self.s) == 1 or end <= 0:
