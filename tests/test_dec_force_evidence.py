@@ -440,6 +440,36 @@ def test_dec_tries_a_guarded_command_again_across_its_way_when_nothing_is_met(tw
     np.testing.assert_allclose(after - before, 0.0015 * across, atol=1e-12)
 
 
+@pytest.mark.parametrize("search_stopped", [False, True])
+def test_dec_tries_again_a_guarded_command_stopped_short_without_its_event_only_with_search_stopped(
+        two_commands, search_stopped):
+    """A guarded command whose guard is played out with the spindle stopped ``goal_lag`` short of
+    the setpoint along its way, and no event (something else met stops it), is held there
+    without ``search_stopped``; with it, it is tried again after ``search_hold_s`` as when
+    nothing is met."""
+    model, _, a, _ = two_commands
+    rho = model.characteristic_length
+    dec, simulator, context = make_dec(two_commands, constraint_sets=model.states, cspace=model, guard=0.004,
+                                       goal_lag=0.001, search_tries=4, search_step=0.001, search_hold_s=0.5,
+                                       search_back=0.005, search_stopped=search_stopped)
+    dec.GetInputPort("support_displacement").FixValue(context, np.zeros(6))
+    timed = TimedCommand.of(a, rho, guard=0.004)
+    x = a.position.X[0]
+    end = context.get_time() + 10.0
+    while dec.progress(context).spent_since is None and context.get_time() < end:    # to the guard's end
+        _follow(dec, simulator, context, x[3], context.get_time() + 0.02, step=0.02)
+    assert dec.progress(context).spent_since is not None
+    _hold_back(dec, context, timed, rho, x[3])                  # stopped 2 mm short: something met
+    simulator.AdvanceTo(context.get_time() + 0.3)
+    assert dec.progress(context).searches == 0
+    simulator.AdvanceTo(context.get_time() + 0.5)
+    p = dec.progress(context)
+    assert p.index == 0 and dec.outcome(context) is None
+    assert p.searches == (1 if search_stopped else 0)
+    if search_stopped:
+        np.testing.assert_allclose(p.entry, dec.GetInputPort("measured_pose").Eval(context)[:3], atol=0)
+
+
 def test_dec_holds_the_goal_where_it_was_taken_for_goal_settle_s_before_the_run_ends(two_commands):
     """With ``goal_settle_s``, the goal taken is held: the setpoint stays at the pose measured when
     it was taken, with the last command's force, whatever the spindle does after, and the run

@@ -7,6 +7,9 @@ support is further off, or elsewhere, than the demonstrations' world had it (e.g
 end coming down on the right support's lip, a millimetre and a half lower than demonstrated,
 instead of beside its wall). As a person feeling for a hole does, the controller tries again,
 ``search_back`` before the end, moved across the way by ``search_step`` times 1, −1, 2, −2, ….
+With ``search_stopped`` it does so too when the spindle is stopped short of the setpoint and the
+event still does not come: something else met stops it (the head's side wedged on the left
+lip's corner above the rebate bottom it was to reach).
 The offset that finds the contact stands for the part of that support's displacement the online
 registration has not yet estimated: it moves the later commands as well, less whatever the
 registration estimates of that support's translation along it from the try on.
@@ -41,13 +44,15 @@ class CommandSearch:
     def step(self, p: Progress, timed: TimedCommand | None, t: float, arc, stopped, where) -> Progress:
         """``p`` after one update of the command ``timed`` at time ``t`` [s], its setpoint at arc length
         ``arc()`` [m]: for a guarded command, a new try once the guard has been played out for
-        ``search_hold_s`` with ``stopped()`` false (the spindle follows), at most ``search_tries`` times.
+        ``search_hold_s`` with ``stopped()`` false (the spindle follows) or, with ``search_stopped``,
+        whatever ``stopped()`` says, at most ``search_tries`` times.
 
         ``where()``, asked only for a new try, gives ``(pose, shift, support, registered)``: the
         measured ``[y, z, θ]`` (3), the command's registered move (3), the support (0 left, 1 right)
         of the contacts the event makes and its registered translation now (2) [m, m, rad]."""
         c = self.config
-        if timed is None or not timed.guarded or arc() < timed.length + timed.guard - 1e-12 or stopped():
+        if (timed is None or not timed.guarded or arc() < timed.length + timed.guard - 1e-12
+                or (not c.search_stopped and stopped())):
             return replace(p, spent_since=None) if p.spent_since is not None else p   # playing, or met
         since = p.spent_since if p.spent_since is not None else t
         if t - since < c.search_hold_s - 1e-12 or p.searches >= c.search_tries:

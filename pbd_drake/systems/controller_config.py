@@ -118,6 +118,11 @@ class ControllerConfig:
     search_hold_s : float [s]
     search_back : float [m]
         Arc length (C-space metric) before the command's end where a try joins it again.
+    search_stopped : bool
+        A guarded command whose guard has been played out with the spindle stopped short of
+        the setpoint (``goal_lag`` behind it) and still without its event for ``search_hold_s``
+        is tried again the same way: something met stops it, not the contact its event makes
+        (the head's side wedged on the left lip's corner above the rebate bottom).
     goal_settle_s : float [s]
         Once the goal is taken, the spindle is held this long where it was measured then, with
         the last command's force, before the run ends (0: the run ends at once): the setpoint no
@@ -153,6 +158,7 @@ class ControllerConfig:
     search_step: float = 0.001
     search_hold_s: float = 0.5
     search_back: float = 0.005
+    search_stopped: bool = True
     goal_settle_s: float = 0.25
 
     @classmethod
@@ -164,5 +170,6 @@ class ControllerConfig:
                     contact_load=0.0, confirm_load=0.0, alternates=False, made_shift=False, felt_event_s=0.0,
                     felt_load=1.0, felt_angle=float(np.radians(35.0)), goal_lag=0.0,
                     stall_events=False, search_tries=0, search_step=0.001, search_hold_s=0.5, search_back=0.005,
+                    search_stopped=False,
                     goal_settle_s=0.0)
         return cls(**{**base, **changes})
