@@ -66,7 +66,8 @@ class ControllerConfig:
         How far past its end a command whose event only makes contacts goes on, slowly, along
         its last direction until the contact is felt (0: held at the end).
     guard_slow : float
-        The speed factor past such a command's end (and over its last ``guard_zone``).
+        The speed factor past such a command's end (and over its last ``guard_zone``), and of
+        a lift past its overrun (``lift_guard``).
     guard_zone : float [m]
         How far before the end such a command slows down already (0 in the cell: slowing near
         the goal let the learned monitor take the goal's lip contact from the pose for longer;

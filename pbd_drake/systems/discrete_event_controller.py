@@ -35,8 +35,8 @@ and described field by field in :class:`.controller_config.ControllerConfig`:
 - ``guard``: a command whose event only makes contacts goes on past its end, slowly, along its
   last direction until the contact is felt (:class:`TimedCommand`); met early, the contact is
   the event as ever;
-- ``overrun``: a command whose event leaves contacts goes on off them past its end, and
-  ``surface_state`` is already the next state, so the force no longer holds them;
+- ``overrun`` (and, after a wait, ``lift_guard``): a command whose event leaves contacts goes
+  on off them past its end, and ``surface_state`` is the next state: the force no longer holds them;
 - ``event_hold_s``: a state ahead is taken only once reported for that long (a shorter report
   is a flicker); ``approach``: on an event the setpoint goes straight from the measured pose to
   the next command's nearest point instead of jumping there;
