@@ -60,12 +60,12 @@ class TimedCommand:
            slow: float = 1.0, slow_zone: float = 0.0, normals=None, lift_guard: float = 0.0,
            lift_wait: float = 0.0) -> TimedCommand:
         """``command`` timed; ``overrun`` (and ``lift_guard`` after ``lift_wait``, at ``slow``)
-        applies when it has a ``lift``, ``guard`` (with ``slow`` and ``slow_zone``) when it has none: the caller passes
-        ``guard`` > 0 for a command whose event only makes contacts. With ``normals`` ``(k, 3)``
-        (``∇φ`` in ``(y, z, θ)`` of the contacts the event makes, at the command's end),
-        ``advance`` is the last direction's part along them: toward those contacts' surfaces as
-        the demonstrator went, without going on sideways (e.g. down onto a lip beside the wall
-        the head is to meet)."""
+        applies when it has a ``lift``, ``guard`` (with ``slow`` and ``slow_zone``) when it has
+        none: the caller passes ``guard`` > 0 for a command whose event only makes contacts.
+        With ``normals`` ``(k, 3)`` (``∇φ`` in ``(y, z, θ)`` of the contacts the event makes, at
+        the command's end), ``advance`` is the last direction's part along them: toward those
+        contacts' surfaces as the demonstrator went, without going on sideways (e.g. down onto a
+        lip beside the wall the head is to meet)."""
         X = command.position.X
         steps = np.linalg.norm(np.diff(X, axis=0) * metric_weights(characteristic_length), axis=1)
         s = np.concatenate([[0.0], np.cumsum(steps)])
