@@ -71,6 +71,33 @@ def test_a_few_samples_get_the_kd_trees_extent_by_brute_force_to_the_bit(trained
         assert (brute[:, :, 6] < 0).any()                # the extent feature is in play
 
 
+def test_a_folds_training_parts_are_the_rows_of_all_and_train_the_same_monitor(trained):
+    """Leave-one-out computes the features but the extent once for all folds: a fold's rows of
+    them train, to the bit, the monitor that its recordings alone train."""
+    recordings, model, monitor = trained
+    learning = learn_cspace(recordings)
+    every = pm.training_parts(model, recordings)
+    alone = pm.training_parts(model, recordings[:5])
+    fold = every.rows(np.arange(len(alone.out)))        # the first five recordings' samples come first
+    for name in ("out", "near", "Xw"):
+        np.testing.assert_array_equal(getattr(fold, name), getattr(alone, name), err_msg=name)
+    support = pm.support_points(learning.data, exclude=5)
+    assert pm.train(model, recordings[:5], support=support, parts=fold) == monitor
+    assert not every.out[:, :, [1, 6]].any()             # the extent's columns are left to with_extent
+
+
+def test_the_prediction_over_the_possible_states_is_the_sum_over_all(trained):
+    _, model, monitor = trained
+    T = monitor.log_transition(model)
+    rng = np.random.default_rng(0)
+    b = np.where(rng.random(len(T)) < 0.2, rng.normal(-5.0, 3.0, len(T)), -np.inf)
+    full = pm.log_sum_exp(b[:, None] + T, axis=0)
+    np.testing.assert_array_equal(pm.predict(b, T), full)
+    nothing = np.full(len(T), -np.inf)                  # no state possible: the sum over all, -inf
+    with np.errstate(divide="ignore"):
+        np.testing.assert_array_equal(pm.predict(nothing, T), pm.log_sum_exp(nothing[:, None] + T, axis=0))
+
+
 def test_held_out_demonstration_is_mostly_recognised(trained):
     recordings, model, monitor = trained
     r = recordings[5]                 # not in the training set

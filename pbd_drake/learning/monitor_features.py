@@ -8,6 +8,8 @@ the filter's normaliser.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..task.contacts import phi_and_gradients, support_of_type
@@ -128,6 +130,28 @@ def effective_sigma(sigma: np.ndarray, G: np.ndarray, shift_sigma: np.ndarray | 
     return np.sqrt(base ** 2 + extra)
 
 
+@dataclass(frozen=True)
+class FeatureParts:
+    """What :func:`features` computes before the extent term: everything but the columns
+    ``unexplained`` and ``extent``, which need the support points' KD-trees (:func:`with_extent`).
+    Every array is row-wise (one row per sample), so the rows of a training set's parts are the
+    parts of those samples: leave-one-out training computes them once for all its folds.
+
+    ``out`` ``(N, S, 7)``: the features, those two columns zero; ``near`` ``(N, K)``: each
+    C-surface's nearness (:func:`effective_sigma`) before the extent term; ``Xw`` ``(N, 4)``: the
+    samples, metric-scaled; ``shifts`` ``(K, 2)`` [m] or ``None``: each constraint's support
+    translation (:func:`support_shifts`)."""
+
+    out: np.ndarray
+    near: np.ndarray
+    Xw: np.ndarray
+    shifts: np.ndarray | None
+
+    def rows(self, index) -> FeatureParts:
+        """The parts of the samples ``index`` (an index or mask array) alone."""
+        return FeatureParts(self.out[index], self.near[index], self.Xw[index], self.shifts)
+
+
 def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None = None,
              shift: dict | None = None, shift_sigma: dict | None = None,
              config: MonitorConfig | None = None) -> np.ndarray:
@@ -139,7 +163,15 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
     registration's): each C-surface, and the data it was seen at, moved with its support.
     ``shift_sigma``: support name → the standard deviations (2,) [m] of that translation's ``y``
     and ``z`` (the registration's): a C-surface whose place is that uncertain is that much weaker
-    evidence (:func:`effective_sigma`)."""
+    evidence (:func:`effective_sigma`). :func:`feature_parts`, then :func:`with_extent`."""
+    parts = feature_parts(model, states, wrench_noise, X, W, shift, shift_sigma, config)
+    return with_extent(model, states, parts, trees, config)
+
+
+def feature_parts(model: CSpaceModel, states, wrench_noise, X, W, shift: dict | None = None,
+                  shift_sigma: dict | None = None, config: MonitorConfig | None = None) -> FeatureParts:
+    """:func:`features` without the support points' extent term (:class:`FeatureParts`); the
+    arguments are :func:`features`'."""
     config = MonitorConfig() if config is None else config
     X = np.atleast_2d(np.asarray(X, dtype=float))
     W = np.atleast_2d(np.asarray(W, dtype=float))
@@ -159,25 +191,9 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
     load0 = np.maximum(config.load_fraction * np.sqrt(scale2), k_sw)   # a contact's share of the load, above the noise
     near = (sigma / spread) * np.exp(-0.5 * Z ** 2)
     sq = np.minimum(Z ** 2, config.cap)
-    far = np.zeros_like(Z)
-    if trees:
-        Xw = X * weights(rho)
-        used = {lab for s in states for lab in model.states[s]}   # the candidates' own constraints,
-        close = {labels[k] for k in np.flatnonzero((near > config.near_threshold).any(axis=0))}  # and those near
-        wanted = sorted((used | close) & set(trees))
-        columns = np.array([index[lab] for lab in wanted], dtype=int)
-        offsets = None
-        if shifts is not None:
-            offsets = np.zeros((len(wanted), 4))
-            offsets[:, :2] = shifts[columns]
-        d = nearest_support(trees, wanted, Xw, offsets)                   # (N, len(wanted))
-        far[:, columns] = np.minimum((d / config.extent_scale) ** 2, config.cap)
-    near = near * np.exp(-far)    # on a C-surface far from where its contact was seen is little evidence of it
     out = np.zeros((len(X), len(states), len(FEATURES)))
-    near_all = near.sum(axis=1)
     for k, J, KS in _groups(model, states, index):
         out[:, J, 0] = -sq[:, KS].sum(axis=2)
-        out[:, J, 1] = -(near_all[:, None] - near[:, KS].sum(axis=2))
         if k:
             N = G[:, KS, :]                                         # (N, m, k, 3)
             A = N @ np.swapaxes(N, 2, 3) + _ridge(k)
@@ -193,5 +209,32 @@ def features(model: CSpaceModel, states, wrench_noise, X, W, trees: dict | None 
             res = Wd[:, None, :]
         out[:, J, 2] = -(res ** 2).sum(axis=2) / scale2[:, None]
         out[:, J, 5] = k
+    return FeatureParts(out, near, X * weights(rho), shifts)
+
+
+def with_extent(model: CSpaceModel, states, parts: FeatureParts, trees: dict | None = None,
+                config: MonitorConfig | None = None) -> np.ndarray:
+    """:func:`features` from its :class:`FeatureParts` (of these ``states``): the extent term from
+    the support points' KD-trees (label → tree; ``None`` or empty: no extent) and the
+    unexplained nearness it weights; ``(N, S, 7)`` (a new array: ``parts`` is left as it was)."""
+    config = MonitorConfig() if config is None else config
+    labels, index, _, _ = _prepared(model)
+    near, out = parts.near, parts.out.copy()
+    far = np.zeros_like(near)
+    if trees:
+        used = {lab for s in states for lab in model.states[s]}   # the candidates' own constraints,
+        close = {labels[k] for k in np.flatnonzero((near > config.near_threshold).any(axis=0))}  # and those near
+        wanted = sorted((used | close) & set(trees))
+        columns = np.array([index[lab] for lab in wanted], dtype=int)
+        offsets = None
+        if parts.shifts is not None:
+            offsets = np.zeros((len(wanted), 4))
+            offsets[:, :2] = parts.shifts[columns]
+        d = nearest_support(trees, wanted, parts.Xw, offsets)             # (N, len(wanted))
+        far[:, columns] = np.minimum((d / config.extent_scale) ** 2, config.cap)
+    near = near * np.exp(-far)    # on a C-surface far from where its contact was seen is little evidence of it
+    near_all = near.sum(axis=1)
+    for _, J, KS in _groups(model, states, index):
+        out[:, J, 1] = -(near_all[:, None] - near[:, KS].sum(axis=2))
         out[:, J, 6] = -far[:, KS].sum(axis=2)
     return out

@@ -71,8 +71,10 @@ def monitor_stage(model, recordings, data, seed: int, cross_validate: bool, thre
         with threadpool_limits(threads):
             return monitor_stage(model, recordings, data, seed, cross_validate, baselines=baselines)
     t0 = time.perf_counter()
-    monitor = pm.train(model, recordings, support=pm.support_points(data))
-    score = pm.cross_validate(model, recordings, data=data) if cross_validate and len(recordings) > 1 else None
+    parts = pm.training_parts(model, recordings)          # the features all the fits share
+    monitor = pm.train(model, recordings, support=pm.support_points(data), parts=parts)
+    score = (pm.cross_validate(model, recordings, data=data, parts=parts)
+             if cross_validate and len(recordings) > 1 else None)
     scored, _ = baseline_stage(model, recordings, seed, cross_validate) if baselines else ({}, 0.0)
     return monitor, score, scored, time.perf_counter() - t0
 

@@ -57,7 +57,8 @@ from ..inputs import Fields, finite_array, finite_float, integer
 from ..task.metric import weights
 from .cspace import CSpaceModel, state_id
 from .monitor_config import MonitorConfig
-from .monitor_features import FEATURES, causal_average, effective_sigma, features, log_sum_exp, support_shifts
+from .monitor_features import (FEATURES, FeatureParts, causal_average, effective_sigma, feature_parts, features,
+                               log_sum_exp, support_shifts, with_extent)
 from .monitor_scoring import MonitorScore, leave_one_out, score_run
 
 __all__ = [
@@ -149,7 +150,7 @@ class ProcessMonitorModel:
         support's translation from where it was demonstrated, ``shift_sigma`` its uncertainty
         (:func:`features`).
         """
-        predicted = log_sum_exp(log_belief[:, None] + self.log_transition(model), axis=0)
+        predicted = predict(log_belief, self.log_transition(model))
         keep = np.flatnonzero(predicted >= predicted.max() - self.config.beam)
         f = features(model, [self.states[i] for i in keep], self.wrench_noise, np.atleast_2d(x), np.atleast_2d(w),
                      self.trees(model), shift, shift_sigma, self.config)
@@ -168,7 +169,7 @@ class ProcessMonitorModel:
         out = np.empty(len(lp), dtype=np.int64)
         states = np.array(self.states)
         for i in range(len(lp)):
-            predicted = log_sum_exp(b[:, None] + T, axis=0)
+            predicted = predict(b, T)
             b = np.where(predicted >= predicted.max() - self.config.beam, lp[i] + predicted, -np.inf)
             b -= log_sum_exp(b)
             out[i] = states[int(np.argmax(b))]
@@ -225,6 +226,16 @@ class ProcessMonitorModel:
         return cls(states, theta, events, switch_rate, noise, window, support, config)
 
 
+def predict(log_belief: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """The filter's prediction ``log Σ_i exp(b_i + log T[i, j])`` ``(S,)`` of a log belief ``(S,)``
+    through ``log T`` ``(S, S)``, summed over the states the belief holds possible alone (a
+    state at ``-inf`` adds an exact zero to a sum taken row by row: the same bits as over all)."""
+    held = np.flatnonzero(log_belief > -np.inf)
+    if not len(held):                 # nothing possible (or not a number): the sum over all, as it is
+        held = np.arange(len(log_belief))
+    return log_sum_exp(log_belief[held, None] + T[held], axis=0)
+
+
 def log_transition(model: CSpaceModel, states, events, switch_rate: float,
                    other_fraction: float = MonitorConfig.other_fraction) -> np.ndarray:
     """``log T[from, to]`` of the filter (see the module docstring), shape ``(S, S)``; a change the
@@ -272,12 +283,15 @@ def support_points(data: dict, exclude: int | None = None, most: int = MonitorCo
 
 
 def train(model: CSpaceModel, recordings, *, support: dict | None = None, l2: float = 1e-3,
-          window: int = WINDOW, config: MonitorConfig | None = None) -> ProcessMonitorModel:
+          window: int = WINDOW, config: MonitorConfig | None = None,
+          parts: FeatureParts | None = None) -> ProcessMonitorModel:
     """Fit the process monitor to ``recordings`` (their PM labels are the targets).
 
     ``support``: label → ``(M, 4)`` data configurations of each learned constraint
     (:func:`support_points`); without it the extent feature is zero. ``config``: the tunables
-    (default :class:`.monitor_config.MonitorConfig`), kept in the model.
+    (default :class:`.monitor_config.MonitorConfig`), kept in the model. ``parts``: the
+    :func:`.monitor_features.feature_parts` of the recordings' labelled samples, in order, if
+    already computed (:func:`training_parts`; the same numbers, to the bit).
     """
     config = MonitorConfig() if config is None else config
     support = {lab: P for lab, P in (support or {}).items() if lab in model.constraints}
@@ -285,14 +299,13 @@ def train(model: CSpaceModel, recordings, *, support: dict | None = None, l2: fl
     trees = {lab: cKDTree(P * w) for lab, P in support.items() if len(P)}
     states = sorted(model.states)
     pos = {s: i for i, s in enumerate(states)}
-    X = np.vstack([causal_average(r.pose, window) for r in recordings])
-    W = np.vstack([causal_average(r.wrench, window) for r in recordings])
     y = np.concatenate([r.sample_states() for r in recordings])
-    noise = [r.metadata.wrench_noise for r in recordings if r.metadata.wrench_noise]
-    wrench_noise = np.max(np.array(noise, dtype=float), axis=0) if noise else np.array([0.05, 0.05, 0.002])
+    wrench_noise = _wrench_noise(recordings)
     known = np.array([s in pos for s in y])
     target = np.array([pos[s] for s in y[known]])
-    F = features(model, states, wrench_noise, X[known], W[known], trees, config=config)
+    if parts is None:
+        parts = training_parts(model, recordings, window=window, config=config)
+    F = with_extent(model, states, parts, trees, config)
     rows = np.arange(len(target))
     flat = F.reshape(-1, F.shape[2])                 # (N S, 7): both products below are one BLAS call
     chosen = F[rows, target].mean(axis=0)
@@ -313,20 +326,52 @@ def train(model: CSpaceModel, recordings, *, support: dict | None = None, l2: fl
     return ProcessMonitorModel(states, result.x, events, switch_rate, wrench_noise, window, support, config)
 
 
+def _wrench_noise(recordings) -> np.ndarray:
+    """``[σFy, σFz, σT]`` the monitor assumes: the largest of the recordings' (a default without)."""
+    noise = [r.metadata.wrench_noise for r in recordings if r.metadata.wrench_noise]
+    return np.max(np.array(noise, dtype=float), axis=0) if noise else np.array([0.05, 0.05, 0.002])
+
+
+def training_parts(model: CSpaceModel, recordings, *, window: int = WINDOW,
+                   config: MonitorConfig | None = None) -> FeatureParts:
+    """The :func:`.monitor_features.feature_parts` that :func:`train` scores: each of the
+    recordings' samples whose PM label is one of the model's states, averaged over ``window``,
+    in order."""
+    states = sorted(model.states)
+    X = np.vstack([causal_average(r.pose, window) for r in recordings])
+    W = np.vstack([causal_average(r.wrench, window) for r in recordings])
+    y = np.concatenate([r.sample_states() for r in recordings])
+    known = np.isin(y, states)
+    return feature_parts(model, states, _wrench_noise(recordings), X[known], W[known],
+                         config=MonitorConfig() if config is None else config)
+
+
 def cross_validate(model: CSpaceModel, recordings, *, data: dict | None = None, window: int = WINDOW,
-                   progress=None, config: MonitorConfig | None = None) -> MonitorScore:
+                   progress=None, config: MonitorConfig | None = None,
+                   parts: FeatureParts | None = None) -> MonitorScore:
     """Train on all recordings but one, track the one left out; for each in turn.
 
     The C-space model (states, C-surfaces) is the one learned from all of them, as the skill
     holds it; the monitor's parameters and its support points (from ``data``, label →
     DataSet of the recordings in this order) are refitted without the held-out run.
-    ``progress(i, n, name)`` is called after each fold; ``config``: the tunables (:func:`train`).
+    ``progress(i, n, name)`` is called after each fold; ``config``: the tunables (:func:`train`);
+    ``parts``: :func:`training_parts` of all the recordings, if already computed.
     """
     config = MonitorConfig() if config is None else config
+    # each fold's training samples are all the others' in order: their features but the extent
+    # (which needs the fold's support points) computed once, for every fold (the same to the bit)
+    if parts is None:
+        parts = training_parts(model, recordings, window=window, config=config)
+    states = set(model.states)
+    owner = np.concatenate([np.full(int(np.isin(r.sample_states(), list(states)).sum()), i)
+                            for i, r in enumerate(recordings)])
+    noise = _wrench_noise(recordings)
 
     def held_out(i, held, rest):
         support = support_points(data, exclude=i, most=config.support_points) if data is not None else None
-        monitor = train(model, rest, support=support, window=window, config=config)
+        same = np.array_equal(_wrench_noise(rest), noise)      # else the force features differ
+        monitor = train(model, rest, support=support, window=window, config=config,
+                        parts=parts.rows(owner != i) if same else None)
         return monitor.track(model, held.pose, held.wrench, start=int(held.metadata.free_state))
 
     return leave_one_out(recordings, held_out, progress)
