@@ -14,7 +14,6 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 from .bounded_region import BoundedRegion, boundary_states
 from .cspace import CSpaceModel
@@ -36,6 +35,8 @@ def _smooth(X: np.ndarray, window: int) -> np.ndarray:
     if window <= 1 or len(X) < 5:
         return X.copy()
     w = min(window, len(X) if len(X) % 2 else len(X) - 1)
+    from scipy.signal import savgol_filter  # here: an execution imports this module, never smooths
+
     return savgol_filter(X, w, 2, axis=0) if w >= 5 else X.copy()
 
 
