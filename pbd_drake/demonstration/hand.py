@@ -76,7 +76,7 @@ class Hand(LeafSystem):
         x = self._state_port.Eval(context)
         cmd = self._command_port.Eval(context)
         q, v = x[:3], x[4:7]
-        gain = float(np.clip(cmd[6], 0.0, 1.0))
+        gain = min(max(float(cmd[6]), 0.0), 1.0)       # np.clip's value; a scalar's clip costs more than the step
         F = gain * (self._K * (cmd[:3] - q) + self._D * (cmd[3:6] - v) + self.tremor(context.get_time()))
         value = output.get_mutable_value()  # (4,): written in place, this runs every plant step
         value[:3] = F

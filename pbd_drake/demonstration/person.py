@@ -193,13 +193,14 @@ class Person:
         """Hand command ``[q*(3), q̇*(3), grip]`` at time ``t``."""
         s = self._segment
         dq, dv = self.wander(t)
+        # concatenate and min/max: np.r_'s and np.clip's values, at a fraction of their cost per plant step
         if s.duration <= 0:
-            return np.r_[s.q1 + dq, dv, s.g1]
-        u = float(np.clip((t - s.t0) / s.duration, 0.0, 1.0))
+            return np.concatenate((s.q1 + dq, dv, [s.g1]))
+        u = min(max(float((t - s.t0) / s.duration), 0.0), 1.0)
         b = 10 * u**3 - 15 * u**4 + 6 * u**5
         db = (30 * u**2 - 60 * u**3 + 30 * u**4) / s.duration if u < 1.0 else 0.0
         q = s.q0 + b * (s.q1 - s.q0)
-        return np.r_[q + dq, db * (s.q1 - s.q0) + dv, s.g0 + u * (s.g1 - s.g0)]
+        return np.concatenate((q + dq, db * (s.q1 - s.q0) + dv, [s.g0 + u * (s.g1 - s.g0)]))
 
     # ----- planning -------------------------------------------------------------------
     def _expand(self, wp: Waypoint, q_from: np.ndarray) -> list[tuple[np.ndarray, float, float, float | None, str]]:
