@@ -83,6 +83,8 @@ def test_a_folds_training_parts_are_the_rows_of_all_and_train_the_same_monitor(t
         np.testing.assert_array_equal(getattr(fold, name), getattr(alone, name), err_msg=name)
     support = pm.support_points(learning.data, exclude=5)
     assert pm.train(model, recordings[:5], support=support, parts=fold) == monitor
+    with pytest.raises(ValueError, match="samples"):                 # another set's parts are refused
+        pm.train(model, recordings[:4], support=support, parts=fold)
     assert not every.out[:, :, [1, 6]].any()             # the extent's columns are left to with_extent
 
 

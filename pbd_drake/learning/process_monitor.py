@@ -305,6 +305,8 @@ def train(model: CSpaceModel, recordings, *, support: dict | None = None, l2: fl
     target = np.array([pos[s] for s in y[known]])
     if parts is None:
         parts = training_parts(model, recordings, window=window, config=config)
+    elif len(parts.out) != len(target):
+        raise ValueError(f"the feature parts hold {len(parts.out)} samples; the recordings label {len(target)}")
     F = with_extent(model, states, parts, trees, config)
     rows = np.arange(len(target))
     flat = F.reshape(-1, F.shape[2])                 # (N S, 7): both products below are one BLAS call
@@ -362,8 +364,8 @@ def cross_validate(model: CSpaceModel, recordings, *, data: dict | None = None, 
     # (which needs the fold's support points) computed once, for every fold (the same to the bit)
     if parts is None:
         parts = training_parts(model, recordings, window=window, config=config)
-    states = set(model.states)
-    owner = np.concatenate([np.full(int(np.isin(r.sample_states(), list(states)).sum()), i)
+    states = sorted(model.states)
+    owner = np.concatenate([np.full(int(np.isin(r.sample_states(), states).sum()), i)   # whose sample each row is
                             for i, r in enumerate(recordings)])
     noise = _wrench_noise(recordings)
 
